@@ -1,1 +1,15 @@
-pub fn x(){}
+//! rollgen's symbolic expression engine.
+pub mod diff;
+pub mod num;
+pub mod pool;
+pub use num::Q;
+pub use pool::{ExprId, Func, Node, Pool, SymId, SymKind};
+pub mod eval;
+pub mod expand;
+pub mod subs;
+pub use eval::{Bindings, EvalError};
+pub mod trig;
+pub mod collect;
+pub mod series;
+pub mod cse;
+pub use cse::{Cse, OpCount};
