@@ -165,9 +165,44 @@ impl Pool {
         }
         let id = ExprId(u32::try_from(self.nodes.len()).expect("expression arena exceeds u32"));
         debug_assert!(self.children(&n).iter().all(|c| *c < id));
+        debug_assert!(self.is_canonical(&n), "non-canonical node {n:?}");
         self.nodes.push(n.clone());
         self.memo.insert(n, id);
         id
+    }
+
+    /// The canonical-form invariant of the module docs, checked on every new node in debug builds.
+    fn is_canonical(&self, n: &Node) -> bool {
+        match n {
+            Node::Add { constant, terms } => {
+                !terms.is_empty()
+                    && !(terms.len() == 1 && constant.is_zero())
+                    && terms.windows(2).all(|w| w[0].0 < w[1].0)
+                    && terms.iter().all(|(t, c)| {
+                        !c.is_zero()
+                            && match self.node(*t) {
+                                Node::Num(_) | Node::Add { .. } => false,
+                                Node::Mul { coeff, .. } => coeff.is_one(),
+                                _ => true,
+                            }
+                    })
+            }
+            Node::Mul { coeff, factors } => {
+                !coeff.is_zero()
+                    && !factors.is_empty()
+                    && !(coeff.is_one() && factors.len() == 1 && factors[0].1.is_one())
+                    && factors.windows(2).all(|w| w[0].0 < w[1].0)
+                    && factors.iter().all(|(b, e)| {
+                        !e.is_zero()
+                            && match self.node(*b) {
+                                Node::Mul { .. } => !e.is_integer(),
+                                Node::Num(q) => num_pow(q, e).is_none(),
+                                _ => true,
+                            }
+                    })
+            }
+            _ => true,
+        }
     }
 
     fn children(&self, n: &Node) -> Vec<ExprId> {
@@ -405,6 +440,9 @@ impl Pool {
             }
             Node::Mul { coeff, factors } => {
                 let coeff = &coeff * c;
+                if coeff.is_one() && factors.len() == 1 && factors[0].1.is_one() {
+                    return factors[0].0;
+                }
                 self.intern(Node::Mul { coeff, factors })
             }
             _ => self.intern(Node::Mul { coeff: c.clone(), factors: Box::new([(a, Q::one())]) }),
@@ -805,4 +843,11 @@ fn num_pow(b: &Q, e: &Q) -> Option<Q> {
         return None;
     }
     Some(root.powi(n))
+}
+
+impl ExprId {
+    /// The id with the given arena index (ids are dense: `0..pool.len()`).
+    pub fn from_index(i: usize) -> ExprId {
+        ExprId(i as u32)
+    }
 }

@@ -1,0 +1,152 @@
+//! Canonical forms built by the constructors.
+
+use expr::{Node, Pool, Q};
+
+#[test]
+fn sums_are_order_independent_and_combine_like_terms() {
+    let mut p = Pool::new();
+    let x = p.sym("x");
+    let y = p.sym("y");
+    assert_eq!(p.add2(x, y), p.add2(y, x));
+    let xx = p.add2(x, x);
+    let two_x = p.scale(x, &Q::int(2));
+    assert_eq!(xx, two_x);
+    { let v = p.sub(x, x); assert!(p.is_zero(v)); }
+    let s = p.add(&[x, y, x]);
+    let t = p.add(&[two_x, y]);
+    assert_eq!(s, t);
+}
+
+#[test]
+fn products_merge_powers_and_distribute_numbers_over_sums() {
+    let mut p = Pool::new();
+    let x = p.sym("x");
+    let y = p.sym("y");
+    assert_eq!(p.mul2(x, x), p.powi(x, 2));
+    assert_eq!(p.mul2(x, y), p.mul2(y, x));
+    let inv = p.powi(x, -1);
+    { let v = p.mul2(x, inv); assert!(p.is_one(v)); }
+    let s = p.add2(x, y);
+    let two = p.int(2);
+    let lhs = p.mul2(two, s);
+    let tx = p.scale(x, &Q::int(2));
+    let ty = p.scale(y, &Q::int(2));
+    assert_eq!(lhs, p.add2(tx, ty));
+    // -(x - y) is y - x
+    let d = p.sub(x, y);
+    assert_eq!(p.neg(d), p.sub(y, x));
+    // (x y)^2 = x^2 y^2
+    let xy = p.mul2(x, y);
+    let x2 = p.powi(x, 2);
+    let y2 = p.powi(y, 2);
+    assert_eq!(p.powi(xy, 2), p.mul2(x2, y2));
+}
+
+#[test]
+fn rational_powers_keep_real_semantics() {
+    let mut p = Pool::new();
+    let x = p.sym("x");
+    let four = p.int(4);
+    assert_eq!(p.sqrt(four), p.int(2));
+    let r = p.sqrt(x);
+    assert_eq!(p.powi(r, 2), x);
+    // sqrt(x^2) is |x|, not x: it must stay a power of x^2.
+    let x2 = p.powi(x, 2);
+    let s = p.sqrt(x2);
+    assert_ne!(s, x);
+    let two = p.int(2);
+    let r2 = p.sqrt(two);
+    assert_eq!(p.mul2(r2, r2), two);
+    let q = p.frac(9, 4);
+    assert_eq!(p.sqrt(q), p.frac(3, 2));
+}
+
+#[test]
+fn huge_exponents_and_coefficients_do_not_overflow_or_hang() {
+    let mut p = Pool::new();
+    let ten = Q::int(10);
+    let big = ten.powi(30);
+    let a = p.num(big.clone());
+    let b = p.mul2(a, a);
+    assert_eq!(p.as_num(b).unwrap(), &big.powi(2));
+    assert_eq!(p.as_num(b).unwrap().to_string(), format!("1{}", "0".repeat(60)));
+    // 2^(10^9) is not computed: it stays a power node.
+    let two = p.int(2);
+    let e = p.pow(two, Q::int(1_000_000_000));
+    assert!(matches!(p.node(e), Node::Mul { .. }));
+}
+
+#[test]
+fn trig_constructors_apply_parity_and_exact_values() {
+    let mut p = Pool::new();
+    let x = p.sym("x");
+    let nx = p.neg(x);
+    let sx = p.sin(x);
+    assert_eq!(p.sin(nx), p.neg(sx));
+    assert_eq!(p.cos(nx), p.cos(x));
+    let pi = p.pi();
+    let half_pi = p.scale(pi, &Q::frac(1, 2));
+    { let v = p.sin(half_pi); assert!(p.is_one(v)); }
+    { let v = p.cos(half_pi); assert!(p.is_zero(v)); }
+    assert_eq!(p.cos(pi), p.int(-1));
+    let sixth = p.scale(pi, &Q::frac(1, 6));
+    assert_eq!(p.sin(sixth), p.frac(1, 2));
+    let third = p.scale(pi, &Q::frac(1, 3));
+    assert_eq!(p.cos(third), p.frac(1, 2));
+    let three_halves = p.scale(pi, &Q::frac(3, 2));
+    assert_eq!(p.sin(three_halves), p.int(-1));
+    let q = p.scale(pi, &Q::frac(1, 4));
+    let s = p.sin(q);
+    let s2 = p.mul2(s, s);
+    assert_eq!(s2, p.frac(1, 2));
+    let zero = p.zero();
+    { let v = p.cos(zero); assert!(p.is_one(v)); }
+    let m3 = p.int(-3);
+    assert_eq!(p.abs(m3), p.int(3));
+    assert_eq!(p.sign(m3), p.int(-1));
+    let y = p.sym("y");
+    let d = p.sub(x, y);
+    let nd = p.sub(y, x);
+    assert_eq!(p.abs(d), p.abs(nd));
+}
+
+#[test]
+fn children_always_have_smaller_ids() {
+    let mut p = Pool::new();
+    let x = p.sym("x");
+    let y = p.sym("y");
+    let s = p.add2(x, y);
+    let c = p.cos(s);
+    let e = p.powi(s, 3);
+    let f = p.mul2(c, e);
+    let g = p.expand(f);
+    let _ = p.trig_normal(g);
+    for i in 0..p.len() {
+        let id = expr_id(&p, i);
+        for c in p.args(id) {
+            assert!(c < id, "child {c:?} of {id:?}");
+        }
+    }
+}
+
+fn expr_id(p: &Pool, i: usize) -> expr::ExprId {
+    // Find the id with index i by walking a fresh reference: ids are dense 0..len.
+    let _ = p;
+    expr::ExprId::from_index(i)
+}
+
+#[test]
+fn time_dependent_symbols() {
+    let mut p = Pool::new();
+    let (b, bd, bdd) = p.coord("beta").unwrap();
+    assert_eq!(p.dt(b), bd);
+    assert_eq!(p.dt(bd), bdd);
+    assert_eq!(p.symbol_name(p.as_sym(bd).unwrap()), "betad");
+    assert_eq!(p.symbol_name(p.as_sym(bdd).unwrap()), "betadd");
+    let m = p.sym("m");
+    { let v = p.dt(m); assert!(p.is_zero(v)); }
+    // Same coordinate asked twice gives the same symbols.
+    assert_eq!(p.coord("beta").unwrap(), (b, bd, bdd));
+    // A constant cannot become a coordinate.
+    assert!(p.coord("m").is_err());
+}
