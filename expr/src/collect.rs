@@ -38,7 +38,10 @@ impl Pool {
             }
             let coeff = self.mul(&rest);
             let deg = mono.iter().sum();
-            groups.entry((deg, std::cmp::Reverse(mono))).or_default().push(coeff);
+            groups
+                .entry((deg, std::cmp::Reverse(mono)))
+                .or_default()
+                .push(coeff);
         }
         let mut out = Vec::with_capacity(groups.len());
         for ((_, std::cmp::Reverse(mono)), cs) in groups {

@@ -91,7 +91,10 @@ impl Pool {
                 temps.push(e);
             }
         }
-        Cse { temps, outputs: outputs.to_vec() }
+        Cse {
+            temps,
+            outputs: outputs.to_vec(),
+        }
     }
 
     /// Operations to evaluate a CSE program: each temporary once, temporaries as free leaves.
@@ -110,7 +113,10 @@ impl Pool {
 
     /// Operations to evaluate the outputs as trees, without any sharing (the naive cost).
     pub fn op_count_tree(&self, outputs: &[ExprId]) -> OpCount {
-        let none = Cse { temps: vec![], outputs: vec![] };
+        let none = Cse {
+            temps: vec![],
+            outputs: vec![],
+        };
         let mut c = OpCount::default();
         for &o in outputs {
             self.count_node(o, &none, &mut c, true);

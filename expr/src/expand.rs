@@ -51,7 +51,11 @@ impl Pool {
                         _ => {
                             let p = self.pow(eb, k.clone());
                             // pow may distribute an integer power over a product of sums.
-                            if p != eb && matches!(self.node(p), Node::Mul { .. }) && k.is_integer() && k.is_positive() {
+                            if p != eb
+                                && matches!(self.node(p), Node::Mul { .. })
+                                && k.is_integer()
+                                && k.is_positive()
+                            {
                                 self.expand_products(p)
                             } else {
                                 p

@@ -92,10 +92,7 @@ impl Q {
         }
         let n = self.0.numer().abs().nth_root(k);
         let d = self.0.denom().nth_root(k);
-        let cand = BigRational::new(
-            if self.is_negative() { -n } else { n },
-            d,
-        );
+        let cand = BigRational::new(if self.is_negative() { -n } else { n }, d);
         if num_traits::pow(cand.clone(), k as usize) == self.0 {
             Some(Q(cand))
         } else {

@@ -101,10 +101,7 @@ pub enum SymKind {
     Const,
     /// The `order`-th time derivative of the coordinate `base` (order 0 is the coordinate).
     /// `next` is the symbol of the following derivative, created on demand.
-    Time {
-        base: SymId,
-        order: u8,
-    },
+    Time { base: SymId, order: u8 },
 }
 
 #[derive(Clone, Debug)]
@@ -237,7 +234,10 @@ impl Pool {
 
     fn new_symbol(&mut self, name: &str, kind: SymKind) -> SymId {
         let s = SymId(self.syms.len() as u32);
-        self.syms.push(Symbol { name: name.to_string(), kind });
+        self.syms.push(Symbol {
+            name: name.to_string(),
+            kind,
+        });
         self.sym_by_name.insert(name.to_string(), s);
         self.deriv.push(None);
         s
@@ -258,7 +258,13 @@ impl Pool {
             let qdd = self.dt(qd);
             return Ok((q, qd, qdd));
         }
-        let s = self.new_symbol(name, SymKind::Time { base: SymId(0), order: 0 });
+        let s = self.new_symbol(
+            name,
+            SymKind::Time {
+                base: SymId(0),
+                order: 0,
+            },
+        );
         self.syms[s.index()].kind = SymKind::Time { base: s, order: 0 };
         let q = self.intern(Node::Sym(s));
         let qd = self.dt(q);
@@ -279,9 +285,21 @@ impl Pool {
         let d = if let Some(&d) = self.sym_by_name.get(&name) {
             // A constant of that name was made first: keep it distinct by a suffix.
             let _ = d;
-            self.new_symbol(&format!("{name}_dt"), SymKind::Time { base, order: order + 1 })
+            self.new_symbol(
+                &format!("{name}_dt"),
+                SymKind::Time {
+                    base,
+                    order: order + 1,
+                },
+            )
         } else {
-            self.new_symbol(&name, SymKind::Time { base, order: order + 1 })
+            self.new_symbol(
+                &name,
+                SymKind::Time {
+                    base,
+                    order: order + 1,
+                },
+            )
         };
         self.deriv[s.index()] = Some(d);
         d
@@ -372,7 +390,10 @@ impl Pool {
         for &a in args {
             match self.node(a) {
                 Node::Num(q) => constant += q,
-                Node::Add { constant: c, terms: t } => {
+                Node::Add {
+                    constant: c,
+                    terms: t,
+                } => {
                     constant += c;
                     terms.extend(t.iter().cloned());
                 }
@@ -420,7 +441,10 @@ impl Pool {
                 let (t, c) = merged.pop().unwrap();
                 self.scale(t, &c)
             }
-            _ => self.intern(Node::Add { constant, terms: merged.into_boxed_slice() }),
+            _ => self.intern(Node::Add {
+                constant,
+                terms: merged.into_boxed_slice(),
+            }),
         }
     }
 
@@ -445,7 +469,10 @@ impl Pool {
                 }
                 self.intern(Node::Mul { coeff, factors })
             }
-            _ => self.intern(Node::Mul { coeff: c.clone(), factors: Box::new([(a, Q::one())]) }),
+            _ => self.intern(Node::Mul {
+                coeff: c.clone(),
+                factors: Box::new([(a, Q::one())]),
+            }),
         }
     }
 
@@ -533,7 +560,10 @@ impl Pool {
             let b = merged[0].0;
             return self.scale(b, &coeff);
         }
-        self.intern(Node::Mul { coeff, factors: merged.into_boxed_slice() })
+        self.intern(Node::Mul {
+            coeff,
+            factors: merged.into_boxed_slice(),
+        })
     }
 
     /// `base^e` for a rational exponent.
@@ -552,7 +582,10 @@ impl Pool {
                 if b.is_zero() {
                     // 0^negative is a division by zero: keep it visible rather than invent a value.
                     return if e.is_negative() {
-                        self.intern(Node::Mul { coeff: Q::one(), factors: Box::new([(base, e)]) })
+                        self.intern(Node::Mul {
+                            coeff: Q::one(),
+                            factors: Box::new([(base, e)]),
+                        })
                     } else {
                         self.zero()
                     };
@@ -560,7 +593,10 @@ impl Pool {
                 if let Some(v) = num_pow(&b, &e) {
                     return self.num(v);
                 }
-                self.intern(Node::Mul { coeff: Q::one(), factors: Box::new([(base, e)]) })
+                self.intern(Node::Mul {
+                    coeff: Q::one(),
+                    factors: Box::new([(base, e)]),
+                })
             }
             Node::Mul { coeff, factors } if e.is_integer() => {
                 let n = e.to_i64().expect("integer exponent out of range");
@@ -576,9 +612,10 @@ impl Pool {
                 let (b, a) = factors[0].clone();
                 self.mul_from_factors(Q::one(), vec![(b, &a * &e)])
             }
-            Node::Mul { .. } | Node::Add { .. } if !e.is_integer() => {
-                self.intern(Node::Mul { coeff: Q::one(), factors: Box::new([(base, e)]) })
-            }
+            Node::Mul { .. } | Node::Add { .. } if !e.is_integer() => self.intern(Node::Mul {
+                coeff: Q::one(),
+                factors: Box::new([(base, e)]),
+            }),
             _ => self.mul_from_factors(Q::one(), vec![(base, e)]),
         }
     }
@@ -654,8 +691,12 @@ impl Pool {
         // Reduce k modulo 2.
         let two = Q::int(2);
         let r = k - &(&two * &(k / &two).floor());
-        let twelfths = (&r * &Q::int(12)).to_i64().filter(|_| (&r * &Q::int(12)).is_integer());
-        let eighths = (&r * &Q::int(4)).to_i64().filter(|_| (&r * &Q::int(4)).is_integer());
+        let twelfths = (&r * &Q::int(12))
+            .to_i64()
+            .filter(|_| (&r * &Q::int(12)).is_integer());
+        let eighths = (&r * &Q::int(4))
+            .to_i64()
+            .filter(|_| (&r * &Q::int(4)).is_integer());
         if let Some(t) = twelfths {
             // sin at multiples of 30°.
             let (sign, t) = if t >= 12 { (-1, t - 12) } else { (1, t) };
@@ -717,7 +758,13 @@ impl Pool {
 
     pub fn sign(&mut self, a: ExprId) -> ExprId {
         if let Node::Num(q) = self.node(a) {
-            let v = if q.is_zero() { 0 } else if q.is_negative() { -1 } else { 1 };
+            let v = if q.is_zero() {
+                0
+            } else if q.is_negative() {
+                -1
+            } else {
+                1
+            };
             return self.int(v);
         }
         if self.is_negative_form(a) {

@@ -11,7 +11,10 @@ fn sums_are_order_independent_and_combine_like_terms() {
     let xx = p.add2(x, x);
     let two_x = p.scale(x, &Q::int(2));
     assert_eq!(xx, two_x);
-    { let v = p.sub(x, x); assert!(p.is_zero(v)); }
+    {
+        let v = p.sub(x, x);
+        assert!(p.is_zero(v));
+    }
     let s = p.add(&[x, y, x]);
     let t = p.add(&[two_x, y]);
     assert_eq!(s, t);
@@ -25,7 +28,10 @@ fn products_merge_powers_and_distribute_numbers_over_sums() {
     assert_eq!(p.mul2(x, x), p.powi(x, 2));
     assert_eq!(p.mul2(x, y), p.mul2(y, x));
     let inv = p.powi(x, -1);
-    { let v = p.mul2(x, inv); assert!(p.is_one(v)); }
+    {
+        let v = p.mul2(x, inv);
+        assert!(p.is_one(v));
+    }
     let s = p.add2(x, y);
     let two = p.int(2);
     let lhs = p.mul2(two, s);
@@ -86,8 +92,14 @@ fn trig_constructors_apply_parity_and_exact_values() {
     assert_eq!(p.cos(nx), p.cos(x));
     let pi = p.pi();
     let half_pi = p.scale(pi, &Q::frac(1, 2));
-    { let v = p.sin(half_pi); assert!(p.is_one(v)); }
-    { let v = p.cos(half_pi); assert!(p.is_zero(v)); }
+    {
+        let v = p.sin(half_pi);
+        assert!(p.is_one(v));
+    }
+    {
+        let v = p.cos(half_pi);
+        assert!(p.is_zero(v));
+    }
     assert_eq!(p.cos(pi), p.int(-1));
     let sixth = p.scale(pi, &Q::frac(1, 6));
     assert_eq!(p.sin(sixth), p.frac(1, 2));
@@ -100,7 +112,10 @@ fn trig_constructors_apply_parity_and_exact_values() {
     let s2 = p.mul2(s, s);
     assert_eq!(s2, p.frac(1, 2));
     let zero = p.zero();
-    { let v = p.cos(zero); assert!(p.is_one(v)); }
+    {
+        let v = p.cos(zero);
+        assert!(p.is_one(v));
+    }
     let m3 = p.int(-3);
     assert_eq!(p.abs(m3), p.int(3));
     assert_eq!(p.sign(m3), p.int(-1));
@@ -144,7 +159,10 @@ fn time_dependent_symbols() {
     assert_eq!(p.symbol_name(p.as_sym(bd).unwrap()), "betad");
     assert_eq!(p.symbol_name(p.as_sym(bdd).unwrap()), "betadd");
     let m = p.sym("m");
-    { let v = p.dt(m); assert!(p.is_zero(v)); }
+    {
+        let v = p.dt(m);
+        assert!(p.is_zero(v));
+    }
     // Same coordinate asked twice gives the same symbols.
     assert_eq!(p.coord("beta").unwrap(), (b, bd, bdd));
     // A constant cannot become a coordinate.

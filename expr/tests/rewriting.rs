@@ -119,9 +119,15 @@ fn trig_normal_form_identifies_pythagorean_equals() {
     let s2 = p.powi(s, 2);
     let c2 = p.powi(c, 2);
     let sum = p.add2(s2, c2);
-    { let v = p.trig_normal(sum); assert!(p.is_one(v)); }
+    {
+        let v = p.trig_normal(sum);
+        assert!(p.is_one(v));
+    }
     let es = p.expand(sum);
-    { let v = p.trig_normal(es); assert!(p.is_one(v)); }
+    {
+        let v = p.trig_normal(es);
+        assert!(p.is_one(v));
+    }
     // I sin²β + I cos²β + m R² sin²β and I + m R² − m R² cos²β get one id.
     let (i, m, r) = (p.sym("I"), p.sym("m"), p.sym("R"));
     let (sb, cb) = (p.sin(b), p.cos(b));
