@@ -1,1 +1,122 @@
-fn main() {}
+//! `rollgen`: derive, check and simulate the equations of motion of rolling robots.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use rollgen_derive::report::{self, Format};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "rollgen",
+    version,
+    about = "Equations of motion of rolling robots, derived from model specs",
+    long_about = "rollgen reads a model spec (model-specs/*.toml: parameters, coordinates, frames, bodies,\n\
+rolling constraints, gravity, inputs, friction), derives the constrained equations of motion\n\
+M̄(q) q̈₂ + N̄(q, q̇₂) = B̄ u by the constrained Lagrangian method with elimination of the\n\
+multipliers through q̇ = C(q) q̇₂, and prints them for review.\n\n\
+Examples:\n  rollgen derive model-specs/disk_ground.toml\n  rollgen derive model-specs/disk_ground.toml --format latex\n  rollgen derive model-specs/disk_ground.toml --format json --stats\n  rollgen reproduce --out out"
+)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum OutFormat {
+    Text,
+    Latex,
+    Json,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Derive the equations of motion of one spec and print every intermediate
+    /// (energies, A(q), C(q), M̄, N̄ collected by velocity products, B̄).
+    Derive {
+        /// The model spec file (TOML).
+        spec: PathBuf,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "text")]
+        format: OutFormat,
+        /// Also print operation counts of the reduced equations before and after CSE.
+        #[arg(long)]
+        stats: bool,
+    },
+    /// Derive every spec in model-specs/ and write a report per model to DIR.
+    Reproduce {
+        /// Output directory (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Directory of model specs.
+        #[arg(long, default_value = "model-specs")]
+        specs: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(msg) => {
+            eprint!("{msg}");
+            if !msg.ends_with('\n') {
+                eprintln!();
+            }
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), String> {
+    match cli.cmd {
+        Cmd::Derive { spec, format, stats } => {
+            let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
+            let fmt = match format {
+                OutFormat::Text => Format::Text,
+                OutFormat::Latex => Format::Latex,
+                OutFormat::Json => Format::Json,
+            };
+            print!("{}", report::report(&mut sys, &eqs, fmt));
+            if stats {
+                print!("{}", report::stats(&sys, &eqs));
+            }
+            Ok(())
+        }
+        Cmd::Reproduce { out, specs } => reproduce(&out, &specs),
+    }
+}
+
+/// The spec files of a directory, sorted by name (deterministic order).
+fn spec_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let rd = std::fs::read_dir(dir).map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
+    let mut v: Vec<PathBuf> =
+        rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "toml")).collect();
+    v.sort();
+    Ok(v)
+}
+
+fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let files = spec_files(specs)?;
+    let mut summary = String::from("# rollgen reproduce\n\n| model | coordinates | independent | derive time |\n|---|---|---|---|\n");
+    for (k, f) in files.iter().enumerate() {
+        eprintln!("[{}/{}] deriving {}", k + 1, files.len(), f.display());
+        let t0 = std::time::Instant::now();
+        let (mut sys, eqs) = rollgen_derive::derive_file(f).map_err(|d| d.render())?;
+        let dt = t0.elapsed();
+        let text = report::report(&mut sys, &eqs, Format::Text);
+        let latex = report::report(&mut sys, &eqs, Format::Latex);
+        std::fs::write(out.join(format!("{}.txt", sys.name)), text).map_err(|e| e.to_string())?;
+        std::fs::write(out.join(format!("{}.tex.txt", sys.name)), latex).map_err(|e| e.to_string())?;
+        summary += &format!(
+            "| {} | {} | {} | {:.1} ms |\n",
+            sys.name,
+            eqs.coords.len(),
+            eqs.independent.len(),
+            dt.as_secs_f64() * 1e3
+        );
+    }
+    std::fs::write(out.join("report.md"), &summary).map_err(|e| e.to_string())?;
+    eprintln!("wrote {}", out.join("report.md").display());
+    Ok(())
+}

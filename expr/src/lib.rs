@@ -1,7 +1,11 @@
 //! rollgen's symbolic expression engine.
 pub mod diff;
+pub mod matrix;
 pub mod num;
 pub mod pool;
+pub mod poly;
+pub use poly::Poly;
+pub use matrix::Matrix;
 pub use num::Q;
 pub use pool::{ExprId, Func, Node, Pool, SymId, SymKind};
 pub mod eval;
@@ -13,3 +17,9 @@ pub mod cse;
 pub mod series;
 pub mod trig;
 pub use cse::{Cse, OpCount};
+pub mod parse;
+pub use parse::{parse, ParseError};
+pub mod print;
+pub use print::Text;
+pub mod latex;
+pub use latex::{symbol_latex, LatexOptions};

@@ -211,39 +211,10 @@ impl Pool {
         }
         m
     }
-
-    /// `A⁻¹ = adj(A) / det(A)` with each entry in lowest terms; `None` when `det(A)` is exactly zero.
-    pub fn inverse(&mut self, a: &Matrix) -> Option<Matrix> {
-        let d = self.det(a);
-        if self.is_zero_exact(d) {
-            return None;
-        }
-        let adj = self.adjugate(a);
-        Some(self.mat_map(&adj, |p, x| {
-            let q = p.div(x, d);
-            p.cancel(q)
-        }))
-    }
-
-    /// The rank, by the exact zero test on minors (fine for the small matrices of control analysis).
-    pub fn rank(&mut self, a: &Matrix) -> usize {
-        let k = a.rows.min(a.cols);
-        for r in (1..=k).rev() {
-            for rows in combinations(a.rows, r) {
-                for cols in combinations(a.cols, r) {
-                    let d = self.det(&a.select(&rows, &cols));
-                    if !self.is_zero_exact(d) {
-                        return r;
-                    }
-                }
-            }
-        }
-        0
-    }
 }
 
 /// All `k`-subsets of `0..n` in lexicographic order.
-fn combinations(n: usize, k: usize) -> Vec<Vec<usize>> {
+pub(crate) fn combinations(n: usize, k: usize) -> Vec<Vec<usize>> {
     let mut out = Vec::new();
     let mut cur = Vec::with_capacity(k);
     fn rec(start: usize, n: usize, k: usize, cur: &mut Vec<usize>, out: &mut Vec<Vec<usize>>) {

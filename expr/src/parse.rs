@@ -3,14 +3,15 @@
 //! Grammar, lowest precedence first (`+ - * /` are left-associative, `^` right-associative):
 //! ```text
 //! sum     := product (('+' | '-') product)*
-//! product := unary (('*' | '/') unary)*
-//! unary   := ('-' | '+') unary | power
-//! power   := atom ('^' unary)?
+//! product := ('-' | '+') product | power (('*' | '/') signed)*
+//! signed  := ('-' | '+') signed | power
+//! power   := atom ('^' signed)?
 //! atom    := number | name | name '(' sum (',' sum)* ')' | '(' sum ')'
 //! number  := digits ['.' digits] [('e' | 'E') ['+' | '-'] digits]      (also `.5`, `5.`)
 //! name    := [A-Za-z_][A-Za-z0-9_]*
 //! ```
-//! So `-x^2` is `-(x^2)`, `2^-1` is `1/2`, `a^b^c` is `a^(b^c)`, and `2 x` is an error:
+//! So `-x^2` is `-(x^2)`, `-a/b` is `-(a/b)`, `2^-1` is `1/2`, `a*-b` is `a*(-b)`,
+//! `a^b^c` is `a^(b^c)`, and `2 x` is an error:
 //! multiplication is always written. Decimal literals are exact (`2.5e-3` is `1/400`). The
 //! functions are `sin cos tan abs sign exp ln sqrt` (one argument) and `atan2(y, x)`; `pi` is
 //! the constant π. Function names and `pi` are reserved: they never name a symbol.
@@ -50,7 +51,10 @@ pub struct ParseError {
 
 impl ParseError {
     fn new(message: impl Into<String>, span: Range<usize>) -> ParseError {
-        ParseError { message: message.into(), span }
+        ParseError {
+            message: message.into(),
+            span,
+        }
     }
 }
 
@@ -67,6 +71,15 @@ pub fn parse(
 impl Pool {
     /// Parses `src`, creating constant symbols for new names; names of existing symbols
     /// (coordinates and their derivatives included) resolve to those symbols.
+    ///
+    /// ```
+    /// let mut pool = expr::Pool::new();
+    /// let (_, alphad, _) = pool.coord("alpha").unwrap();
+    /// let e = pool.parse("2.5e-3*alphad").unwrap();
+    /// assert_eq!(e, pool.scale(alphad, &expr::Q::frac(1, 400)));
+    /// let err = pool.parse("2*(x + 1").unwrap_err();
+    /// assert_eq!((err.message.as_str(), err.span), ("unbalanced parentheses: this `(` is never closed", 2..3));
+    /// ```
     pub fn parse(&mut self, src: &str) -> Result<ExprId, ParseError> {
         Parser::new(self, src, Resolve::Auto).run()
     }
@@ -119,7 +132,10 @@ fn lex(src: &str) -> Vec<Token> {
             '-' => Some(Tok::Minus),
             '*' if bytes.get(i + 1) == Some(&b'*') => {
                 let msg = "`**` is not an operator: write `^` for powers";
-                toks.push(Token { tok: Tok::Bad(msg.into()), span: i..i + 2 });
+                toks.push(Token {
+                    tok: Tok::Bad(msg.into()),
+                    span: i..i + 2,
+                });
                 return toks;
             }
             '*' => Some(Tok::Star),
@@ -139,13 +155,19 @@ fn lex(src: &str) -> Vec<Token> {
             while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
                 i += 1;
             }
-            toks.push(Token { tok: Tok::Ident, span: start..i });
+            toks.push(Token {
+                tok: Tok::Ident,
+                span: start..i,
+            });
             continue;
         }
         if c.is_ascii_digit() || (c == '.' && bytes.get(i + 1).is_some_and(u8::is_ascii_digit)) {
             let (tok, end) = lex_number(src, start);
             let bad = matches!(tok, Tok::Bad(_));
-            toks.push(Token { tok, span: start..end });
+            toks.push(Token {
+                tok,
+                span: start..end,
+            });
             if bad {
                 return toks;
             }
@@ -153,10 +175,16 @@ fn lex(src: &str) -> Vec<Token> {
             continue;
         }
         let msg = format!("unexpected character `{c}`");
-        toks.push(Token { tok: Tok::Bad(msg), span: start..start + c.len_utf8() });
+        toks.push(Token {
+            tok: Tok::Bad(msg),
+            span: start..start + c.len_utf8(),
+        });
         return toks;
     }
-    toks.push(Token { tok: Tok::End, span: bytes.len()..bytes.len() });
+    toks.push(Token {
+        tok: Tok::End,
+        span: bytes.len()..bytes.len(),
+    });
     toks
 }
 
@@ -237,7 +265,14 @@ struct Parser<'s, 'p, 'r> {
 
 impl<'s, 'p, 'r> Parser<'s, 'p, 'r> {
     fn new(pool: &'p mut Pool, src: &'s str, resolve: Resolve<'r>) -> Self {
-        Parser { pool, resolve, src, toks: lex(src), pos: 0, depth: 0 }
+        Parser {
+            pool,
+            resolve,
+            src,
+            toks: lex(src),
+            pos: 0,
+            depth: 0,
+        }
     }
 
     fn run(mut self) -> Result<ExprId, ParseError> {
@@ -248,7 +283,10 @@ impl<'s, 'p, 'r> Parser<'s, 'p, 'r> {
         let t = self.peek()?;
         match t.tok {
             Tok::End => Ok(e),
-            Tok::RParen => Err(ParseError::new("unbalanced parentheses: unmatched `)`", t.span.clone())),
+            Tok::RParen => Err(ParseError::new(
+                "unbalanced parentheses: unmatched `)`",
+                t.span.clone(),
+            )),
             _ => Err(self.expected("an operator or the end of the expression")),
         }
     }
@@ -286,7 +324,10 @@ impl<'s, 'p, 'r> Parser<'s, 'p, 'r> {
                 ),
                 t.span.clone(),
             ),
-            _ => ParseError::new(format!("expected {what}, found `{}`", self.text(&t.span)), t.span.clone()),
+            _ => ParseError::new(
+                format!("expected {what}, found `{}`", self.text(&t.span)),
+                t.span.clone(),
+            ),
         }
     }
 
@@ -311,8 +352,20 @@ impl<'s, 'p, 'r> Parser<'s, 'p, 'r> {
         Ok((self.pool.add(&terms), span.start..end))
     }
 
+    /// A product; a leading sign negates all of it, so `-(a + b)/c` is `-((a + b)/c)`, not
+    /// `(-a - b)/c` (the canonical forms differ).
     fn product(&mut self) -> Result<Parsed, ParseError> {
-        let (first, span) = self.unary()?;
+        if let Some(sign) = self.sign()? {
+            let (e, s) = self.product()?;
+            self.depth -= 1;
+            let e = if sign.tok == Tok::Minus {
+                self.pool.neg(e)
+            } else {
+                e
+            };
+            return Ok((e, sign.span.start..s.end));
+        }
+        let (first, span) = self.power()?;
         let mut factors = vec![first];
         let mut end = span.end;
         loop {
@@ -322,7 +375,7 @@ impl<'s, 'p, 'r> Parser<'s, 'p, 'r> {
                 _ => break,
             };
             self.bump();
-            let (f, s) = self.unary()?;
+            let (f, s) = self.signed()?;
             if divide {
                 if self.pool.is_zero(f) {
                     return Err(ParseError::new("division by zero", s));
@@ -339,33 +392,50 @@ impl<'s, 'p, 'r> Parser<'s, 'p, 'r> {
         Ok((self.pool.mul(&factors), span.start..end))
     }
 
-    /// Every recursion of the grammar passes through here, so this is where depth is counted.
-    fn unary(&mut self) -> Result<Parsed, ParseError> {
+    /// A power with optional signs: the operand of `*`, `/` and `^`.
+    fn signed(&mut self) -> Result<Parsed, ParseError> {
+        let Some(sign) = self.sign()? else {
+            return self.power();
+        };
+        let (e, s) = self.signed()?;
+        self.depth -= 1;
+        let e = if sign.tok == Tok::Minus {
+            self.pool.neg(e)
+        } else {
+            e
+        };
+        Ok((e, sign.span.start..s.end))
+    }
+
+    /// Consumes a unary `+` or `-`, entering one level of nesting.
+    fn sign(&mut self) -> Result<Option<Token>, ParseError> {
+        if !matches!(self.peek()?.tok, Tok::Minus | Tok::Plus) {
+            return Ok(None);
+        }
+        self.enter()?;
+        Ok(Some(self.bump()))
+    }
+
+    /// Every cycle of the grammar passes through a sign or a power, which count nesting here.
+    fn enter(&mut self) -> Result<(), ParseError> {
         self.depth += 1;
         if self.depth > MAX_DEPTH {
-            let span = self.toks[self.pos].span.clone();
-            return Err(ParseError::new(format!("expression nested too deeply (more than {MAX_DEPTH} levels)"), span));
+            let msg = format!("expression nested too deeply (more than {MAX_DEPTH} levels)");
+            return Err(ParseError::new(msg, self.toks[self.pos].span.clone()));
         }
-        let r = match self.peek()?.tok {
-            Tok::Minus | Tok::Plus => {
-                let sign = self.bump();
-                let (e, s) = self.unary()?;
-                let e = if sign.tok == Tok::Minus { self.pool.neg(e) } else { e };
-                Ok((e, sign.span.start..s.end))
-            }
-            _ => self.power(),
-        };
-        self.depth -= 1;
-        r
+        Ok(())
     }
 
     fn power(&mut self) -> Result<Parsed, ParseError> {
+        self.enter()?;
         let (base, bspan) = self.atom()?;
         if self.peek()?.tok != Tok::Caret {
+            self.depth -= 1;
             return Ok((base, bspan));
         }
         self.bump();
-        let (ex, espan) = self.unary()?;
+        let (ex, espan) = self.signed()?;
+        self.depth -= 1;
         let span = bspan.start..espan.end;
         let Some(k) = self.pool.as_num(ex).cloned() else {
             return Err(ParseError::new("exponent must be a rational constant", espan));
@@ -374,14 +444,23 @@ impl<'s, 'p, 'r> Parser<'s, 'p, 'r> {
     }
 
     /// `base^k` after the checks that keep exact arithmetic finite.
-    fn checked_pow(&mut self, base: ExprId, k: Q, span: Range<usize>, espan: Range<usize>) -> Result<Parsed, ParseError> {
+    fn checked_pow(
+        &mut self,
+        base: ExprId,
+        k: Q,
+        span: Range<usize>,
+        espan: Range<usize>,
+    ) -> Result<Parsed, ParseError> {
         let limit = BigInt::from(MAX_EXPONENT);
-        if k.numer() > &limit || k.numer() < &-limit.clone() || k.denom() > &limit {
+        if k.numer() > &limit || k.numer() < &-&limit || k.denom() > &limit {
             let msg = format!("exponent too large: numerator and denominator may be at most {MAX_EXPONENT}");
             return Err(ParseError::new(msg, espan));
         }
         if k.is_negative() && self.pool.is_zero(base) {
-            return Err(ParseError::new("division by zero: zero to a negative power", span));
+            return Err(ParseError::new(
+                "division by zero: zero to a negative power",
+                span,
+            ));
         }
         if pow_cost(self.pool, base, k.abs().to_f64()) > MAX_POWER_BITS {
             return Err(ParseError::new("power too large to compute exactly", span));
@@ -433,35 +512,39 @@ impl<'s, 'p, 'r> Parser<'s, 'p, 'r> {
         let t = self.peek()?;
         match t.tok {
             Tok::RParen => Ok(self.bump().span),
-            Tok::End => Err(ParseError::new("unbalanced parentheses: this `(` is never closed", open.clone())),
+            Tok::End => Err(ParseError::new(
+                "unbalanced parentheses: this `(` is never closed",
+                open.clone(),
+            )),
             _ => Err(self.expected(what)),
         }
     }
 
     fn call(&mut self, name: &'s str, name_span: Range<usize>) -> Result<Parsed, ParseError> {
-        let open = self.bump().span;
-        let mut args = Vec::new();
-        if self.peek()?.tok == Tok::RParen {
-            self.bump();
-        } else {
-            loop {
-                args.push(self.sum()?.0);
-                if self.peek()?.tok == Tok::Comma {
-                    self.bump();
-                    continue;
-                }
-                self.close_paren(&open, "`,` or `)`")?;
-                break;
-            }
-        }
-        let span = name_span.start..self.toks[self.pos - 1].span.end;
         let arity = match name {
             "atan2" => 2,
             "sqrt" => 1,
             "pi" => return Err(ParseError::new("`pi` is a constant, not a function", name_span)),
             _ if Func::from_name(name).is_some() => 1,
-            _ => return Err(ParseError::new(format!("unknown function `{name}`"), name_span)),
+            _ => {
+                let msg = format!("unknown function `{name}` (to multiply, write `{name}*(...)`)");
+                return Err(ParseError::new(msg, name_span));
+            }
         };
+        let open = self.bump().span;
+        let mut args = Vec::new();
+        let close = if self.peek()?.tok == Tok::RParen {
+            self.bump().span
+        } else {
+            loop {
+                args.push(self.sum()?.0);
+                if self.peek()?.tok != Tok::Comma {
+                    break self.close_paren(&open, "`,` or `)`")?;
+                }
+                self.bump();
+            }
+        };
+        let span = name_span.start..close.end;
         if args.len() != arity {
             let plural = if arity == 1 { "" } else { "s" };
             let msg = format!("`{name}` takes {arity} argument{plural}, got {}", args.len());
@@ -537,7 +620,11 @@ mod tests {
 
     fn assert_err(src: &str, needle: &str, span: Range<usize>) {
         let e = err(src);
-        assert!(e.message.contains(needle), "{src:?}: message {:?} lacks {needle:?}", e.message);
+        assert!(
+            e.message.contains(needle),
+            "{src:?}: message {:?} lacks {needle:?}",
+            e.message
+        );
         assert_eq!(e.span, span, "{src:?}: {}", e.message);
     }
 
@@ -578,6 +665,15 @@ mod tests {
         assert_eq!(p(&mut pool, "--x"), x);
         assert_eq!(p(&mut pool, "+x"), x);
         assert_eq!(p(&mut pool, "x*-1"), pool.neg(x));
+        // A leading sign negates the whole product.
+        let a = pool.sym("a");
+        let b = pool.sym("b");
+        let c = pool.sym("c");
+        let ab = pool.add2(a, b);
+        let q = pool.div(ab, c);
+        let want = pool.neg(q);
+        assert_eq!(p(&mut pool, "-(a+b)/c"), want);
+        assert_ne!(p(&mut pool, "(-a-b)/c"), want);
         let x_inv = pool.powi(x, -1);
         assert_eq!(p(&mut pool, "x^-1"), x_inv);
         assert_eq!(p(&mut pool, "1/x"), x_inv);
@@ -703,7 +799,12 @@ mod tests {
         assert_err("a + é", "unexpected character `é`", 4..6);
         assert_err("2 x", "implicit multiplication", 2..3);
         assert_err("2x", "implicit multiplication", 1..2);
-        assert_err("a (b)", "implicit multiplication", 2..3);
+        assert_err(
+            "a (b)",
+            "unknown function `a` (to multiply, write `a*(...)`)",
+            0..1,
+        );
+        assert_err("(a) (b)", "implicit multiplication", 4..5);
         assert_err("(a b)", "implicit multiplication", 3..4);
         assert_err("a , b", "found `,`", 2..3);
         assert_err("a ** 2", "write `^`", 2..4);
@@ -736,7 +837,11 @@ mod tests {
         assert_err("x / 0.0", "division by zero", 4..7);
         assert_err("0^-1", "division by zero", 0..4);
         assert_err("1e1001", "decimal exponent out of range", 0..6);
-        assert_err("1e-99999999999999999999999", "decimal exponent out of range", 0..26);
+        assert_err(
+            "1e-99999999999999999999999",
+            "decimal exponent out of range",
+            0..26,
+        );
         let long = "1".repeat(MAX_LITERAL_DIGITS + 1);
         assert_err(&long, "number literal too long", 0..long.len());
         // Exact numbers that would need millions of bits.
@@ -763,9 +868,17 @@ mod tests {
         let deep = format!("{}x{}", "(".repeat(100_000), ")".repeat(100_000));
         let e = pool.parse(&deep).unwrap_err();
         assert!(e.message.contains("nested too deeply"), "{}", e.message);
-        assert_eq!(e.span, MAX_DEPTH - 1..MAX_DEPTH);
-        assert!(pool.parse(&"-".repeat(100_000)).unwrap_err().message.contains("too deeply"));
-        assert!(pool.parse(&"x^".repeat(100_000)).unwrap_err().message.contains("too deeply"));
+        assert_eq!(e.span, MAX_DEPTH..MAX_DEPTH + 1);
+        assert!(pool
+            .parse(&"-".repeat(100_000))
+            .unwrap_err()
+            .message
+            .contains("too deeply"));
+        assert!(pool
+            .parse(&"x^".repeat(100_000))
+            .unwrap_err()
+            .message
+            .contains("too deeply"));
         let calls = format!("{}x{}", "sin(".repeat(100_000), ")".repeat(100_000));
         assert!(pool.parse(&calls).unwrap_err().message.contains("too deeply"));
     }
@@ -799,7 +912,10 @@ mod tests {
 
     impl Lcg {
         fn next(&mut self) -> u64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             self.0 >> 33
         }
         fn below(&mut self, n: usize) -> usize {
@@ -812,7 +928,10 @@ mod tests {
         match r {
             Ok(Ok(_)) => {}
             Ok(Err(e)) => {
-                assert!(e.span.start <= e.span.end && e.span.end <= src.len(), "{src:?}: {e:?}");
+                assert!(
+                    e.span.start <= e.span.end && e.span.end <= src.len(),
+                    "{src:?}: {e:?}"
+                );
                 assert!(src.is_char_boundary(e.span.start) && src.is_char_boundary(e.span.end));
             }
             Err(_) => panic!("parser panicked on {src:?}"),
@@ -845,8 +964,8 @@ mod tests {
         let mut rng = Lcg(42);
         let tokens = [
             "x", "y", "alpha", "alphad", "0", "1", "2", "-1", "0.5", "1e3", "2.5e-3", "1e999", "10000",
-            "9999", "+", "-", "*", "/", "^", "^", "(", "(", ")", ")", ",", "sin(", "cos(", "sqrt(",
-            "atan2(", "abs(", "sign(", "exp(", "ln(", "tan(", "pi", "1/2", "(1/3)", " ",
+            "9999", "+", "-", "*", "/", "^", "^", "(", "(", ")", ")", ",", "sin(", "cos(", "sqrt(", "atan2(",
+            "abs(", "sign(", "exp(", "ln(", "tan(", "pi", "1/2", "(1/3)", " ",
         ];
         let mut pool = Pool::new();
         pool.coord("alpha").unwrap();

@@ -1,0 +1,163 @@
+//! Velocity constraints `A(q) q̇ = 0`, derived from the geometry where the spec says so.
+//!
+//! - Rolling disk: the contact point is the lowest point of the rim,
+//!   `P = c + ρ d` with `d` the unit vector in the wheel plane pointing down:
+//!   `d = −(ê − (ê·n) n)/|ê − (ê·n) n|` (ê vertical, n the axle). The material point of the
+//!   wheel at P has zero velocity: `v_c + ω × (P − c) = 0`.
+//! - Rolling sphere: `P − c = −ρ ê`, and `v_c + ω × (P − c) = 0`.
+//! - Holonomic `f(q) = 0` contributes `ḟ = 0`; explicit velocity constraints are taken as
+//!   written.
+//! Each component that is not identically zero is a row. Rows must be linear and homogeneous in
+//! the velocities.
+
+use crate::diag::Diagnostic;
+use crate::kinematics::{cross, Kinematics};
+use crate::system::{Constraint, Loc, System};
+use expr::{ExprId, Matrix, Pool};
+
+/// One constraint row `Σⱼ A_kj q̇ⱼ = 0` and where it came from.
+#[derive(Clone, Debug)]
+pub struct Row {
+    pub coeffs: Vec<ExprId>,
+    pub origin: String,
+}
+
+/// The constraint matrix `A(q)` (rows × all coordinates).
+#[derive(Clone, Debug)]
+pub struct Constraints {
+    pub rows: Vec<Row>,
+}
+
+impl Constraints {
+    pub fn matrix(&self, pool: &mut Pool, ncoords: usize) -> Matrix {
+        if self.rows.is_empty() {
+            return Matrix::zeros(pool, 0, ncoords);
+        }
+        Matrix::from_rows(self.rows.iter().map(|r| r.coeffs.clone()).collect())
+    }
+}
+
+/// `sqrt(e)`, taken exactly when `e` is the square of an expression assumed positive.
+fn sqrt_assuming(p: &mut Pool, e: ExprId, positive: &[ExprId]) -> ExprId {
+    let n = p.trig_normal(e);
+    for &a in positive {
+        let a2 = p.powi(a, 2);
+        if p.trig_normal(a2) == n {
+            return a;
+        }
+    }
+    p.sqrt(n)
+}
+
+pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Vec<Diagnostic>> {
+    let mut raw: Vec<(ExprId, String, Loc)> = Vec::new();
+    let constraints = sys.constraints.clone();
+    for c in &constraints {
+        match c {
+            Constraint::RollingDisk { body, radius, axle, at } => {
+                let b = &sys.bodies[body.index()];
+                let bname = b.name.clone();
+                let bframe = b.frame;
+                let p = &mut sys.pool;
+                // Vertical and axle in the axle frame's coordinates.
+                let ra = &kin.rotation[axle.index()];
+                let e_up = ra.row(2); // third row of R = Rᵀ e_z
+                let rho2 = {
+                    let x2 = p.powi(e_up[0], 2);
+                    let y2 = p.powi(e_up[1], 2);
+                    p.add2(x2, y2)
+                };
+                let rho = sqrt_assuming(p, rho2, &sys.assume_positive);
+                let inv = p.powi(rho, -1);
+                let dx = {
+                    let t = p.mul2(e_up[0], inv);
+                    p.neg(t)
+                };
+                let dy = {
+                    let t = p.mul2(e_up[1], inv);
+                    p.neg(t)
+                };
+                let z = p.zero();
+                let d_local = Matrix::column(vec![dx, dy, z]);
+                let d_o = p.mat_mul(ra, &d_local);
+                let r_o: Vec<ExprId> = d_o.data.iter().map(|x| {
+                    let t = p.mul2(*radius, *x);
+                    p.trig_normal(t)
+                }).collect();
+                let r_o = [r_o[0], r_o[1], r_o[2]];
+                let w = kin.omega_in_o(p, bframe);
+                let wxr = cross(p, &w, &r_o);
+                let c = kin.origin[bframe.index()];
+                for i in 0..3 {
+                    let vc = p.dt(c[i]);
+                    let v = p.add2(vc, wxr[i]);
+                    let v = p.trig_normal(v);
+                    let axis = ["x", "y", "z"][i];
+                    raw.push((v, format!("rolling contact of `{bname}`, {axis} velocity"), at.clone()));
+                }
+            }
+            Constraint::RollingSphere { body, radius, at } => {
+                let b = &sys.bodies[body.index()];
+                let bname = b.name.clone();
+                let bframe = b.frame;
+                let p = &mut sys.pool;
+                let z = p.zero();
+                let nr = p.neg(*radius);
+                let r_o = [z, z, nr];
+                let w = kin.omega_in_o(p, bframe);
+                let wxr = cross(p, &w, &r_o);
+                let c = kin.origin[bframe.index()];
+                for i in 0..3 {
+                    let vc = p.dt(c[i]);
+                    let v = p.add2(vc, wxr[i]);
+                    let v = p.trig_normal(v);
+                    let axis = ["x", "y", "z"][i];
+                    raw.push((v, format!("rolling contact of sphere `{bname}`, {axis} velocity"), at.clone()));
+                }
+            }
+            Constraint::Velocity { equations, at } => {
+                for (k, e) in equations.iter().enumerate() {
+                    raw.push((*e, format!("velocity constraint {}", k + 1), at.clone()));
+                }
+            }
+            Constraint::Holonomic { equations, at } => {
+                for (k, e) in equations.iter().enumerate() {
+                    let d = sys.pool.dt(*e);
+                    let d = sys.pool.trig_normal(d);
+                    raw.push((d, format!("holonomic constraint {} (differentiated)", k + 1), at.clone()));
+                }
+            }
+        }
+    }
+    let p = &mut sys.pool;
+    let vels: Vec<_> = sys.coords.iter().map(|c| (c.qd, p.as_sym(c.qd).unwrap())).collect();
+    let mut rows = Vec::new();
+    let mut errors = Vec::new();
+    for (e, origin, at) in raw {
+        if p.is_zero_exact(e) {
+            continue;
+        }
+        let coeffs: Vec<ExprId> = vels.iter().map(|(_, s)| {
+            let d = p.diff(e, *s);
+            p.trig_normal(d)
+        }).collect();
+        let lin: Vec<ExprId> = coeffs.iter().zip(&vels).map(|(a, (v, _))| p.mul2(*a, *v)).collect();
+        let lin = p.add(&lin);
+        let rest = p.sub(e, lin);
+        if !p.is_zero_exact(rest) {
+            let text = p.to_text(rest);
+            errors.push(
+                Diagnostic::at(at.0, at.1.clone(), format!("{origin} is not linear and homogeneous in the velocities"))
+                    .label("this constraint")
+                    .help(format!("the part that is not of the form A(q) q̇ is `{text}`")),
+            );
+            continue;
+        }
+        rows.push(Row { coeffs, origin });
+    }
+    if errors.is_empty() {
+        Ok(Constraints { rows })
+    } else {
+        Err(errors)
+    }
+}

@@ -1,0 +1,676 @@
+//! From spec files to a [`System`]: read, follow `extends`, bind names, parse expressions.
+//!
+//! All problems are collected (not just the first) and returned as [`Diagnostics`] located at
+//! file, line and column. This module and the CLI are the only places that do I/O.
+
+use crate::diag::{Diagnostic, Diagnostics, FileId, Sources};
+use crate::spec::{self, ConstraintSpec, InertiaSpec, Scalar, SpecFile};
+use crate::system::*;
+use expr::{ExprId, Matrix, Pool};
+use indexmap::IndexMap;
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// Read the spec at `path` (and the specs it extends) and resolve it.
+pub fn load(path: &Path) -> Result<System, Diagnostics> {
+    let mut sources = Sources::default();
+    let mut layers = Vec::new();
+    let mut errors = Vec::new();
+    read_layers(path, &mut sources, &mut layers, &mut errors, &mut Vec::new());
+    if !errors.is_empty() {
+        return Err(Diagnostics::new(sources, errors));
+    }
+    resolve(sources, layers)
+}
+
+/// Resolve a spec given as text (for tests and tools); `name` is the path shown in errors.
+/// `extends` is resolved relative to the current directory.
+pub fn load_str(name: &str, text: &str) -> Result<System, Diagnostics> {
+    let mut sources = Sources::default();
+    let mut errors = Vec::new();
+    let mut layers = Vec::new();
+    let id = sources.add(Path::new(name), text.to_string());
+    match parse_toml(id, text) {
+        Ok(spec) => {
+            if let Some(ext) = &spec.model.extends {
+                let parent = PathBuf::from(ext.get_ref());
+                read_layers(&parent, &mut sources, &mut layers, &mut errors, &mut Vec::new());
+            }
+            layers.push((id, spec));
+        }
+        Err(d) => errors.push(d),
+    }
+    if !errors.is_empty() {
+        return Err(Diagnostics::new(sources, errors));
+    }
+    resolve(sources, layers)
+}
+
+fn parse_toml(id: FileId, text: &str) -> Result<SpecFile, Diagnostic> {
+    toml::from_str::<SpecFile>(text).map_err(|e| {
+        let span = e.span().unwrap_or(0..0);
+        Diagnostic::at(id, span, e.message().to_string()).label("here")
+    })
+}
+
+fn read_layers(
+    path: &Path,
+    sources: &mut Sources,
+    layers: &mut Vec<(FileId, SpecFile)>,
+    errors: &mut Vec<Diagnostic>,
+    chain: &mut Vec<PathBuf>,
+) {
+    let canon = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+    if chain.contains(&canon) {
+        errors.push(Diagnostic::global(format!(
+            "`extends` forms a cycle: {}",
+            chain.iter().chain([&canon]).map(|p| p.display().to_string()).collect::<Vec<_>>().join(" -> ")
+        )));
+        return;
+    }
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) => {
+            errors.push(Diagnostic::global(format!("cannot read spec `{}`: {e}", path.display())));
+            return;
+        }
+    };
+    let id = sources.add(path, text.clone());
+    let spec = match parse_toml(id, &text) {
+        Ok(s) => s,
+        Err(d) => {
+            errors.push(d);
+            return;
+        }
+    };
+    if let Some(ext) = &spec.model.extends {
+        let parent = path.parent().unwrap_or(Path::new(".")).join(ext.get_ref());
+        if !parent.exists() {
+            errors.push(
+                Diagnostic::at(id, ext.span(), format!("extended spec `{}` not found", parent.display()))
+                    .label("this file"),
+            );
+            return;
+        }
+        chain.push(canon);
+        read_layers(&parent, sources, layers, errors, chain);
+        chain.pop();
+    }
+    layers.push((id, spec));
+}
+
+/// What a name stands for while parsing expressions.
+#[derive(Clone, Copy)]
+enum Binding {
+    Expr(ExprId),
+}
+
+struct Resolver {
+    sources: Sources,
+    pool: Pool,
+    errors: Vec<Diagnostic>,
+    names: IndexMap<String, Binding>,
+    /// The kind of each name, for duplicate messages.
+    kinds: IndexMap<String, &'static str>,
+}
+
+impl Resolver {
+    fn err(&mut self, file: FileId, span: std::ops::Range<usize>, msg: impl Into<String>) -> Diagnostic {
+        let _ = &self.sources;
+        Diagnostic::at(file, span, msg)
+    }
+
+    fn declare(&mut self, name: &str, kind: &'static str, b: Binding, file: FileId, span: std::ops::Range<usize>) {
+        if expr::parse::is_reserved(name) {
+            let d = self.err(file, span, format!("`{name}` is a reserved name (a function or `pi`)"));
+            self.errors.push(d.label("rename this"));
+            return;
+        }
+        if !is_identifier(name) {
+            let d = self.err(file, span, format!("`{name}` is not a valid symbol name"));
+            self.errors.push(d.help("names are letters, digits and `_`, starting with a letter or `_`"));
+            return;
+        }
+        if let Some(prev) = self.kinds.get(name) {
+            let d = self.err(file, span, format!("duplicate name `{name}`: already declared as a {prev}"));
+            self.errors.push(d.label("second declaration"));
+            return;
+        }
+        self.kinds.insert(name.to_string(), kind);
+        self.names.insert(name.to_string(), b);
+    }
+
+    /// Parse an expression written in the spec.
+    fn expr(&mut self, file: FileId, e: &spec::Expr) -> Option<ExprId> {
+        let (src, quoted) = e.get_ref().source();
+        let base = e.span().start + usize::from(quoted);
+        let names = &self.names;
+        let mut unknown = None;
+        let r = expr::parse(&mut self.pool, &src, &mut |n| match names.get(n) {
+            Some(Binding::Expr(x)) => Some(*x),
+            None => {
+                unknown = Some(n.to_string());
+                None
+            }
+        });
+        match r {
+            Ok(x) => Some(x),
+            Err(pe) => {
+                let span = base + pe.span.start..base + pe.span.end;
+                let mut d = Diagnostic::at(file, span, pe.message.clone()).label("here");
+                if let Some(n) = unknown {
+                    let near = self.nearest(&n);
+                    d = match near {
+                        Some(s) => d.help(format!("did you mean `{s}`?")),
+                        None => d.help("declare it under [parameters], or as a coordinate"),
+                    };
+                }
+                self.errors.push(d);
+                None
+            }
+        }
+    }
+
+    fn nearest(&self, n: &str) -> Option<String> {
+        self.names
+            .keys()
+            .map(|k| (edit_distance(k, n), k))
+            .filter(|(d, k)| *d <= 2.max(k.len() / 3))
+            .min()
+            .map(|(_, k)| k.clone())
+    }
+
+    fn vec3(&mut self, file: FileId, v: &Spanned<Vec<spec::Expr>>, what: &str) -> Option<[ExprId; 3]> {
+        if v.get_ref().len() != 3 {
+            let d = self.err(file, v.span(), format!("{what} must have 3 components, found {}", v.get_ref().len()));
+            self.errors.push(d.label("here"));
+            return None;
+        }
+        let parts: Vec<Option<ExprId>> = v.get_ref().iter().map(|e| self.expr(file, e)).collect();
+        Some([parts[0]?, parts[1]?, parts[2]?])
+    }
+}
+
+fn is_identifier(s: &str) -> bool {
+    let mut c = s.chars();
+    matches!(c.next(), Some(ch) if ch.is_ascii_alphabetic() || ch == '_')
+        && c.all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != *cb);
+            cur.push(sub.min(prev[j + 1] + 1).min(cur[j] + 1));
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// An item with the file it came from.
+type Item<T> = (FileId, Spanned<T>);
+
+fn merge<T: Clone>(
+    layers: &[(FileId, SpecFile)],
+    get: impl Fn(&SpecFile) -> &IndexMap<String, Spanned<T>>,
+) -> IndexMap<String, Item<T>> {
+    let mut out = IndexMap::new();
+    for (f, s) in layers {
+        for (k, v) in get(s) {
+            out.insert(k.clone(), (*f, v.clone()));
+        }
+    }
+    out
+}
+
+fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, Diagnostics> {
+    let mut r = Resolver {
+        sources,
+        pool: Pool::new(),
+        errors: Vec::new(),
+        names: IndexMap::new(),
+        kinds: IndexMap::new(),
+    };
+    let (last_file, last) = layers.last().expect("at least one layer");
+    let last_file = *last_file;
+    let name = last.model.name.get_ref().clone();
+    let title = last.model.title.clone();
+    let source = last.model.source.clone();
+
+    // Variant edits, in layer order.
+    let mut fix: IndexMap<String, (FileId, spec::Expr)> = IndexMap::new();
+    let mut set: IndexMap<String, (FileId, spec::Expr)> = IndexMap::new();
+    let mut removed_bodies = BTreeSet::new();
+    let mut removed_inputs = BTreeSet::new();
+    for (f, s) in &layers {
+        if let Some(v) = &s.variant {
+            for (k, e) in &v.fix {
+                fix.insert(k.clone(), (*f, e.clone()));
+            }
+            for (k, e) in &v.set {
+                set.insert(k.clone(), (*f, e.clone()));
+            }
+            removed_bodies.extend(v.remove_bodies.iter().map(|b| b.get_ref().clone()));
+            removed_inputs.extend(v.remove_inputs.iter().map(|b| b.get_ref().clone()));
+        }
+    }
+
+    // Parameters: declared first so every later expression can use them. A parameter that a
+    // variant sets is bound to its new expression (parsed once all parameters exist).
+    let params_spec = merge(&layers, |s| &s.parameters);
+    let mut params = Vec::new();
+    for (pname, (f, p)) in &params_spec {
+        if set.contains_key(pname) {
+            continue;
+        }
+        let e = r.pool.sym(pname);
+        r.declare(pname, "parameter", Binding::Expr(e), *f, p.span());
+        params.push(Param {
+            name: pname.clone(),
+            sym: r.pool.as_sym(e).unwrap(),
+            value: p.get_ref().value,
+            unit: p.get_ref().unit.clone(),
+            description: p.get_ref().description.clone(),
+            latex: p.get_ref().latex.clone(),
+        });
+    }
+    for (pname, (f, e)) in &set {
+        if !params_spec.contains_key(pname) {
+            let d = r.err(*f, e.span(), format!("variant sets `{pname}`, which is not a parameter"));
+            r.errors.push(d.label("unknown parameter"));
+            continue;
+        }
+        if let Some(x) = r.expr(*f, e) {
+            r.names.insert(pname.clone(), Binding::Expr(x));
+            r.kinds.insert(pname.clone(), "parameter fixed by the variant");
+        }
+    }
+
+    // Coordinates.
+    let coord_layer = layers.iter().rev().find_map(|(f, s)| s.coordinates.as_ref().map(|c| (*f, c.clone())));
+    let mut coords = Vec::new();
+    let mut independent_at = None;
+    let mut assume_positive = Vec::new();
+    if let Some((f, cs)) = &coord_layer {
+        // Fixed coordinates (variants): bound to their value, rates to zero.
+        for (cname, (ff, e)) in &fix {
+            if !cs.all.get_ref().iter().any(|c| c.get_ref() == cname) {
+                let d = r.err(*ff, e.span(), format!("variant fixes `{cname}`, which is not a coordinate"));
+                r.errors.push(d.label("unknown coordinate"));
+                continue;
+            }
+            if let Some(x) = r.expr(*ff, e) {
+                let z = r.pool.zero();
+                r.declare(cname, "fixed coordinate", Binding::Expr(x), *ff, e.span());
+                for suffix in ["d", "dd"] {
+                    r.names.insert(format!("{cname}{suffix}"), Binding::Expr(z));
+                }
+            }
+        }
+        for c in cs.all.get_ref() {
+            let cname = c.get_ref();
+            if fix.contains_key(cname) {
+                continue;
+            }
+            match r.pool.coord(cname) {
+                Ok((q, qd, qdd)) => {
+                    r.declare(cname, "coordinate", Binding::Expr(q), *f, c.span());
+                    let vname = r.pool.symbol_name(r.pool.as_sym(qd).unwrap()).to_string();
+                    let aname = r.pool.symbol_name(r.pool.as_sym(qdd).unwrap()).to_string();
+                    r.declare(&vname, "velocity", Binding::Expr(qd), *f, c.span());
+                    r.declare(&aname, "acceleration", Binding::Expr(qdd), *f, c.span());
+                    coords.push(Coord { name: cname.clone(), q, qd, qdd, role: Role::Dependent, at: (*f, c.span()) });
+                }
+                Err(msg) => {
+                    let d = r.err(*f, c.span(), format!("duplicate name `{cname}`: {msg}"));
+                    r.errors.push(d);
+                }
+            }
+        }
+        independent_at = Some((*f, cs.independent.span()));
+        let find = |r: &mut Resolver, coords: &[Coord], n: &Spanned<String>, what: &str| -> Option<usize> {
+            let i = coords.iter().position(|c| &c.name == n.get_ref());
+            if i.is_none() && !fix.contains_key(n.get_ref()) {
+                let d = r.err(*f, n.span(), format!("{what} `{}` is not in coordinates.all", n.get_ref()));
+                r.errors.push(d.label("unknown coordinate"));
+            }
+            i
+        };
+        for n in cs.independent.get_ref() {
+            if let Some(i) = find(&mut r, &coords, n, "independent coordinate") {
+                coords[i].role = Role::Independent;
+            }
+        }
+        // Rates: prescribed (parameters only) and kinematic inputs (new input symbols).
+        for (cname, ps) in &cs.prescribed {
+            let n = Spanned::new(ps.span(), cname.clone());
+            if let Some(i) = find(&mut r, &coords, &n, "prescribed coordinate") {
+                if coords[i].role == Role::Independent {
+                    let d = r.err(*f, ps.span(), format!("`{cname}` is both independent and prescribed"));
+                    r.errors.push(d);
+                }
+                let qd = coords[i].qd;
+                coords[i].role = Role::Prescribed(qd);
+                let p = ps.get_ref();
+                params.push(Param {
+                    name: r.pool.symbol_name(r.pool.as_sym(qd).unwrap()).to_string(),
+                    sym: r.pool.as_sym(qd).unwrap(),
+                    value: p.value,
+                    unit: p.unit.clone(),
+                    description: p.description.clone(),
+                    latex: p.latex.clone(),
+                });
+            }
+        }
+        for (cname, u) in &cs.kinematic_inputs {
+            let n = Spanned::new(u.span(), cname.clone());
+            if let Some(i) = find(&mut r, &coords, &n, "kinematic-input coordinate") {
+                // The input is a function of time: its rate u̇ appears when β̈_a = u̇.
+                let x = match r.pool.coord(u.get_ref()) {
+                    Ok((x, xd, _)) => {
+                        let xdn = r.pool.symbol_name(r.pool.as_sym(xd).unwrap()).to_string();
+                        r.declare(&xdn, "input rate", Binding::Expr(xd), *f, u.span());
+                        x
+                    }
+                    Err(msg) => {
+                        let d = r.err(*f, u.span(), format!("duplicate name `{}`: {msg}", u.get_ref()));
+                        r.errors.push(d);
+                        continue;
+                    }
+                };
+                r.declare(u.get_ref(), "input", Binding::Expr(x), *f, u.span());
+                if coords[i].role == Role::Independent {
+                    let d = r.err(*f, u.span(), format!("`{cname}` is both independent and a kinematic input"));
+                    r.errors.push(d);
+                }
+                coords[i].role = Role::KinematicInput(x);
+            }
+        }
+        for e in &cs.assume_positive {
+            let ex = spec::Expr::new(e.span(), Scalar::Text(e.get_ref().clone()));
+            if let Some(x) = r.expr(*f, &ex) {
+                assume_positive.push(x);
+            }
+        }
+    } else {
+        r.errors.push(Diagnostic::at(last_file, 0..0, "the spec has no [coordinates] section").help(
+            "add [coordinates] with `all = [...]` and `independent = [...]`",
+        ));
+    }
+
+    // Inputs (generalized forces), declared before frames so that expressions may use them.
+    let inputs_spec = merge(&layers, |s| &s.inputs);
+    let mut inputs = Vec::new();
+    for (iname, (f, inp)) in &inputs_spec {
+        if removed_inputs.contains(iname) {
+            continue;
+        }
+        let x = r.pool.sym(iname);
+        r.declare(iname, "input", Binding::Expr(x), *f, inp.span());
+        let mut generalized = Vec::new();
+        for (cname, e) in &inp.get_ref().generalized {
+            if fix.contains_key(cname) {
+                continue;
+            }
+            match coords.iter().position(|c| &c.name == cname) {
+                Some(i) => {
+                    if let Some(x) = r.expr(*f, e) {
+                        generalized.push((CoordId(i as u32), x));
+                    }
+                }
+                None => {
+                    let d = r.err(*f, e.span(), format!("input `{iname}` acts on `{cname}`, which is not a coordinate"));
+                    r.errors.push(d.label("unknown coordinate"));
+                }
+            }
+        }
+        inputs.push(Input {
+            name: iname.clone(),
+            sym: r.pool.as_sym(x).unwrap(),
+            generalized,
+            unit: inp.get_ref().unit.clone(),
+            description: inp.get_ref().description.clone(),
+        });
+    }
+
+    // Frames, in dependency order from O.
+    let frames_spec = merge(&layers, |s| &s.frames);
+    let zero = r.pool.zero();
+    let mut frames = vec![Frame { name: "O".into(), parent: None, rotation: vec![], origin: [zero; 3], at: None }];
+    let mut pending: Vec<&String> = frames_spec.keys().collect();
+    if frames_spec.contains_key("O") {
+        let (f, s) = &frames_spec["O"];
+        let d = r.err(*f, s.span(), "`O` is the inertial frame and cannot be redefined");
+        r.errors.push(d);
+        pending.retain(|n| *n != "O");
+    }
+    loop {
+        let before = pending.len();
+        let mut i = 0;
+        while i < pending.len() {
+            let fname = pending[i];
+            let (f, fs) = &frames_spec[fname];
+            let parent = fs.get_ref().parent.get_ref();
+            if let Some(pid) = frames.iter().position(|x: &Frame| &x.name == parent) {
+                let mut rotation = Vec::new();
+                for rot in &fs.get_ref().rotation {
+                    if rot.get_ref().len() != 1 {
+                        let d = r.err(*f, rot.span(), "each rotation is one axis and one angle, like { z = \"alpha\" }");
+                        r.errors.push(d);
+                        continue;
+                    }
+                    let (axis, angle) = rot.get_ref().iter().next().unwrap();
+                    let axis = match axis.as_str() {
+                        "x" => Axis::X,
+                        "y" => Axis::Y,
+                        "z" => Axis::Z,
+                        other => {
+                            let d = r.err(*f, rot.span(), format!("unknown rotation axis `{other}`"));
+                            r.errors.push(d.help("use x, y or z"));
+                            continue;
+                        }
+                    };
+                    if let Some(a) = r.expr(*f, angle) {
+                        rotation.push((axis, a));
+                    }
+                }
+                let origin = match &fs.get_ref().origin {
+                    Some(o) => r.vec3(*f, o, "a frame origin").unwrap_or([zero; 3]),
+                    None => [zero; 3],
+                };
+                frames.push(Frame {
+                    name: fname.clone(),
+                    parent: Some(FrameId(pid as u32)),
+                    rotation,
+                    origin,
+                    at: Some((*f, fs.span())),
+                });
+                pending.remove(i);
+            } else {
+                i += 1;
+            }
+        }
+        if pending.is_empty() {
+            break;
+        }
+        if pending.len() == before {
+            for fname in &pending {
+                let (f, fs) = &frames_spec[*fname];
+                let parent = fs.get_ref().parent.get_ref();
+                let msg = if frames_spec.contains_key(parent) {
+                    format!("frame `{fname}` is part of a cycle of parents (through `{parent}`)")
+                } else {
+                    format!("frame `{fname}` has unknown parent `{parent}`")
+                };
+                let d = r.err(*f, fs.get_ref().parent.span(), msg).label("parent");
+                r.errors.push(d);
+            }
+            break;
+        }
+    }
+    let frame_of = |r: &mut Resolver, f: FileId, n: &Spanned<String>| -> Option<FrameId> {
+        let i = frames.iter().position(|x| &x.name == n.get_ref());
+        if i.is_none() {
+            let d = r.err(f, n.span(), format!("unknown frame `{}`", n.get_ref())).label("not defined under [frames]");
+            r.errors.push(d);
+        }
+        i.map(|i| FrameId(i as u32))
+    };
+
+    // Bodies.
+    let bodies_spec = merge(&layers, |s| &s.bodies);
+    let mut bodies = Vec::new();
+    for (bname, (f, bs)) in &bodies_spec {
+        if removed_bodies.contains(bname) {
+            continue;
+        }
+        let b = bs.get_ref();
+        let Some(frame) = frame_of(&mut r, *f, &b.frame) else { continue };
+        let Some(mass) = r.expr(*f, &b.mass) else { continue };
+        let inertia = match &b.inertia {
+            None => Matrix::zeros(&mut r.pool, 3, 3),
+            Some(sp) => match sp.get_ref() {
+                InertiaSpec::Diagonal(d) if d.len() == 3 => {
+                    let mut m = Matrix::zeros(&mut r.pool, 3, 3);
+                    for (i, e) in d.iter().enumerate() {
+                        if let Some(x) = r.expr(*f, e) {
+                            m.set(i, i, x);
+                        }
+                    }
+                    m
+                }
+                InertiaSpec::Full(rows) if rows.len() == 3 && rows.iter().all(|x| x.len() == 3) => {
+                    let mut m = Matrix::zeros(&mut r.pool, 3, 3);
+                    for (i, row) in rows.iter().enumerate() {
+                        for (j, e) in row.iter().enumerate() {
+                            if let Some(x) = r.expr(*f, e) {
+                                m.set(i, j, x);
+                            }
+                        }
+                    }
+                    for i in 0..3 {
+                        for j in 0..i {
+                            if m.get(i, j) != m.get(j, i) {
+                                let d = r.err(*f, sp.span(), "the inertia tensor must be symmetric");
+                                r.errors.push(d.label(format!("entries ({},{}) and ({},{}) differ", i + 1, j + 1, j + 1, i + 1)));
+                            }
+                        }
+                    }
+                    m
+                }
+                _ => {
+                    let d = r.err(*f, sp.span(), "inertia must be 3 principal moments or a 3×3 tensor");
+                    r.errors.push(d.label("wrong shape"));
+                    continue;
+                }
+            },
+        };
+        let center = match &b.center {
+            Some(c) => r.vec3(*f, c, "a mass centre").unwrap_or([zero; 3]),
+            None => [zero; 3],
+        };
+        bodies.push(Body { name: bname.clone(), frame, mass, inertia, center, at: (*f, bs.span()) });
+    }
+
+    // Constraints.
+    let mut constraints = Vec::new();
+    for (f, s) in &layers {
+        for c in &s.constraints {
+            let at = (*f, c.span());
+            let body_of = |r: &mut Resolver, n: &Spanned<String>| -> Option<BodyId> {
+                let i = bodies.iter().position(|b| &b.name == n.get_ref());
+                if i.is_none() {
+                    let d = r.err(*f, n.span(), format!("unknown body `{}`", n.get_ref()));
+                    r.errors.push(d.label("not defined under [bodies]"));
+                }
+                i.map(|i| BodyId(i as u32))
+            };
+            match c.get_ref() {
+                ConstraintSpec::RollingDisk { body, radius, axle_frame } => {
+                    let b = body_of(&mut r, body);
+                    let rad = r.expr(*f, radius);
+                    let ax = frame_of(&mut r, *f, axle_frame);
+                    if let (Some(body), Some(radius), Some(axle)) = (b, rad, ax) {
+                        constraints.push(Constraint::RollingDisk { body, radius, axle, at });
+                    }
+                }
+                ConstraintSpec::RollingSphere { body, radius } => {
+                    let b = body_of(&mut r, body);
+                    let rad = r.expr(*f, radius);
+                    if let (Some(body), Some(radius)) = (b, rad) {
+                        constraints.push(Constraint::RollingSphere { body, radius, at });
+                    }
+                }
+                ConstraintSpec::Velocity { equations } => {
+                    let eqs: Vec<_> = equations.iter().filter_map(|e| r.expr(*f, e)).collect();
+                    constraints.push(Constraint::Velocity { equations: eqs, at });
+                }
+                ConstraintSpec::Holonomic { equations } => {
+                    let eqs: Vec<_> = equations.iter().filter_map(|e| r.expr(*f, e)).collect();
+                    constraints.push(Constraint::Holonomic { equations: eqs, at });
+                }
+            }
+        }
+    }
+
+    // Gravity.
+    let gravity = match layers.iter().rev().find_map(|(f, s)| s.gravity.as_ref().map(|g| (*f, g.clone()))) {
+        Some((f, g)) => r.vec3(f, &g.vector, "the gravity vector").unwrap_or([zero; 3]),
+        None => [zero; 3],
+    };
+
+    // Friction.
+    let mut friction = Vec::new();
+    for (f, s) in &layers {
+        for fr in &s.friction {
+            let fr_ref = fr.get_ref();
+            if fix.contains_key(fr_ref.coordinate.get_ref()) {
+                continue;
+            }
+            let Some(i) = coords.iter().position(|c| &c.name == fr_ref.coordinate.get_ref()) else {
+                let d = r.err(*f, fr_ref.coordinate.span(), format!("friction on unknown coordinate `{}`", fr_ref.coordinate.get_ref()));
+                r.errors.push(d);
+                continue;
+            };
+            let law = match fr_ref.law.get_ref().as_str() {
+                "viscous" => FrictionLaw::Viscous,
+                "coulomb" => FrictionLaw::Coulomb,
+                other => {
+                    let d = r.err(*f, fr_ref.law.span(), format!("unknown friction law `{other}`"));
+                    r.errors.push(d.help("use \"viscous\" or \"coulomb\""));
+                    continue;
+                }
+            };
+            if let Some(c) = r.expr(*f, &fr_ref.coefficient) {
+                friction.push(Friction { coord: CoordId(i as u32), law, coefficient: c });
+            }
+        }
+    }
+
+    let Resolver { sources, pool, errors, .. } = r;
+    if !errors.is_empty() {
+        return Err(Diagnostics::new(sources, errors));
+    }
+    Ok(System {
+        name,
+        title,
+        source,
+        sources,
+        pool,
+        params,
+        coords,
+        frames,
+        bodies,
+        constraints,
+        gravity,
+        inputs,
+        friction,
+        assume_positive,
+        independent_at,
+    })
+}

@@ -1,0 +1,207 @@
+//! The model spec file format, as read from TOML (see `model-specs/README.md`).
+//!
+//! These types mirror the file one to one and keep byte spans, so the resolver
+//! (`resolve.rs`) can report every error at its file, line and column. Nothing here interprets
+//! the physics.
+
+use indexmap::IndexMap;
+use serde::Deserialize;
+use toml::Spanned;
+
+/// A whole spec file.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct SpecFile {
+    pub model: ModelSection,
+    #[serde(default)]
+    pub parameters: IndexMap<String, Spanned<ParamSpec>>,
+    #[serde(default)]
+    pub coordinates: Option<CoordSection>,
+    #[serde(default)]
+    pub frames: IndexMap<String, Spanned<FrameSpec>>,
+    #[serde(default)]
+    pub bodies: IndexMap<String, Spanned<BodySpec>>,
+    #[serde(default)]
+    pub constraints: Vec<Spanned<ConstraintSpec>>,
+    #[serde(default)]
+    pub gravity: Option<GravitySpec>,
+    #[serde(default)]
+    pub inputs: IndexMap<String, Spanned<InputSpec>>,
+    #[serde(default)]
+    pub friction: Vec<Spanned<FrictionSpec>>,
+    /// Variant edits applied on top of an extended spec.
+    #[serde(default)]
+    pub variant: Option<VariantSection>,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSection {
+    pub name: Spanned<String>,
+    #[serde(default)]
+    pub title: String,
+    #[serde(default)]
+    pub source: String,
+    /// Path (relative to this file) of a spec this one extends.
+    #[serde(default)]
+    pub extends: Option<Spanned<String>>,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct ParamSpec {
+    pub value: f64,
+    #[serde(default)]
+    pub unit: String,
+    #[serde(default)]
+    pub description: String,
+    /// LaTeX for the symbol when its name does not say it (`gamma_ad` → `\dot{\gamma}_a`).
+    #[serde(default)]
+    pub latex: Option<String>,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct CoordSection {
+    /// Every generalized coordinate, in order.
+    pub all: Spanned<Vec<Spanned<String>>>,
+    /// The independent coordinates q₂ after elimination of the constrained velocities.
+    pub independent: Spanned<Vec<Spanned<String>>>,
+    /// Coordinates spinning at a constant prescribed rate (the flywheel, `gamma_a`): the
+    /// velocity symbol (`gamma_ad`) stays in the equations as a parameter with this default
+    /// value, the acceleration is zero, and the coordinate's own equation is dropped.
+    #[serde(default)]
+    pub prescribed: IndexMap<String, Spanned<ParamSpec>>,
+    /// Coordinates whose rate is an input (kinematic inputs): `beta_a = "u_beta_a"`.
+    #[serde(default)]
+    pub kinematic_inputs: IndexMap<String, Spanned<String>>,
+    /// Expressions assumed positive, used to take square roots (`sin(beta)`).
+    #[serde(default)]
+    pub assume_positive: Vec<Spanned<String>>,
+}
+
+/// An expression written in the spec: a string, or a plain number.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(untagged)]
+pub enum Scalar {
+    Text(String),
+    Int(i64),
+    Float(f64),
+}
+
+impl Scalar {
+    /// The expression source, and whether it came from a TOML string (whose span starts at
+    /// the opening quote).
+    pub fn source(&self) -> (String, bool) {
+        match self {
+            Scalar::Text(s) => (s.clone(), true),
+            Scalar::Int(i) => (i.to_string(), false),
+            Scalar::Float(f) => (format!("{f:?}"), false),
+        }
+    }
+}
+
+pub type Expr = Spanned<Scalar>;
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct FrameSpec {
+    /// The parent frame; `O` is the inertial frame.
+    pub parent: Spanned<String>,
+    /// Elementary rotations applied in order: `[{ z = "alpha" }, { y = "beta" }]` is
+    /// R = R_Z(α) R_Y(β), the child's axes expressed in the parent.
+    #[serde(default)]
+    pub rotation: Vec<Spanned<IndexMap<String, Expr>>>,
+    /// Position of the child's origin in parent coordinates.
+    #[serde(default)]
+    pub origin: Option<Spanned<Vec<Expr>>>,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    pub frame: Spanned<String>,
+    pub mass: Expr,
+    /// Principal moments `[Ixx, Iyy, Izz]` or a full 3×3 tensor, in the body frame about the
+    /// mass centre.
+    #[serde(default)]
+    pub inertia: Option<Spanned<InertiaSpec>>,
+    /// Mass-centre position in the body frame (default: the frame origin).
+    #[serde(default)]
+    pub center: Option<Spanned<Vec<Expr>>>,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(untagged)]
+pub enum InertiaSpec {
+    Full(Vec<Vec<Expr>>),
+    Diagonal(Vec<Expr>),
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ConstraintSpec {
+    /// A thin disk or wheel of the body rolls without slipping on the plane z = 0 of `O`.
+    /// `axle_frame`'s z axis is the axle; the contact point is the lowest point of the rim.
+    RollingDisk {
+        body: Spanned<String>,
+        radius: Expr,
+        axle_frame: Spanned<String>,
+    },
+    /// A sphere of the body, centred at its frame origin, rolls without slipping on z = 0.
+    RollingSphere { body: Spanned<String>, radius: Expr },
+    /// Explicit velocity constraints `expr = 0`, each linear in the velocities.
+    Velocity { equations: Vec<Expr> },
+    /// Holonomic constraints `expr = 0` on the coordinates; their time derivatives are used.
+    Holonomic { equations: Vec<Expr> },
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct GravitySpec {
+    /// Gravitational acceleration as a vector in `O` (`["0", "-g*sin(phi)", "-g*cos(phi)"]`
+    /// on an incline whose plane is z = 0).
+    pub vector: Spanned<Vec<Expr>>,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct InputSpec {
+    /// Generalized force per coordinate per unit input: `{ gamma = "1", theta = "-1" }`.
+    pub generalized: IndexMap<String, Expr>,
+    #[serde(default)]
+    pub unit: String,
+    #[serde(default)]
+    pub description: String,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionSpec {
+    pub coordinate: Spanned<String>,
+    /// Viscous: force −c q̇. Coulomb: force −c sign(q̇).
+    #[serde(default = "viscous")]
+    pub law: Spanned<String>,
+    pub coefficient: Expr,
+}
+
+fn viscous() -> Spanned<String> {
+    Spanned::new(0..0, "viscous".to_string())
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct VariantSection {
+    /// Coordinates frozen at a value (`theta = "0"`): removed with their rates.
+    #[serde(default)]
+    pub fix: IndexMap<String, Expr>,
+    /// Parameters replaced by an expression or number (`l1 = 0`).
+    #[serde(default)]
+    pub set: IndexMap<String, Expr>,
+    /// Bodies removed from the parent spec.
+    #[serde(default)]
+    pub remove_bodies: Vec<Spanned<String>>,
+    /// Inputs removed from the parent spec.
+    #[serde(default)]
+    pub remove_inputs: Vec<Spanned<String>>,
+}
