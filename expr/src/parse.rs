@@ -11,8 +11,7 @@
 //! name    := [A-Za-z_][A-Za-z0-9_]*
 //! ```
 //! So `-x^2` is `-(x^2)`, `-a/b` is `-(a/b)`, `2^-1` is `1/2`, `a*-b` is `a*(-b)`,
-//! `a^b^c` is `a^(b^c)`, and `2 x` is an error:
-//! multiplication is always written. Decimal literals are exact (`2.5e-3` is `1/400`). The
+//! `a^b^c` is `a^(b^c)`, and `2 x` is an error: multiplication is always written. Decimal literals are exact (`2.5e-3` is `1/400`). The
 //! functions are `sin cos tan abs sign exp ln sqrt` (one argument) and `atan2(y, x)`; `pi` is
 //! the constant π. Function names and `pi` are reserved: they never name a symbol.
 //!

@@ -577,6 +577,7 @@ fn prs_gcd(pa: Poly, pb: Poly, v: usize) -> Poly {
             return if f.div_exact(&g).is_some() { g } else { Poly::one(n) };
         }
         let r = prem(&f, &g, v);
+        if std::env::var("PRS_TRACE").is_ok() { eprintln!("prs v{v} deg f {} g {} len f {} g {} r {} maxbits {}", f.degree(v), g.degree(v), f.len(), g.len(), r.len(), r.terms.iter().map(|t| t.1.numer().bits()).max().unwrap_or(0)); }
         if r.is_zero() {
             return g;
         }
@@ -966,6 +967,7 @@ mod stress_tmp {
             let b = mk(&mut rng, 6, 3);
             if g.is_zero() || a.is_zero() || b.is_zero() { continue; }
             let t0 = std::time::Instant::now();
+            eprintln!("A = {}\nB = {}", g.mul(&a), g.mul(&b));
             let h = g.mul(&a).gcd(&g.mul(&b));
             assert_eq!(h, g.mul(&a.gcd(&b)).primitive());
             eprintln!("round {round} nv {nv} len {} {:?}", g.mul(&a).len(), t0.elapsed());

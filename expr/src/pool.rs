@@ -100,7 +100,6 @@ pub enum SymKind {
     /// Constant in time (a parameter).
     Const,
     /// The `order`-th time derivative of the coordinate `base` (order 0 is the coordinate).
-    /// `next` is the symbol of the following derivative, created on demand.
     Time { base: SymId, order: u8 },
 }
 
@@ -119,6 +118,8 @@ pub struct Pool {
     sym_by_name: FxHashMap<String, SymId>,
     /// `deriv[s]` is the symbol of the time derivative of `s`, if `s` is time-dependent.
     deriv: Vec<Option<SymId>>,
+    /// `primitive` of each sum seen so far (content and primitive part).
+    primitive_cache: FxHashMap<ExprId, (Q, ExprId)>,
 }
 
 impl Default for Pool {
@@ -141,6 +142,7 @@ impl Pool {
             syms: Vec::new(),
             sym_by_name: FxHashMap::default(),
             deriv: Vec::new(),
+            primitive_cache: FxHashMap::default(),
         }
     }
 
@@ -515,6 +517,19 @@ impl Pool {
     /// Build a product from a coefficient and (base, exponent) pairs whose bases are not
     /// products.
     pub(crate) fn mul_from_factors(&mut self, mut coeff: Q, mut factors: Vec<(ExprId, Q)>) -> ExprId {
+        // Sum factors are primitive: their content moves into the coefficient (for fractional
+        // exponents only a positive content, so that real roots stay real).
+        for f in factors.iter_mut() {
+            if matches!(self.node(f.0), Node::Add { .. }) {
+                let (g, prim) = self.primitive(f.0);
+                if !g.is_one() && (f.1.is_integer() || g.is_positive()) {
+                    if let Some(v) = num_pow(&g, &f.1) {
+                        coeff *= &v;
+                        f.0 = prim;
+                    }
+                }
+            }
+        }
         factors.sort_by_key(|f| f.0);
         let mut merged: Vec<(ExprId, Q)> = Vec::with_capacity(factors.len());
         for (b, e) in factors {
@@ -635,15 +650,53 @@ impl Pool {
     }
 
     /// True when `a` has a canonical negative sign: a negative number, a product with a negative
-    /// coefficient, or a sum whose first term (by id) has a negative coefficient, or which has
-    /// no terms with ... (sums always have a first term).
+    /// coefficient, or a sum whose leading term (the first in the structural order of
+    /// [`Pool::cmp_structural`], so independent of creation order) has a negative coefficient.
     pub fn is_negative_form(&self, a: ExprId) -> bool {
         match self.node(a) {
             Node::Num(q) => q.is_negative(),
             Node::Mul { coeff, .. } => coeff.is_negative(),
-            Node::Add { terms, .. } => terms[0].1.is_negative(),
+            Node::Add { terms, .. } => self.leading_term(terms).1.is_negative(),
             _ => false,
         }
+    }
+
+    fn leading_term<'t>(&self, terms: &'t [(ExprId, Q)]) -> &'t (ExprId, Q) {
+        let ord = crate::print::Order::new(self);
+        terms.iter().min_by(|x, y| ord.cmp(x.0, y.0)).expect("sums have terms")
+    }
+
+    /// A sum as `content × primitive part`: the content is the gcd of the coefficients (and
+    /// constant) with the sign of the leading term, so the primitive part has coefficients of
+    /// gcd one and a positive leading term. `2 a − 4 b` → `(2, a − 2 b)`.
+    pub fn primitive(&mut self, s: ExprId) -> (Q, ExprId) {
+        if let Some(r) = self.primitive_cache.get(&s) {
+            return r.clone();
+        }
+        let Node::Add { constant, terms } = self.node(s).clone() else {
+            return (Q::one(), s);
+        };
+        let mut g = terms[0].1.abs();
+        for (_, c) in terms[1..].iter() {
+            g = g.gcd(c);
+        }
+        if !constant.is_zero() {
+            g = g.gcd(&constant);
+        }
+        if self.leading_term(&terms).1.is_negative() {
+            g = -g;
+        }
+        let r = if g.is_one() {
+            (g, s)
+        } else {
+            let inv = g.recip();
+            let terms: Vec<(ExprId, Q)> = terms.iter().map(|(t, c)| (*t, c * &inv)).collect();
+            let p = self.intern(Node::Add { constant: &constant * &inv, terms: terms.into_boxed_slice() });
+            self.primitive_cache.insert(p, (Q::one(), p));
+            (g, p)
+        };
+        self.primitive_cache.insert(s, r.clone());
+        r
     }
 
     /// If `a` is a rational multiple of π, that multiple.

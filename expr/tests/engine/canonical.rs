@@ -168,3 +168,44 @@ fn time_dependent_symbols() {
     // A constant cannot become a coordinate.
     assert!(p.coord("m").is_err());
 }
+
+#[test]
+fn sum_factors_are_primitive_so_equal_quotients_share_an_id() {
+    let mut p = Pool::new();
+    let (a, b, c, y) = (p.sym("a"), p.sym("b"), p.sym("c"), p.sym("y"));
+    let s = p.add2(a, b);
+    // y / (4 (a + b)) and (y / 4) / (a + b)
+    let four_s = p.scale(s, &Q::int(4));
+    let l = p.div(y, four_s);
+    let y4 = p.scale(y, &Q::frac(1, 4));
+    let r = p.div(y4, s);
+    assert_eq!(l, r);
+    // −((a + b)/c) and (−a − b)/c
+    let q = p.div(s, c);
+    let l = p.neg(q);
+    let ns = p.neg(s);
+    let r = p.div(ns, c);
+    assert_eq!(l, r);
+    // x (2a + 2b) / (a + b) = 2 x
+    let x = p.sym("x");
+    let two_s = p.scale(s, &Q::int(2));
+    let xs = p.mul2(x, two_s);
+    let e = p.div(xs, s);
+    assert_eq!(e, p.scale(x, &Q::int(2)));
+}
+
+#[test]
+fn canonical_signs_do_not_depend_on_creation_order() {
+    let build = |first: &str, second: &str| {
+        let mut p = Pool::new();
+        p.sym(first);
+        p.sym(second);
+        let (a, b) = (p.sym("a"), p.sym("b"));
+        let d = p.sub(b, a);
+        let s = p.sin(d);
+        let c = p.cos(d);
+        let e = p.add2(s, c);
+        p.to_text(e)
+    };
+    assert_eq!(build("a", "b"), build("b", "a"));
+}
