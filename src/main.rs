@@ -42,6 +42,20 @@ enum Cmd {
         #[arg(long)]
         stats: bool,
     },
+    /// Compare the published forms in model-specs/published/ with the derived equations.
+    ///
+    /// Each item is `match` (must equal the derivation), `erratum` (must differ, with
+    /// evidence and a corrected form) or `garbled` (unreadable source; our reading is shown).
+    /// Prints a table and the line `published: N match, E errata, G garbled, F failed`;
+    /// exits non-zero when F > 0.
+    Check {
+        /// Directory of model specs (published forms are in its published/ subdirectory).
+        #[arg(long, default_value = "model-specs")]
+        specs: PathBuf,
+        /// Also write the errata and garbled items as markdown to this file (docs/errata.md).
+        #[arg(long)]
+        errata: Option<PathBuf>,
+    },
     /// Derive every spec in model-specs/ and write a report per model to DIR.
     Reproduce {
         /// Output directory (created if missing).
@@ -83,14 +97,57 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Cmd::Reproduce { out, specs } => reproduce(&out, &specs),
+        Cmd::Check { specs, errata } => {
+            let outcomes = check_all(&specs)?;
+            print!("{}", check_table(&outcomes));
+            let line = rollgen_derive::check::summary(&outcomes);
+            println!("{line}");
+            if let Some(path) = errata {
+                std::fs::write(&path, rollgen::errata_markdown(&outcomes)).map_err(|e| e.to_string())?;
+                eprintln!("wrote {}", path.display());
+            }
+            if outcomes.iter().any(|o| o.failure.is_some()) {
+                return Err("some published forms failed their check".into());
+            }
+            Ok(())
+        }
     }
+}
+
+fn check_all(specs: &Path) -> Result<Vec<rollgen_derive::check::Outcome>, String> {
+    rollgen::check_all(specs)
+}
+
+fn check_table(outcomes: &[rollgen_derive::check::Outcome]) -> String {
+    let mut s = String::new();
+    for o in outcomes {
+        let status = match (o.status, &o.failure, o.reading_agrees) {
+            (_, Some(_), _) => "FAILED".to_string(),
+            (rollgen_derive::check::Status::Match, None, _) => "match".to_string(),
+            (rollgen_derive::check::Status::Erratum, None, _) => "erratum".to_string(),
+            (rollgen_derive::check::Status::Garbled, None, Some(true)) => {
+                "garbled (reading agrees)".to_string()
+            }
+            (rollgen_derive::check::Status::Garbled, None, _) => "garbled (reading differs)".to_string(),
+        };
+        s += &format!("{:<24} {:<28} {:<34} {status}\n", o.model, o.id, o.quantity);
+        if let Some(f) = &o.failure {
+            s += &format!(
+                "    {f}\n    published: {}\n    derived:   {}\n",
+                o.published, o.derived
+            );
+        }
+    }
+    s
 }
 
 /// The spec files of a directory, sorted by name (deterministic order).
 fn spec_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
     let rd = std::fs::read_dir(dir).map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
-    let mut v: Vec<PathBuf> =
-        rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "toml")).collect();
+    let mut v: Vec<PathBuf> = rd
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
     v.sort();
     Ok(v)
 }
@@ -98,7 +155,9 @@ fn spec_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
 fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let files = spec_files(specs)?;
-    let mut summary = String::from("# rollgen reproduce\n\n| model | coordinates | independent | derive time |\n|---|---|---|---|\n");
+    let mut summary = String::from(
+        "# rollgen reproduce\n\n| model | coordinates | independent | derive time |\n|---|---|---|---|\n",
+    );
     for (k, f) in files.iter().enumerate() {
         eprintln!("[{}/{}] deriving {}", k + 1, files.len(), f.display());
         let t0 = std::time::Instant::now();

@@ -1,1 +1,6 @@
+//! Integration tests of rollgen: one binary, a module per topic.
 
+mod common;
+mod derive_snapshots;
+mod fail_corpus;
+mod numeric_checks;

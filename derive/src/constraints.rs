@@ -54,7 +54,12 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
     let constraints = sys.constraints.clone();
     for c in &constraints {
         match c {
-            Constraint::RollingDisk { body, radius, axle, at } => {
+            Constraint::RollingDisk {
+                body,
+                radius,
+                axle,
+                at,
+            } => {
                 let b = &sys.bodies[body.index()];
                 let bname = b.name.clone();
                 let bframe = b.frame;
@@ -80,10 +85,14 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
                 let z = p.zero();
                 let d_local = Matrix::column(vec![dx, dy, z]);
                 let d_o = p.mat_mul(ra, &d_local);
-                let r_o: Vec<ExprId> = d_o.data.iter().map(|x| {
-                    let t = p.mul2(*radius, *x);
-                    p.trig_normal(t)
-                }).collect();
+                let r_o: Vec<ExprId> = d_o
+                    .data
+                    .iter()
+                    .map(|x| {
+                        let t = p.mul2(*radius, *x);
+                        p.trig_normal(t)
+                    })
+                    .collect();
                 let r_o = [r_o[0], r_o[1], r_o[2]];
                 let w = kin.omega_in_o(p, bframe);
                 let wxr = cross(p, &w, &r_o);
@@ -93,7 +102,11 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
                     let v = p.add2(vc, wxr[i]);
                     let v = p.trig_normal(v);
                     let axis = ["x", "y", "z"][i];
-                    raw.push((v, format!("rolling contact of `{bname}`, {axis} velocity"), at.clone()));
+                    raw.push((
+                        v,
+                        format!("rolling contact of `{bname}`, {axis} velocity"),
+                        at.clone(),
+                    ));
                 }
             }
             Constraint::RollingSphere { body, radius, at } => {
@@ -112,7 +125,11 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
                     let v = p.add2(vc, wxr[i]);
                     let v = p.trig_normal(v);
                     let axis = ["x", "y", "z"][i];
-                    raw.push((v, format!("rolling contact of sphere `{bname}`, {axis} velocity"), at.clone()));
+                    raw.push((
+                        v,
+                        format!("rolling contact of sphere `{bname}`, {axis} velocity"),
+                        at.clone(),
+                    ));
                 }
             }
             Constraint::Velocity { equations, at } => {
@@ -124,32 +141,51 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
                 for (k, e) in equations.iter().enumerate() {
                     let d = sys.pool.dt(*e);
                     let d = sys.pool.trig_normal(d);
-                    raw.push((d, format!("holonomic constraint {} (differentiated)", k + 1), at.clone()));
+                    raw.push((
+                        d,
+                        format!("holonomic constraint {} (differentiated)", k + 1),
+                        at.clone(),
+                    ));
                 }
             }
         }
     }
     let p = &mut sys.pool;
-    let vels: Vec<_> = sys.coords.iter().map(|c| (c.qd, p.as_sym(c.qd).unwrap())).collect();
+    let vels: Vec<_> = sys
+        .coords
+        .iter()
+        .map(|c| (c.qd, p.as_sym(c.qd).unwrap()))
+        .collect();
     let mut rows = Vec::new();
     let mut errors = Vec::new();
     for (e, origin, at) in raw {
         if p.is_zero_exact(e) {
             continue;
         }
-        let coeffs: Vec<ExprId> = vels.iter().map(|(_, s)| {
-            let d = p.diff(e, *s);
-            p.trig_normal(d)
-        }).collect();
-        let lin: Vec<ExprId> = coeffs.iter().zip(&vels).map(|(a, (v, _))| p.mul2(*a, *v)).collect();
+        let coeffs: Vec<ExprId> = vels
+            .iter()
+            .map(|(_, s)| {
+                let d = p.diff(e, *s);
+                p.trig_normal(d)
+            })
+            .collect();
+        let lin: Vec<ExprId> = coeffs
+            .iter()
+            .zip(&vels)
+            .map(|(a, (v, _))| p.mul2(*a, *v))
+            .collect();
         let lin = p.add(&lin);
         let rest = p.sub(e, lin);
         if !p.is_zero_exact(rest) {
             let text = p.to_text(rest);
             errors.push(
-                Diagnostic::at(at.0, at.1.clone(), format!("{origin} is not linear and homogeneous in the velocities"))
-                    .label("this constraint")
-                    .help(format!("the part that is not of the form A(q) q̇ is `{text}`")),
+                Diagnostic::at(
+                    at.0,
+                    at.1.clone(),
+                    format!("{origin} is not linear and homogeneous in the velocities"),
+                )
+                .label("this constraint")
+                .help(format!("the part that is not of the form A(q) q̇ is `{text}`")),
             );
             continue;
         }

@@ -28,7 +28,10 @@ pub struct Sources {
 
 impl Sources {
     pub fn add(&mut self, path: &Path, text: String) -> FileId {
-        self.files.push(SourceFile { path: path.to_path_buf(), text });
+        self.files.push(SourceFile {
+            path: path.to_path_buf(),
+            text,
+        });
         FileId(self.files.len() as u32 - 1)
     }
     pub fn get(&self, id: FileId) -> &SourceFile {
@@ -48,10 +51,20 @@ pub struct Diagnostic {
 
 impl Diagnostic {
     pub fn at(file: FileId, span: Range<usize>, message: impl Into<String>) -> Diagnostic {
-        Diagnostic { at: Some((file, span)), message: message.into(), label: String::new(), help: None }
+        Diagnostic {
+            at: Some((file, span)),
+            message: message.into(),
+            label: String::new(),
+            help: None,
+        }
     }
     pub fn global(message: impl Into<String>) -> Diagnostic {
-        Diagnostic { at: None, message: message.into(), label: String::new(), help: None }
+        Diagnostic {
+            at: None,
+            message: message.into(),
+            label: String::new(),
+            help: None,
+        }
     }
     pub fn label(mut self, l: impl Into<String>) -> Diagnostic {
         self.label = l.into();
@@ -109,8 +122,16 @@ impl miette::Diagnostic for Report<'_> {
     }
     fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
         let (_, span) = self.d.at.clone()?;
-        let label = if self.d.label.is_empty() { None } else { Some(self.d.label.clone()) };
-        Some(Box::new(std::iter::once(miette::LabeledSpan::new(label, span.start, span.len().max(1)))))
+        let label = if self.d.label.is_empty() {
+            None
+        } else {
+            Some(self.d.label.clone())
+        };
+        Some(Box::new(std::iter::once(miette::LabeledSpan::new(
+            label,
+            span.start,
+            span.len().max(1),
+        ))))
     }
 }
 

@@ -32,7 +32,10 @@ fn has_denominator(p: &Pool, e: ExprId) -> bool {
             continue;
         }
         if let Node::Mul { factors, .. } = p.node(x) {
-            if factors.iter().any(|(b, k)| k.is_negative() && p.as_num(*b).is_none()) {
+            if factors
+                .iter()
+                .any(|(b, k)| k.is_negative() && p.as_num(*b).is_none())
+            {
                 return true;
             }
         }
@@ -126,7 +129,10 @@ pub fn reduce(
         };
         vmap.push(v);
     }
-    let ind_vel: Vec<_> = ind.iter().map(|c| p.as_sym(sys.coords[c.index()].qd).unwrap()).collect();
+    let ind_vel: Vec<_> = ind
+        .iter()
+        .map(|c| p.as_sym(sys.coords[c.index()].qd).unwrap())
+        .collect();
     let mut cmat = Matrix::zeros(p, n, ind.len());
     let mut known_rates = Vec::with_capacity(n);
     for i in 0..n {

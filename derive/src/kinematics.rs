@@ -111,14 +111,24 @@ pub fn kinematics(sys: &mut System) -> Kinematics {
         let o = Matrix::column(origin[fi].to_vec());
         let pos = p.mat_add(&o, &c);
         let pos = normal(p, &pos);
-        let vel: Vec<ExprId> = pos.data.iter().map(|x| {
-            let d = p.dt(*x);
-            p.trig_normal(d)
-        }).collect();
+        let vel: Vec<ExprId> = pos
+            .data
+            .iter()
+            .map(|x| {
+                let d = p.dt(*x);
+                p.trig_normal(d)
+            })
+            .collect();
         body_position.push([pos.data[0], pos.data[1], pos.data[2]]);
         body_velocity.push([vel[0], vel[1], vel[2]]);
     }
-    Kinematics { rotation, omega, origin, body_position, body_velocity }
+    Kinematics {
+        rotation,
+        omega,
+        origin,
+        body_position,
+        body_velocity,
+    }
 }
 
 /// Cross product of two vectors.
@@ -140,5 +150,8 @@ pub fn dot(p: &mut Pool, a: &[ExprId; 3], b: &[ExprId; 3]) -> ExprId {
 
 /// The body whose frame is `f`, if any (used in messages).
 pub fn body_on_frame(sys: &System, f: FrameId) -> Option<BodyId> {
-    sys.bodies.iter().position(|b| b.frame == f).map(|i| BodyId(i as u32))
+    sys.bodies
+        .iter()
+        .position(|b| b.frame == f)
+        .map(|i| BodyId(i as u32))
 }

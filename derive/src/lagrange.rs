@@ -47,7 +47,11 @@ pub fn energies(sys: &mut System, kin: &Kinematics) -> Energies {
     let kinetic = p.trig_normal(kinetic);
     let potential = p.add(&pot);
     let potential = p.trig_normal(potential);
-    Energies { kinetic, potential, kinetic_per_body: per_body }
+    Energies {
+        kinetic,
+        potential,
+        kinetic_per_body: per_body,
+    }
 }
 
 pub fn euler_lagrange(sys: &mut System, en: &Energies) -> Unconstrained {

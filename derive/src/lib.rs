@@ -31,6 +31,7 @@
 //! assert_eq!(sys.pool.to_text(eqs.forcing[0]), "g*m");
 //! ```
 
+pub mod check;
 pub mod constraints;
 pub mod diag;
 pub mod elimination;

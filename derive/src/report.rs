@@ -33,7 +33,10 @@ pub fn velocity_symbols(sys: &System) -> Vec<SymId> {
 /// `(monomial, coefficient)` pairs of an expression collected by the velocity symbols, each
 /// coefficient with its common factors pulled out.
 pub fn collected(pool: &mut Pool, e: ExprId, vars: &[SymId]) -> Vec<(ExprId, ExprId)> {
-    pool.collect(e, vars).into_iter().map(|(_, m, c)| (m, pool.factor_common(c))).collect()
+    pool.collect(e, vars)
+        .into_iter()
+        .map(|(_, m, c)| (m, pool.factor_common(c)))
+        .collect()
 }
 
 fn names(sys: &System, ids: &[crate::system::CoordId]) -> Vec<String> {
@@ -74,7 +77,12 @@ pub fn report(sys: &mut System, eqs: &Equations, fmt: Format) -> String {
     for c in &sys.coords {
         match &c.role {
             Role::Prescribed(r) => {
-                let _ = writeln!(out, "prescribed rate: d/dt {} = {} (constant)", c.name, sys.pool.to_text(*r));
+                let _ = writeln!(
+                    out,
+                    "prescribed rate: d/dt {} = {} (constant)",
+                    c.name,
+                    sys.pool.to_text(*r)
+                );
             }
             Role::KinematicInput(u) => {
                 let _ = writeln!(out, "kinematic input: d/dt {} = {}", c.name, sys.pool.to_text(*u));
@@ -84,14 +92,22 @@ pub fn report(sys: &mut System, eqs: &Equations, fmt: Format) -> String {
     }
     let _ = writeln!(out, "parameters:");
     for p in &sys.params {
-        let unit = if p.unit.is_empty() { String::new() } else { format!(" {}", p.unit) };
-        let desc = if p.description.is_empty() { String::new() } else { format!("  ({})", p.description) };
+        let unit = if p.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", p.unit)
+        };
+        let desc = if p.description.is_empty() {
+            String::new()
+        } else {
+            format!("  ({})", p.description)
+        };
         let _ = writeln!(out, "  {} = {}{unit}{desc}", p.name, p.value);
     }
     if !sys.inputs.is_empty() {
         let _ = writeln!(out, "inputs: [{}]", eqs.input_names.join(", "));
     }
-    let mut pr = Printer { sys, fmt };
+    let pr = Printer { sys, fmt };
     let _ = writeln!(out, "\nkinetic energy T = {}", pr.show(eqs.kinetic));
     let _ = writeln!(out, "potential energy V = {}", pr.show(eqs.potential));
     let _ = writeln!(out, "\nconstraints A(q) q' = 0:");
@@ -130,7 +146,11 @@ pub fn report(sys: &mut System, eqs: &Equations, fmt: Format) -> String {
         }
         let _ = writeln!(out, "  N[{name}] =");
         for (m, c) in terms {
-            let label = if pr.sys.pool.is_one(m) { "1".to_string() } else { pr.show(m) };
+            let label = if pr.sys.pool.is_one(m) {
+                "1".to_string()
+            } else {
+                pr.show(m)
+            };
             let _ = writeln!(out, "      [{label}]  {}", pr.show(c));
         }
     }
@@ -173,7 +193,11 @@ fn json(sys: &mut System, eqs: &Equations) -> String {
     let p = &sys.pool;
     let t = |e: ExprId| Value::String(p.to_text(e));
     let mat = |m: &expr::Matrix| -> Value {
-        Value::Array((0..m.rows).map(|i| Value::Array(m.row(i).into_iter().map(t).collect())).collect())
+        Value::Array(
+            (0..m.rows)
+                .map(|i| Value::Array(m.row(i).into_iter().map(t).collect()))
+                .collect(),
+        )
     };
     let v = json!({
         "model": sys.name,

@@ -4,7 +4,7 @@
 //! file, line and column. This module and the CLI are the only places that do I/O.
 
 use crate::diag::{Diagnostic, Diagnostics, FileId, Sources};
-use crate::spec::{self, ConstraintSpec, InertiaSpec, Scalar, SpecFile};
+use crate::spec::{self, InertiaSpec, Scalar, SpecFile};
 use crate::system::*;
 use expr::{ExprId, Matrix, Pool};
 use indexmap::IndexMap;
@@ -65,14 +65,22 @@ fn read_layers(
     if chain.contains(&canon) {
         errors.push(Diagnostic::global(format!(
             "`extends` forms a cycle: {}",
-            chain.iter().chain([&canon]).map(|p| p.display().to_string()).collect::<Vec<_>>().join(" -> ")
+            chain
+                .iter()
+                .chain([&canon])
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(" -> ")
         )));
         return;
     }
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) => {
-            errors.push(Diagnostic::global(format!("cannot read spec `{}`: {e}", path.display())));
+            errors.push(Diagnostic::global(format!(
+                "cannot read spec `{}`: {e}",
+                path.display()
+            )));
             return;
         }
     };
@@ -88,8 +96,12 @@ fn read_layers(
         let parent = path.parent().unwrap_or(Path::new(".")).join(ext.get_ref());
         if !parent.exists() {
             errors.push(
-                Diagnostic::at(id, ext.span(), format!("extended spec `{}` not found", parent.display()))
-                    .label("this file"),
+                Diagnostic::at(
+                    id,
+                    ext.span(),
+                    format!("extended spec `{}` not found", parent.display()),
+                )
+                .label("this file"),
             );
             return;
         }
@@ -121,19 +133,35 @@ impl Resolver {
         Diagnostic::at(file, span, msg)
     }
 
-    fn declare(&mut self, name: &str, kind: &'static str, b: Binding, file: FileId, span: std::ops::Range<usize>) {
+    fn declare(
+        &mut self,
+        name: &str,
+        kind: &'static str,
+        b: Binding,
+        file: FileId,
+        span: std::ops::Range<usize>,
+    ) {
         if expr::parse::is_reserved(name) {
-            let d = self.err(file, span, format!("`{name}` is a reserved name (a function or `pi`)"));
+            let d = self.err(
+                file,
+                span,
+                format!("`{name}` is a reserved name (a function or `pi`)"),
+            );
             self.errors.push(d.label("rename this"));
             return;
         }
         if !is_identifier(name) {
             let d = self.err(file, span, format!("`{name}` is not a valid symbol name"));
-            self.errors.push(d.help("names are letters, digits and `_`, starting with a letter or `_`"));
+            self.errors
+                .push(d.help("names are letters, digits and `_`, starting with a letter or `_`"));
             return;
         }
         if let Some(prev) = self.kinds.get(name) {
-            let d = self.err(file, span, format!("duplicate name `{name}`: already declared as a {prev}"));
+            let d = self.err(
+                file,
+                span,
+                format!("duplicate name `{name}`: already declared as a {prev}"),
+            );
             self.errors.push(d.label("second declaration"));
             return;
         }
@@ -172,6 +200,35 @@ impl Resolver {
         }
     }
 
+    /// Parse an expression whose own span is unknown; errors point at `span` (the enclosing
+    /// item).
+    fn expr_in(&mut self, file: FileId, e: &Scalar, span: std::ops::Range<usize>) -> Option<ExprId> {
+        let (src, _) = e.source();
+        let names = &self.names;
+        let mut unknown = None;
+        let r = expr::parse(&mut self.pool, &src, &mut |n| match names.get(n) {
+            Some(Binding::Expr(x)) => Some(*x),
+            None => {
+                unknown = Some(n.to_string());
+                None
+            }
+        });
+        match r {
+            Ok(x) => Some(x),
+            Err(pe) => {
+                let mut d =
+                    Diagnostic::at(file, span, format!("in `{src}`: {}", pe.message)).label("in this item");
+                if let Some(n) = unknown {
+                    if let Some(s) = self.nearest(&n) {
+                        d = d.help(format!("did you mean `{s}`?"));
+                    }
+                }
+                self.errors.push(d);
+                None
+            }
+        }
+    }
+
     fn nearest(&self, n: &str) -> Option<String> {
         self.names
             .keys()
@@ -183,7 +240,11 @@ impl Resolver {
 
     fn vec3(&mut self, file: FileId, v: &Spanned<Vec<spec::Expr>>, what: &str) -> Option<[ExprId; 3]> {
         if v.get_ref().len() != 3 {
-            let d = self.err(file, v.span(), format!("{what} must have 3 components, found {}", v.get_ref().len()));
+            let d = self.err(
+                file,
+                v.span(),
+                format!("{what} must have 3 components, found {}", v.get_ref().len()),
+            );
             self.errors.push(d.label("here"));
             return None;
         }
@@ -281,7 +342,11 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
     }
     for (pname, (f, e)) in &set {
         if !params_spec.contains_key(pname) {
-            let d = r.err(*f, e.span(), format!("variant sets `{pname}`, which is not a parameter"));
+            let d = r.err(
+                *f,
+                e.span(),
+                format!("variant sets `{pname}`, which is not a parameter"),
+            );
             r.errors.push(d.label("unknown parameter"));
             continue;
         }
@@ -292,7 +357,10 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
     }
 
     // Coordinates.
-    let coord_layer = layers.iter().rev().find_map(|(f, s)| s.coordinates.as_ref().map(|c| (*f, c.clone())));
+    let coord_layer = layers
+        .iter()
+        .rev()
+        .find_map(|(f, s)| s.coordinates.as_ref().map(|c| (*f, c.clone())));
     let mut coords = Vec::new();
     let mut independent_at = None;
     let mut assume_positive = Vec::new();
@@ -300,7 +368,11 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
         // Fixed coordinates (variants): bound to their value, rates to zero.
         for (cname, (ff, e)) in &fix {
             if !cs.all.get_ref().iter().any(|c| c.get_ref() == cname) {
-                let d = r.err(*ff, e.span(), format!("variant fixes `{cname}`, which is not a coordinate"));
+                let d = r.err(
+                    *ff,
+                    e.span(),
+                    format!("variant fixes `{cname}`, which is not a coordinate"),
+                );
                 r.errors.push(d.label("unknown coordinate"));
                 continue;
             }
@@ -324,7 +396,14 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                     let aname = r.pool.symbol_name(r.pool.as_sym(qdd).unwrap()).to_string();
                     r.declare(&vname, "velocity", Binding::Expr(qd), *f, c.span());
                     r.declare(&aname, "acceleration", Binding::Expr(qdd), *f, c.span());
-                    coords.push(Coord { name: cname.clone(), q, qd, qdd, role: Role::Dependent, at: (*f, c.span()) });
+                    coords.push(Coord {
+                        name: cname.clone(),
+                        q,
+                        qd,
+                        qdd,
+                        role: Role::Dependent,
+                        at: (*f, c.span()),
+                    });
                 }
                 Err(msg) => {
                     let d = r.err(*f, c.span(), format!("duplicate name `{cname}`: {msg}"));
@@ -336,7 +415,11 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
         let find = |r: &mut Resolver, coords: &[Coord], n: &Spanned<String>, what: &str| -> Option<usize> {
             let i = coords.iter().position(|c| &c.name == n.get_ref());
             if i.is_none() && !fix.contains_key(n.get_ref()) {
-                let d = r.err(*f, n.span(), format!("{what} `{}` is not in coordinates.all", n.get_ref()));
+                let d = r.err(
+                    *f,
+                    n.span(),
+                    format!("{what} `{}` is not in coordinates.all", n.get_ref()),
+                );
                 r.errors.push(d.label("unknown coordinate"));
             }
             i
@@ -351,7 +434,11 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
             let n = Spanned::new(ps.span(), cname.clone());
             if let Some(i) = find(&mut r, &coords, &n, "prescribed coordinate") {
                 if coords[i].role == Role::Independent {
-                    let d = r.err(*f, ps.span(), format!("`{cname}` is both independent and prescribed"));
+                    let d = r.err(
+                        *f,
+                        ps.span(),
+                        format!("`{cname}` is both independent and prescribed"),
+                    );
                     r.errors.push(d);
                 }
                 let qd = coords[i].qd;
@@ -385,7 +472,11 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                 };
                 r.declare(u.get_ref(), "input", Binding::Expr(x), *f, u.span());
                 if coords[i].role == Role::Independent {
-                    let d = r.err(*f, u.span(), format!("`{cname}` is both independent and a kinematic input"));
+                    let d = r.err(
+                        *f,
+                        u.span(),
+                        format!("`{cname}` is both independent and a kinematic input"),
+                    );
                     r.errors.push(d);
                 }
                 coords[i].role = Role::KinematicInput(x);
@@ -398,9 +489,10 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
             }
         }
     } else {
-        r.errors.push(Diagnostic::at(last_file, 0..0, "the spec has no [coordinates] section").help(
-            "add [coordinates] with `all = [...]` and `independent = [...]`",
-        ));
+        r.errors.push(
+            Diagnostic::at(last_file, 0..0, "the spec has no [coordinates] section")
+                .help("add [coordinates] with `all = [...]` and `independent = [...]`"),
+        );
     }
 
     // Inputs (generalized forces), declared before frames so that expressions may use them.
@@ -424,7 +516,11 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                     }
                 }
                 None => {
-                    let d = r.err(*f, e.span(), format!("input `{iname}` acts on `{cname}`, which is not a coordinate"));
+                    let d = r.err(
+                        *f,
+                        e.span(),
+                        format!("input `{iname}` acts on `{cname}`, which is not a coordinate"),
+                    );
                     r.errors.push(d.label("unknown coordinate"));
                 }
             }
@@ -441,7 +537,13 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
     // Frames, in dependency order from O.
     let frames_spec = merge(&layers, |s| &s.frames);
     let zero = r.pool.zero();
-    let mut frames = vec![Frame { name: "O".into(), parent: None, rotation: vec![], origin: [zero; 3], at: None }];
+    let mut frames = vec![Frame {
+        name: "O".into(),
+        parent: None,
+        rotation: vec![],
+        origin: [zero; 3],
+        at: None,
+    }];
     let mut pending: Vec<&String> = frames_spec.keys().collect();
     if frames_spec.contains_key("O") {
         let (f, s) = &frames_spec["O"];
@@ -460,7 +562,11 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                 let mut rotation = Vec::new();
                 for rot in &fs.get_ref().rotation {
                     if rot.get_ref().len() != 1 {
-                        let d = r.err(*f, rot.span(), "each rotation is one axis and one angle, like { z = \"alpha\" }");
+                        let d = r.err(
+                            *f,
+                            rot.span(),
+                            "each rotation is one axis and one angle, like { z = \"alpha\" }",
+                        );
                         r.errors.push(d);
                         continue;
                     }
@@ -516,7 +622,9 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
     let frame_of = |r: &mut Resolver, f: FileId, n: &Spanned<String>| -> Option<FrameId> {
         let i = frames.iter().position(|x| &x.name == n.get_ref());
         if i.is_none() {
-            let d = r.err(f, n.span(), format!("unknown frame `{}`", n.get_ref())).label("not defined under [frames]");
+            let d = r
+                .err(f, n.span(), format!("unknown frame `{}`", n.get_ref()))
+                .label("not defined under [frames]");
             r.errors.push(d);
         }
         i.map(|i| FrameId(i as u32))
@@ -530,7 +638,9 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
             continue;
         }
         let b = bs.get_ref();
-        let Some(frame) = frame_of(&mut r, *f, &b.frame) else { continue };
+        let Some(frame) = frame_of(&mut r, *f, &b.frame) else {
+            continue;
+        };
         let Some(mass) = r.expr(*f, &b.mass) else { continue };
         let inertia = match &b.inertia {
             None => Matrix::zeros(&mut r.pool, 3, 3),
@@ -538,7 +648,7 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                 InertiaSpec::Diagonal(d) if d.len() == 3 => {
                     let mut m = Matrix::zeros(&mut r.pool, 3, 3);
                     for (i, e) in d.iter().enumerate() {
-                        if let Some(x) = r.expr(*f, e) {
+                        if let Some(x) = r.expr_in(*f, e, sp.span()) {
                             m.set(i, i, x);
                         }
                     }
@@ -548,7 +658,7 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                     let mut m = Matrix::zeros(&mut r.pool, 3, 3);
                     for (i, row) in rows.iter().enumerate() {
                         for (j, e) in row.iter().enumerate() {
-                            if let Some(x) = r.expr(*f, e) {
+                            if let Some(x) = r.expr_in(*f, e, sp.span()) {
                                 m.set(i, j, x);
                             }
                         }
@@ -557,14 +667,24 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                         for j in 0..i {
                             if m.get(i, j) != m.get(j, i) {
                                 let d = r.err(*f, sp.span(), "the inertia tensor must be symmetric");
-                                r.errors.push(d.label(format!("entries ({},{}) and ({},{}) differ", i + 1, j + 1, j + 1, i + 1)));
+                                r.errors.push(d.label(format!(
+                                    "entries ({},{}) and ({},{}) differ",
+                                    i + 1,
+                                    j + 1,
+                                    j + 1,
+                                    i + 1
+                                )));
                             }
                         }
                     }
                     m
                 }
                 _ => {
-                    let d = r.err(*f, sp.span(), "inertia must be 3 principal moments or a 3×3 tensor");
+                    let d = r.err(
+                        *f,
+                        sp.span(),
+                        "inertia must be 3 principal moments or a 3×3 tensor",
+                    );
                     r.errors.push(d.label("wrong shape"));
                     continue;
                 }
@@ -574,7 +694,14 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
             Some(c) => r.vec3(*f, c, "a mass centre").unwrap_or([zero; 3]),
             None => [zero; 3],
         };
-        bodies.push(Body { name: bname.clone(), frame, mass, inertia, center, at: (*f, bs.span()) });
+        bodies.push(Body {
+            name: bname.clone(),
+            frame,
+            mass,
+            inertia,
+            center,
+            at: (*f, bs.span()),
+        });
     }
 
     // Constraints.
@@ -590,36 +717,66 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                 }
                 i.map(|i| BodyId(i as u32))
             };
-            match c.get_ref() {
-                ConstraintSpec::RollingDisk { body, radius, axle_frame } => {
-                    let b = body_of(&mut r, body);
-                    let rad = r.expr(*f, radius);
-                    let ax = frame_of(&mut r, *f, axle_frame);
-                    if let (Some(body), Some(radius), Some(axle)) = (b, rad, ax) {
-                        constraints.push(Constraint::RollingDisk { body, radius, axle, at });
-                    }
+            let cs = c.get_ref();
+            let kind = cs.kind.get_ref().as_str();
+            let need = |r: &mut Resolver, what: &str, present: bool| {
+                if !present {
+                    let d = r.err(*f, c.span(), format!("a `{kind}` constraint needs `{what}`"));
+                    r.errors.push(d.label("this constraint"));
                 }
-                ConstraintSpec::RollingSphere { body, radius } => {
-                    let b = body_of(&mut r, body);
-                    let rad = r.expr(*f, radius);
-                    if let (Some(body), Some(radius)) = (b, rad) {
+                present
+            };
+            match kind {
+                "rolling_disk" | "rolling_sphere" => {
+                    let ok_b = need(&mut r, "body", cs.body.is_some());
+                    let ok_r = need(&mut r, "radius", cs.radius.is_some());
+                    let ok_a =
+                        kind == "rolling_sphere" || need(&mut r, "axle_frame", cs.axle_frame.is_some());
+                    if !(ok_b && ok_r && ok_a) {
+                        continue;
+                    }
+                    let b = body_of(&mut r, cs.body.as_ref().unwrap());
+                    let rad = r.expr(*f, cs.radius.as_ref().unwrap());
+                    if kind == "rolling_disk" {
+                        let ax = frame_of(&mut r, *f, cs.axle_frame.as_ref().unwrap());
+                        if let (Some(body), Some(radius), Some(axle)) = (b, rad, ax) {
+                            constraints.push(Constraint::RollingDisk {
+                                body,
+                                radius,
+                                axle,
+                                at,
+                            });
+                        }
+                    } else if let (Some(body), Some(radius)) = (b, rad) {
                         constraints.push(Constraint::RollingSphere { body, radius, at });
                     }
                 }
-                ConstraintSpec::Velocity { equations } => {
-                    let eqs: Vec<_> = equations.iter().filter_map(|e| r.expr(*f, e)).collect();
-                    constraints.push(Constraint::Velocity { equations: eqs, at });
+                "velocity" | "holonomic" => {
+                    if !need(&mut r, "equations", !cs.equations.is_empty()) {
+                        continue;
+                    }
+                    let eqs: Vec<_> = cs.equations.iter().filter_map(|e| r.expr(*f, e)).collect();
+                    constraints.push(if kind == "velocity" {
+                        Constraint::Velocity { equations: eqs, at }
+                    } else {
+                        Constraint::Holonomic { equations: eqs, at }
+                    });
                 }
-                ConstraintSpec::Holonomic { equations } => {
-                    let eqs: Vec<_> = equations.iter().filter_map(|e| r.expr(*f, e)).collect();
-                    constraints.push(Constraint::Holonomic { equations: eqs, at });
+                other => {
+                    let d = r.err(*f, cs.kind.span(), format!("unknown constraint kind `{other}`"));
+                    r.errors
+                        .push(d.help("use rolling_disk, rolling_sphere, velocity or holonomic"));
                 }
             }
         }
     }
 
     // Gravity.
-    let gravity = match layers.iter().rev().find_map(|(f, s)| s.gravity.as_ref().map(|g| (*f, g.clone()))) {
+    let gravity = match layers
+        .iter()
+        .rev()
+        .find_map(|(f, s)| s.gravity.as_ref().map(|g| (*f, g.clone())))
+    {
         Some((f, g)) => r.vec3(f, &g.vector, "the gravity vector").unwrap_or([zero; 3]),
         None => [zero; 3],
     };
@@ -633,7 +790,11 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                 continue;
             }
             let Some(i) = coords.iter().position(|c| &c.name == fr_ref.coordinate.get_ref()) else {
-                let d = r.err(*f, fr_ref.coordinate.span(), format!("friction on unknown coordinate `{}`", fr_ref.coordinate.get_ref()));
+                let d = r.err(
+                    *f,
+                    fr_ref.coordinate.span(),
+                    format!("friction on unknown coordinate `{}`", fr_ref.coordinate.get_ref()),
+                );
                 r.errors.push(d);
                 continue;
             };
@@ -647,12 +808,21 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                 }
             };
             if let Some(c) = r.expr(*f, &fr_ref.coefficient) {
-                friction.push(Friction { coord: CoordId(i as u32), law, coefficient: c });
+                friction.push(Friction {
+                    coord: CoordId(i as u32),
+                    law,
+                    coefficient: c,
+                });
             }
         }
     }
 
-    let Resolver { sources, pool, errors, .. } = r;
+    let Resolver {
+        sources,
+        pool,
+        errors,
+        ..
+    } = r;
     if !errors.is_empty() {
         return Err(Diagnostics::new(sources, errors));
     }

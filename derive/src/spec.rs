@@ -134,26 +134,33 @@ pub struct BodySpec {
 #[derive(Debug, Deserialize, Clone)]
 #[serde(untagged)]
 pub enum InertiaSpec {
-    Full(Vec<Vec<Expr>>),
-    Diagonal(Vec<Expr>),
+    // Untagged enums cannot carry spans inside: an error in an entry is reported at the
+    // whole tensor.
+    Full(Vec<Vec<Scalar>>),
+    Diagonal(Vec<Scalar>),
 }
 
+/// A constraint. (A flat struct rather than an enum tagged by `kind`: serde's tagged enums
+/// buffer their content and would lose the spans.)
+///
+/// - `kind = "rolling_disk"`: a thin disk or wheel of `body` rolls without slipping on the
+///   plane z = 0 of `O`; `axle_frame`'s z axis is the axle, the contact point is the lowest
+///   point of the rim, `radius` the rim radius.
+/// - `kind = "rolling_sphere"`: a sphere of `body`, centred at its frame origin, of `radius`.
+/// - `kind = "velocity"`: `equations`, each `expr = 0` and linear in the velocities.
+/// - `kind = "holonomic"`: `equations` `f(q) = 0`; their time derivatives are used.
 #[derive(Debug, Deserialize, Clone)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum ConstraintSpec {
-    /// A thin disk or wheel of the body rolls without slipping on the plane z = 0 of `O`.
-    /// `axle_frame`'s z axis is the axle; the contact point is the lowest point of the rim.
-    RollingDisk {
-        body: Spanned<String>,
-        radius: Expr,
-        axle_frame: Spanned<String>,
-    },
-    /// A sphere of the body, centred at its frame origin, rolls without slipping on z = 0.
-    RollingSphere { body: Spanned<String>, radius: Expr },
-    /// Explicit velocity constraints `expr = 0`, each linear in the velocities.
-    Velocity { equations: Vec<Expr> },
-    /// Holonomic constraints `expr = 0` on the coordinates; their time derivatives are used.
-    Holonomic { equations: Vec<Expr> },
+#[serde(deny_unknown_fields)]
+pub struct ConstraintSpec {
+    pub kind: Spanned<String>,
+    #[serde(default)]
+    pub body: Option<Spanned<String>>,
+    #[serde(default)]
+    pub radius: Option<Expr>,
+    #[serde(default)]
+    pub axle_frame: Option<Spanned<String>>,
+    #[serde(default)]
+    pub equations: Vec<Expr>,
 }
 
 #[derive(Debug, Deserialize, Clone)]

@@ -94,10 +94,25 @@ pub struct Body {
 
 #[derive(Clone, Debug)]
 pub enum Constraint {
-    RollingDisk { body: BodyId, radius: ExprId, axle: FrameId, at: Loc },
-    RollingSphere { body: BodyId, radius: ExprId, at: Loc },
-    Velocity { equations: Vec<ExprId>, at: Loc },
-    Holonomic { equations: Vec<ExprId>, at: Loc },
+    RollingDisk {
+        body: BodyId,
+        radius: ExprId,
+        axle: FrameId,
+        at: Loc,
+    },
+    RollingSphere {
+        body: BodyId,
+        radius: ExprId,
+        at: Loc,
+    },
+    Velocity {
+        equations: Vec<ExprId>,
+        at: Loc,
+    },
+    Holonomic {
+        equations: Vec<ExprId>,
+        at: Loc,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -166,7 +181,10 @@ impl System {
         self.params.iter().find(|p| p.name == name)
     }
     pub fn frame_by_name(&self, name: &str) -> Option<FrameId> {
-        self.frames.iter().position(|f| f.name == name).map(|i| FrameId(i as u32))
+        self.frames
+            .iter()
+            .position(|f| f.name == name)
+            .map(|i| FrameId(i as u32))
     }
     pub fn sym_of(&self, e: ExprId) -> SymId {
         self.pool.as_sym(e).expect("coordinate expressions are symbols")

@@ -1,12 +1,14 @@
 //! rollgen's symbolic expression engine.
 pub mod diff;
 pub mod matrix;
+pub mod matrix_exact;
 pub mod num;
-pub mod pool;
 pub mod poly;
-pub use poly::Poly;
+pub mod pool;
+pub mod ratfun;
 pub use matrix::Matrix;
 pub use num::Q;
+pub use poly::Poly;
 pub use pool::{ExprId, Func, Node, Pool, SymId, SymKind};
 pub mod eval;
 pub mod expand;

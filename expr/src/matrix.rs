@@ -84,7 +84,11 @@ impl Matrix {
             r.extend(other.row(i));
             rows.push(r);
         }
-        Matrix::new(self.rows, self.cols + other.cols, rows.into_iter().flatten().collect())
+        Matrix::new(
+            self.rows,
+            self.cols + other.cols,
+            rows.into_iter().flatten().collect(),
+        )
     }
     /// `[self; other]`.
     pub fn vcat(&self, other: &Matrix) -> Matrix {
@@ -109,12 +113,22 @@ impl Pool {
     }
     pub fn mat_add(&mut self, a: &Matrix, b: &Matrix) -> Matrix {
         assert_eq!((a.rows, a.cols), (b.rows, b.cols), "matrix sum shapes");
-        let d = a.data.iter().zip(&b.data).map(|(x, y)| self.add2(*x, *y)).collect();
+        let d = a
+            .data
+            .iter()
+            .zip(&b.data)
+            .map(|(x, y)| self.add2(*x, *y))
+            .collect();
         Matrix::new(a.rows, a.cols, d)
     }
     pub fn mat_sub(&mut self, a: &Matrix, b: &Matrix) -> Matrix {
         assert_eq!((a.rows, a.cols), (b.rows, b.cols), "matrix difference shapes");
-        let d = a.data.iter().zip(&b.data).map(|(x, y)| self.sub(*x, *y)).collect();
+        let d = a
+            .data
+            .iter()
+            .zip(&b.data)
+            .map(|(x, y)| self.sub(*x, *y))
+            .collect();
         Matrix::new(a.rows, a.cols, d)
     }
     /// `s · a` for a scalar expression `s`.

@@ -26,7 +26,10 @@
 //! degree in every variable, many variables); mechanics produces low degrees per variable.
 
 use crate::num::Q;
-use std::cmp::Ordering;
+use num_bigint::BigInt;
+use num_integer::Integer;
+use num_traits::{One, Signed, ToPrimitive, Zero};
+use std::cmp::{Ordering, Reverse};
 use std::fmt;
 
 /// One term's exponents, one entry per variable.
@@ -83,7 +86,10 @@ impl Poly {
     // ----- construction ------------------------------------------------------------------
 
     pub fn zero(nvars: usize) -> Poly {
-        Poly { nvars, terms: Vec::new() }
+        Poly {
+            nvars,
+            terms: Vec::new(),
+        }
     }
     pub fn one(nvars: usize) -> Poly {
         Poly::constant(nvars, Q::one())
@@ -104,11 +110,17 @@ impl Poly {
         if c.is_zero() {
             return Poly::zero(nvars);
         }
-        Poly { nvars, terms: vec![(exps, c)] }
+        Poly {
+            nvars,
+            terms: vec![(exps, c)],
+        }
     }
     /// A polynomial from terms in any order; equal monomials are added, zeros dropped.
     pub fn from_terms(nvars: usize, mut terms: Vec<(Mono, Q)>) -> Poly {
-        assert!(terms.iter().all(|t| t.0.len() == nvars), "monomial of the wrong length");
+        assert!(
+            terms.iter().all(|t| t.0.len() == nvars),
+            "monomial of the wrong length"
+        );
         terms.sort_by(|a, b| b.0.cmp(&a.0));
         let mut out: Vec<(Mono, Q)> = Vec::with_capacity(terms.len());
         for (m, c) in terms {
@@ -183,7 +195,11 @@ impl Poly {
         d
     }
     pub fn total_degree(&self) -> u32 {
-        self.terms.iter().map(|t| t.0.iter().sum::<u32>()).max().unwrap_or(0)
+        self.terms
+            .iter()
+            .map(|t| t.0.iter().sum::<u32>())
+            .max()
+            .unwrap_or(0)
     }
     /// The exponents of the largest monomial dividing every term (zeros for the zero polynomial).
     pub fn monomial_content(&self) -> Mono {
@@ -221,7 +237,9 @@ impl Poly {
         self.terms
             .iter()
             .map(|(m, c)| {
-                m.iter().zip(point).fold(c.to_f64(), |acc, (&e, &x)| acc * x.powi(e as i32))
+                m.iter()
+                    .zip(point)
+                    .fold(c.to_f64(), |acc, (&e, &x)| acc * x.powi(e as i32))
             })
             .sum()
     }
@@ -229,25 +247,37 @@ impl Poly {
     // ----- arithmetic --------------------------------------------------------------------
 
     fn check(&self, other: &Poly) {
-        assert_eq!(self.nvars, other.nvars, "polynomials over different variable lists");
+        assert_eq!(
+            self.nvars, other.nvars,
+            "polynomials over different variable lists"
+        );
     }
 
     pub fn add(&self, other: &Poly) -> Poly {
         self.check(other);
-        Poly { nvars: self.nvars, terms: merge(self.terms.clone(), other.terms.clone()) }
+        Poly {
+            nvars: self.nvars,
+            terms: merge(self.terms.clone(), other.terms.clone()),
+        }
     }
     pub fn sub(&self, other: &Poly) -> Poly {
         self.add(&other.neg())
     }
     pub fn neg(&self) -> Poly {
-        Poly { nvars: self.nvars, terms: self.terms.iter().map(|(m, c)| (m.clone(), -c)).collect() }
+        Poly {
+            nvars: self.nvars,
+            terms: self.terms.iter().map(|(m, c)| (m.clone(), -c)).collect(),
+        }
     }
     /// `c * self`.
     pub fn scale(&self, c: &Q) -> Poly {
         if c.is_zero() {
             return Poly::zero(self.nvars);
         }
-        Poly { nvars: self.nvars, terms: self.terms.iter().map(|(m, k)| (m.clone(), k * c)).collect() }
+        Poly {
+            nvars: self.nvars,
+            terms: self.terms.iter().map(|(m, k)| (m.clone(), k * c)).collect(),
+        }
     }
     /// `c * x^m * self`; multiplying by a monomial keeps the term order.
     pub fn mul_term(&self, m: &[u32], c: &Q) -> Poly {
@@ -261,7 +291,11 @@ impl Poly {
     }
     pub fn mul(&self, other: &Poly) -> Poly {
         self.check(other);
-        let (a, b) = if self.len() <= other.len() { (self, other) } else { (other, self) };
+        let (a, b) = if self.len() <= other.len() {
+            (self, other)
+        } else {
+            (other, self)
+        };
         match a.len() {
             0 => return Poly::zero(self.nvars),
             1 => return b.mul_term(&a.terms[0].0, &a.terms[0].1),
@@ -280,7 +314,10 @@ impl Poly {
             }
             rows = next;
         }
-        Poly { nvars: self.nvars, terms: rows.pop().unwrap_or_default() }
+        Poly {
+            nvars: self.nvars,
+            terms: rows.pop().unwrap_or_default(),
+        }
     }
     pub fn pow(&self, n: u32) -> Poly {
         let mut result = Poly::one(self.nvars);
@@ -330,7 +367,10 @@ impl Poly {
                 }
                 out.push((mono_div(m, ld), c * &inv));
             }
-            return Some(Poly { nvars: self.nvars, terms: out });
+            return Some(Poly {
+                nvars: self.nvars,
+                terms: out,
+            });
         }
         let inv = lc.recip();
         let mut rem = self.terms.clone();
@@ -342,12 +382,18 @@ impl Poly {
             let qm = mono_div(m, ld);
             let qc = c * &inv;
             // rem -= q_term * d; the leading terms cancel exactly.
-            let sub: Vec<(Mono, Q)> = d.terms[1..].iter().map(|(t, k)| (mono_mul(t, &qm), -(k * &qc))).collect();
+            let sub: Vec<(Mono, Q)> = d.terms[1..]
+                .iter()
+                .map(|(t, k)| (mono_mul(t, &qm), -(k * &qc)))
+                .collect();
             rem.remove(0);
             rem = merge(rem, sub);
             quo.push((qm, qc));
         }
-        Some(Poly { nvars: self.nvars, terms: quo })
+        Some(Poly {
+            nvars: self.nvars,
+            terms: quo,
+        })
     }
 
     // ----- univariate view ---------------------------------------------------------------
@@ -364,7 +410,13 @@ impl Poly {
             parts[k].push((m, c.clone()));
         }
         // Removing one variable's exponent keeps the relative order within each degree.
-        parts.into_iter().map(|terms| Poly { nvars: self.nvars, terms }).collect()
+        parts
+            .into_iter()
+            .map(|terms| Poly {
+                nvars: self.nvars,
+                terms,
+            })
+            .collect()
     }
 
     /// The inverse of [`Poly::coeffs_in`].
@@ -393,7 +445,10 @@ impl Poly {
                 (m, c.clone())
             })
             .collect();
-        Poly { nvars: self.nvars, terms }
+        Poly {
+            nvars: self.nvars,
+            terms,
+        }
     }
 
     // ----- contents ----------------------------------------------------------------------
@@ -433,8 +488,18 @@ impl Poly {
         if m.iter().all(|&e| e == 0) {
             return (m, self.clone());
         }
-        let terms = self.terms.iter().map(|(t, c)| (mono_div(t, &m), c.clone())).collect();
-        (m, Poly { nvars: self.nvars, terms })
+        let terms = self
+            .terms
+            .iter()
+            .map(|(t, c)| (mono_div(t, &m), c.clone()))
+            .collect();
+        (
+            m,
+            Poly {
+                nvars: self.nvars,
+                terms,
+            },
+        )
     }
     /// The content in `x_var`: the normalised gcd of the coefficients in `x_var`.
     pub fn content_in(&self, var: usize) -> Poly {
@@ -511,7 +576,11 @@ impl Poly {
             let d = self.degrees();
             (0..self.nvars).all(|v| keep.contains(&v) || d[v] == 0)
         });
-        let terms = self.terms.iter().map(|(m, c)| (keep.iter().map(|&v| m[v]).collect(), c.clone())).collect();
+        let terms = self
+            .terms
+            .iter()
+            .map(|(m, c)| (keep.iter().map(|&v| m[v]).collect(), c.clone()))
+            .collect();
         // Dropping always-zero exponents keeps the order unless `keep` permutes variables.
         Poly::from_terms(keep.len(), terms)
     }
@@ -538,17 +607,331 @@ fn gcd_prim(a: &Poly, b: &Poly) -> Poly {
     if big.div_exact(small).is_some() {
         return small.clone();
     }
-    let v = (0..n)
-        .filter(|&v| da[v] > 0)
+    let vars: Vec<usize> = (0..n).filter(|&v| da[v] > 0).collect();
+    // Degree bounds of the gcd from one modular image per variable: a bound of zero in `x_v`
+    // means the gcd is free of `x_v`, hence the gcd of all coefficients in `x_v`.
+    let bounds = degree_bounds(a, b, &da, &db, &vars);
+    if vars.iter().all(|&v| bounds[v] == 0) {
+        return Poly::one(n);
+    }
+    if let Some(v) = vars
+        .iter()
+        .copied()
+        .filter(|&v| bounds[v] == 0)
+        .max_by_key(|&v| (da[v] + db[v], Reverse(v)))
+    {
+        let mut coeffs: Vec<Poly> = a
+            .coeffs_in(v)
+            .into_iter()
+            .chain(b.coeffs_in(v))
+            .filter(|c| !c.is_zero())
+            .collect();
+        coeffs.sort_by_key(|c| c.len());
+        let mut g = coeffs[0].primitive();
+        for c in &coeffs[1..] {
+            if g.is_one() {
+                break;
+            }
+            g = g.gcd(c);
+        }
+        return g;
+    }
+    if heu_affordable(a, b, &da, &db, &vars) {
+        if let Some((h, _, _)) = heu_gcd(a, b, &vars) {
+            return h.primitive();
+        }
+    }
+    let v = vars
+        .iter()
+        .copied()
         .min_by_key(|&v| (da[v].max(db[v]), da[v].min(db[v]), v))
         .expect("non-constant polynomials have a variable");
     let (ca, cb) = (a.content_in(v), b.content_in(v));
-    let pa = if ca.is_one() { a.clone() } else { a.div_exact(&ca).expect("content divides").primitive() };
-    let pb = if cb.is_one() { b.clone() } else { b.div_exact(&cb).expect("content divides").primitive() };
+    let pa = if ca.is_one() {
+        a.clone()
+    } else {
+        a.div_exact(&ca).expect("content divides").primitive()
+    };
+    let pb = if cb.is_one() {
+        b.clone()
+    } else {
+        b.div_exact(&cb).expect("content divides").primitive()
+    };
     let c = ca.gcd(&cb);
     let g = prs_gcd(pa, pb, v);
     // A product of normalised polynomials is normalised (Gauss's lemma, monomial order).
     c.mul(&g)
+}
+
+// ----- modular degree bounds -------------------------------------------------------------
+
+/// A prime below 2⁶¹ (2⁶¹ − 1), so products fit in `u128`.
+const PRIME: u64 = (1 << 61) - 1;
+
+fn mulm(a: u64, b: u64) -> u64 {
+    ((u128::from(a) * u128::from(b)) % u128::from(PRIME)) as u64
+}
+
+fn powm(mut a: u64, mut e: u64) -> u64 {
+    let mut r = 1;
+    while e > 0 {
+        if e & 1 == 1 {
+            r = mulm(r, a);
+        }
+        a = mulm(a, a);
+        e >>= 1;
+    }
+    r
+}
+
+fn invm(a: u64) -> u64 {
+    powm(a, PRIME - 2)
+}
+
+fn q_mod(c: &Q) -> Option<u64> {
+    let p = BigInt::from(PRIME);
+    let n = c.numer().mod_floor(&p).to_u64()?;
+    let d = c.denom().mod_floor(&p).to_u64()?;
+    (d != 0).then(|| mulm(n, invm(d)))
+}
+
+/// The image of `f` in `F_p[x_v]` at `point` (powers `pw[w][k] = point[w]^k`), dense by degree.
+fn image(f: &Poly, v: usize, pw: &[Vec<u64>]) -> Option<Vec<u64>> {
+    let mut out = vec![0u64; f.degree(v) as usize + 1];
+    for (m, c) in &f.terms {
+        let mut t = q_mod(c)?;
+        for (w, &e) in m.iter().enumerate() {
+            if w != v && e > 0 {
+                t = mulm(t, pw[w][e as usize]);
+            }
+        }
+        let k = m[v] as usize;
+        out[k] = (out[k] + t) % PRIME;
+    }
+    while out.last() == Some(&0) {
+        out.pop();
+    }
+    Some(out)
+}
+
+/// Degree of the gcd of two nonzero dense polynomials over `F_p`.
+fn gcd_degree_mod(mut a: Vec<u64>, mut b: Vec<u64>) -> usize {
+    if a.len() < b.len() {
+        std::mem::swap(&mut a, &mut b);
+    }
+    while !b.is_empty() {
+        // a := a mod b
+        let inv = invm(*b.last().unwrap());
+        while a.len() >= b.len() {
+            let q = mulm(*a.last().unwrap(), inv);
+            let shift = a.len() - b.len();
+            for (j, &bj) in b.iter().enumerate() {
+                a[j + shift] = (a[j + shift] + PRIME - mulm(q, bj)) % PRIME;
+            }
+            while a.last() == Some(&0) {
+                a.pop();
+            }
+        }
+        std::mem::swap(&mut a, &mut b);
+    }
+    a.len() - 1
+}
+
+/// For each variable of `vars`, an upper bound on the gcd's degree in it: the degree of the
+/// gcd of images at a pseudo-random point modulo a prime. The bound is rigorous when both
+/// leading coefficients survive the evaluation (the gcd's leading coefficient divides them);
+/// otherwise the bound is the smaller input degree.
+fn degree_bounds(a: &Poly, b: &Poly, da: &[u32], db: &[u32], vars: &[usize]) -> Vec<u32> {
+    let n = a.nvars;
+    let mut bounds: Vec<u32> = (0..n).map(|v| da[v].min(db[v])).collect();
+    // A fixed seed: the bounds only choose the path, never the result, but runs stay repeatable.
+    let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+    let pw: Vec<Vec<u64>> = (0..n)
+        .map(|w| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let x = 2 + state % (PRIME - 3);
+            let mut row = vec![1u64];
+            for k in 0..da[w].max(db[w]) as usize {
+                row.push(mulm(row[k], x));
+            }
+            row
+        })
+        .collect();
+    for &v in vars {
+        let (Some(ia), Some(ib)) = (image(a, v, &pw), image(b, v, &pw)) else {
+            continue;
+        };
+        if ia.len() == da[v] as usize + 1 && ib.len() == db[v] as usize + 1 {
+            bounds[v] = gcd_degree_mod(ia, ib) as u32;
+        }
+    }
+    bounds
+}
+
+// ----- heuristic gcd ---------------------------------------------------------------------
+//
+// GCDHEU (Char, Geddes and Gonnet 1989, with the cofactor tests of Liao and Fateman 1995, as in
+// SymPy's `dmp_zz_heu_gcd`): evaluate one variable at a large integer ξ, take the gcd of the
+// images recursively (down to integers), rebuild the gcd and its cofactors from their ξ-adic
+// digits, and accept a candidate only when it divides both inputs. With ξ ≥ 2·min(|f|∞, |g|∞) + 2
+// an accepted candidate is the gcd, so the result is exact; a failed attempt retries with a larger
+// ξ, and after a few the caller falls back to the PRS. The integers grow by a factor of about
+// (degree + 1) per evaluated variable, so the heuristic is skipped when they would be huge (many
+// variables), where the PRS with its low per-variable degrees is the better method anyway.
+
+/// Skip the heuristic when its integers would be longer than this many bits.
+const HEU_MAX_BITS: u64 = 1 << 18;
+/// Evaluation points tried per variable before giving up.
+const HEU_ATTEMPTS: usize = 6;
+
+fn max_abs(p: &Poly) -> BigInt {
+    p.terms
+        .iter()
+        .map(|t| t.1.numer().abs())
+        .max()
+        .unwrap_or_default()
+}
+
+/// The positive gcd of the (integer) coefficients.
+fn int_content(p: &Poly) -> BigInt {
+    let mut g = BigInt::zero();
+    for (_, c) in &p.terms {
+        g = g.gcd(c.numer());
+        if g.is_one() {
+            break;
+        }
+    }
+    g
+}
+
+fn heu_affordable(a: &Poly, b: &Poly, da: &[u32], db: &[u32], vars: &[usize]) -> bool {
+    let bits0 = max_abs(a).min(max_abs(b)).bits() + 6;
+    let mut bits = bits0;
+    for &v in vars {
+        bits = bits.saturating_mul(u64::from(da[v].max(db[v])) + 1);
+        if bits > HEU_MAX_BITS {
+            return false;
+        }
+    }
+    true
+}
+
+/// `f` with `x_v = x`.
+fn eval_at(f: &Poly, v: usize, x: &BigInt) -> Poly {
+    let d = f.degree(v) as usize;
+    let mut pw = vec![BigInt::one()];
+    for k in 0..d {
+        let next = &pw[k] * x;
+        pw.push(next);
+    }
+    let terms = f
+        .terms
+        .iter()
+        .map(|(m, c)| {
+            let mut m = m.clone();
+            let k = std::mem::replace(&mut m[v], 0) as usize;
+            (m, Q::from_bigint(c.numer() * &pw[k]))
+        })
+        .collect();
+    Poly::from_terms(f.nvars, terms)
+}
+
+/// The polynomial in `x_v` whose coefficients are the symmetric ξ-adic digits of those of `h`,
+/// with a positive leading coefficient.
+fn interpolate(h: &Poly, x: &BigInt, v: usize) -> Poly {
+    let half: BigInt = x >> 1u32;
+    let mut cur: Vec<(Mono, BigInt)> = h
+        .terms
+        .iter()
+        .map(|(m, c)| (m.clone(), c.numer().clone()))
+        .collect();
+    let mut terms = Vec::new();
+    let mut k = 0u32;
+    while !cur.is_empty() {
+        let mut next = Vec::with_capacity(cur.len());
+        for (m, c) in cur {
+            let mut r = c.mod_floor(x);
+            if r > half {
+                r -= x;
+            }
+            let rest = (c - &r) / x;
+            if !r.is_zero() {
+                let mut mm = m.clone();
+                mm[v] += k;
+                terms.push((mm, Q::from_bigint(r)));
+            }
+            if !rest.is_zero() {
+                next.push((m, rest));
+            }
+        }
+        cur = next;
+        k += 1;
+    }
+    let p = Poly::from_terms(h.nvars, terms);
+    if p.leading_num().is_negative() {
+        p.neg()
+    } else {
+        p
+    }
+}
+
+/// Exact division with an integer quotient.
+fn div_int(f: &Poly, d: &Poly) -> Option<Poly> {
+    f.div_exact(d)
+        .filter(|q| q.terms.iter().all(|t| t.1.is_integer()))
+}
+
+/// `(h, f/h, g/h)` with `h` the gcd of the nonzero integer polynomials `f`, `g` over ℤ (integer
+/// content included, sign unspecified), or `None` when the heuristic fails. `vars` lists the
+/// variables that may occur.
+fn heu_gcd(f: &Poly, g: &Poly, vars: &[usize]) -> Option<(Poly, Poly, Poly)> {
+    let n = f.nvars;
+    if f.is_constant() || g.is_constant() {
+        let c = Q::from_bigint(int_content(f).gcd(&int_content(g)));
+        let inv = c.recip();
+        return Some((Poly::constant(n, c), f.scale(&inv), g.scale(&inv)));
+    }
+    let (df, dg) = (f.degrees(), g.degrees());
+    let vars: Vec<usize> = vars.iter().copied().filter(|&v| df[v] > 0 || dg[v] > 0).collect();
+    let (&v, rest) = vars.split_last()?;
+    let k = Q::from_bigint(int_content(f).gcd(&int_content(g)));
+    let (f, g) = if k.is_one() {
+        (f.clone(), g.clone())
+    } else {
+        (f.scale(&k.recip()), g.scale(&k.recip()))
+    };
+    let (fnorm, gnorm) = (max_abs(&f), max_abs(&g));
+    let bound = BigInt::from(2) * fnorm.clone().min(gnorm.clone()) + BigInt::from(29);
+    let lead = (fnorm / f.leading_num().numer().abs()).min(gnorm / g.leading_num().numer().abs());
+    let mut x = bound.max(BigInt::from(2) * lead + BigInt::from(4));
+    for _ in 0..HEU_ATTEMPTS {
+        let (ff, gg) = (eval_at(&f, v, &x), eval_at(&g, v, &x));
+        if !ff.is_zero() && !gg.is_zero() {
+            let (h, cff, cfg) = heu_gcd(&ff, &gg, rest)?;
+            let h = interpolate(&h, &x, v).primitive();
+            if let Some(cf) = div_int(&f, &h) {
+                if let Some(cg) = div_int(&g, &h) {
+                    return Some((h.scale(&k), cf, cg));
+                }
+            }
+            let cff = interpolate(&cff, &x, v);
+            if let Some(h) = div_int(&f, &cff) {
+                if let Some(cg) = div_int(&g, &h) {
+                    return Some((h.scale(&k), cff, cg));
+                }
+            }
+            let cfg = interpolate(&cfg, &x, v);
+            if let Some(h) = div_int(&g, &cfg) {
+                if let Some(cf) = div_int(&f, &h) {
+                    return Some((h.scale(&k), cf, cfg));
+                }
+            }
+        }
+        x = BigInt::from(73794) * &x * x.sqrt().sqrt() / BigInt::from(27011);
+    }
+    None
 }
 
 /// `gcd(a, b)` where `b` does not contain `x_v` but `a` does.
@@ -565,40 +948,118 @@ fn gcd_free(a: &Poly, v: usize, b: &Poly) -> Poly {
     g
 }
 
-/// GCD of two polynomials normalised and primitive in `x_v`, both of positive degree in it, by
-/// the primitive PRS. The gcd of the inputs has no monomial factor, so monomial contents of the
-/// remainders may be dropped as well.
+/// GCD of two polynomials normalised and primitive in `x_v`, both of positive degree in it.
+///
+/// Univariate inputs go through the primitive PRS, whose contents are integer gcds. Multivariate
+/// ones go through the subresultant PRS: its exact divisions keep the coefficients to the size
+/// of subresultants without any gcd of coefficients until the last remainder, where the
+/// primitive PRS would take a multivariate gcd of the coefficients at every step (and those
+/// gcds recursively do the same, which is what blows up on dense inputs).
 fn prs_gcd(pa: Poly, pb: Poly, v: usize) -> Poly {
     let n = pa.nvars;
-    let (mut f, mut g) = if pa.degree(v) >= pb.degree(v) { (pa, pb) } else { (pb, pa) };
-    loop {
-        if g.degree(v) == 1 {
-            // A primitive g of degree one is either the gcd or coprime to f.
-            return if f.div_exact(&g).is_some() { g } else { Poly::one(n) };
+    let (f, g) = if pa.degree(v) >= pb.degree(v) {
+        (pa, pb)
+    } else {
+        (pb, pa)
+    };
+    if g.degree(v) == 1 {
+        // A primitive g of degree one is either the gcd or coprime to f.
+        return if f.div_exact(&g).is_some() {
+            g
+        } else {
+            Poly::one(n)
+        };
+    }
+    let univariate = |p: &Poly| p.degrees().iter().enumerate().all(|(w, &d)| w == v || d == 0);
+    if univariate(&f) && univariate(&g) {
+        let last = primitive_prs(f, g, v);
+        return if last.degree(v) == 0 {
+            Poly::one(n)
+        } else {
+            last.primitive()
+        };
+    }
+    let Some(last) = subresultant_prs(f.clone(), g.clone(), v) else {
+        let last = primitive_prs(f, g, v);
+        return if last.degree(v) == 0 {
+            Poly::one(n)
+        } else {
+            last.primitive_in(v)
+        };
+    };
+    if last.degree(v) == 0 {
+        return Poly::one(n);
+    }
+    // The last remainder is k·G with G the gcd and k free of x_v, often a large polynomial,
+    // so its content is an expensive gcd. lc(G) divides γ = gcd(lc f, lc g), so
+    // Ĝ = γ·last/lc(last) = (γ/lc G)·G is a polynomial, found by exact divisions, and only its
+    // small content remains to be split off.
+    let gamma = f.leading_coeff(v).gcd(&g.leading_coeff(v));
+    let lead = last.leading_coeff(v);
+    let mut coeffs = Vec::new();
+    for c in last.coeffs_in(v) {
+        match gamma.mul(&c).div_exact(&lead) {
+            Some(q) => coeffs.push(q),
+            None => return last.primitive_in(v),
         }
-        let r = prem(&f, &g, v);
-        if std::env::var("PRS_TRACE").is_ok() { eprintln!("prs v{v} deg f {} g {} len f {} g {} r {} maxbits {}", f.degree(v), g.degree(v), f.len(), g.len(), r.len(), r.terms.iter().map(|t| t.1.numer().bits()).max().unwrap_or(0)); }
+    }
+    Poly::from_coeffs_in(n, v, &coeffs).primitive_in(v)
+}
+
+/// The last nonzero remainder of the primitive PRS of `f`, `g` (`deg f ≥ deg g`), each remainder
+/// freed of its content. The gcd of the inputs has no monomial factor, so monomial contents of
+/// the remainders may be dropped as well.
+fn primitive_prs(mut f: Poly, mut g: Poly, v: usize) -> Poly {
+    loop {
+        let r = prem(&f, &g, v, false);
         if r.is_zero() {
             return g;
         }
         let (_, r) = r.primitive().split_monomial();
         if r.degree(v) == 0 {
-            return Poly::one(n);
+            return r;
         }
-        let r = r.primitive_in(v);
         f = g;
-        g = r;
+        g = r.primitive_in(v);
     }
 }
 
-/// A pseudo-remainder of `f` by `g` in `x_v`: `lc(g)^k f mod g` for some `k ≥ 0`, multiplying
-/// by the leading coefficient only when a reduction step needs it.
-fn prem(f: &Poly, g: &Poly, v: usize) -> Poly {
+/// The last nonzero remainder of the subresultant PRS of `f`, `g` (`deg f ≥ deg g`), Knuth's
+/// Algorithm C. `None` if a division that theory says is exact is not (a bug, not an input
+/// error; the caller falls back to the primitive PRS).
+fn subresultant_prs(mut f: Poly, mut g: Poly, v: usize) -> Option<Poly> {
+    let n = f.nvars;
+    let mut lc = Poly::one(n);
+    let mut h = Poly::one(n);
+    loop {
+        let delta = f.degree(v) - g.degree(v);
+        let r = prem(&f, &g, v, true);
+        if r.is_zero() || r.degree(v) == 0 {
+            return Some(if r.is_zero() { g } else { r });
+        }
+        let r = r.div_exact(&lc.mul(&h.pow(delta)))?;
+        f = g;
+        g = r;
+        lc = f.leading_coeff(v);
+        h = match delta {
+            0 => h,
+            1 => lc.clone(),
+            _ => lc.pow(delta).div_exact(&h.pow(delta - 1))?,
+        };
+    }
+}
+
+/// A pseudo-remainder of `f` by `g` in `x_v`. With `full`, exactly `lc(g)^(δ+1) f mod g`
+/// (`δ = deg f − deg g`), as the subresultant PRS needs; otherwise some `c lc(g)^k f mod g`
+/// with a rational `c` that keeps the numbers small, multiplying by the leading coefficient
+/// only when a reduction step needs it.
+fn prem(f: &Poly, g: &Poly, v: usize, full: bool) -> Poly {
     let n = f.nvars;
     let mut fc = f.coeffs_in(v);
     let gc = g.coeffs_in(v);
     let dg = gc.len() - 1;
     let lg = &gc[dg];
+    let mut steps = 0;
     while fc.len() > dg {
         let df = fc.len() - 1;
         let lf = fc[df].clone();
@@ -617,16 +1078,28 @@ fn prem(f: &Poly, g: &Poly, v: usize) -> Poly {
         while fc.last().is_some_and(|c| c.is_zero()) {
             fc.pop();
         }
-        // Keep the numbers small: the caller takes the primitive part anyway.
-        let content = fc.iter().fold(Q::zero(), |acc, c| c.terms.iter().fold(acc, |a, t| a.gcd(&t.1)));
-        if !content.is_zero() && !content.is_one() {
-            let inv = content.recip();
-            for c in fc.iter_mut() {
-                *c = c.scale(&inv);
+        steps += 1;
+        if !full {
+            let content = fc
+                .iter()
+                .fold(Q::zero(), |acc, c| c.terms.iter().fold(acc, |a, t| a.gcd(&t.1)));
+            if !content.is_zero() && !content.is_one() {
+                let inv = content.recip();
+                for c in fc.iter_mut() {
+                    *c = c.scale(&inv);
+                }
             }
         }
     }
-    Poly::from_coeffs_in(n, v, &fc)
+    let r = Poly::from_coeffs_in(n, v, &fc);
+    let missing = (f.degree(v) + 1)
+        .saturating_sub(g.degree(v))
+        .saturating_sub(steps);
+    if full && missing > 0 && !r.is_zero() {
+        r.mul(&lg.pow(missing))
+    } else {
+        r
+    }
 }
 
 impl fmt::Display for Poly {
@@ -636,7 +1109,11 @@ impl fmt::Display for Poly {
             return write!(f, "0");
         }
         for (i, (m, c)) in self.terms.iter().enumerate() {
-            let (sign, c) = if c.is_negative() { ("-", -c) } else { ("+", c.clone()) };
+            let (sign, c) = if c.is_negative() {
+                ("-", -c)
+            } else {
+                ("+", c.clone())
+            };
             if i == 0 {
                 if sign == "-" {
                     write!(f, "-")?;
@@ -648,7 +1125,13 @@ impl fmt::Display for Poly {
                 .iter()
                 .enumerate()
                 .filter(|(_, &e)| e > 0)
-                .map(|(v, &e)| if e == 1 { format!("x{v}") } else { format!("x{v}^{e}") })
+                .map(|(v, &e)| {
+                    if e == 1 {
+                        format!("x{v}")
+                    } else {
+                        format!("x{v}^{e}")
+                    }
+                })
                 .collect();
             if vars.is_empty() {
                 write!(f, "{c}")?;
@@ -687,7 +1170,6 @@ impl std::ops::Neg for &Poly {
         Poly::neg(self)
     }
 }
-
 
 #[cfg(test)]
 pub(crate) mod tests {
@@ -755,7 +1237,10 @@ pub(crate) mod tests {
             } else if let Ok(k) = tok.parse::<i64>() {
                 Poly::constant(n, Q::int(k))
             } else {
-                let i = names.iter().position(|s| *s == tok).unwrap_or_else(|| panic!("unknown {tok}"));
+                let i = names
+                    .iter()
+                    .position(|s| *s == tok)
+                    .unwrap_or_else(|| panic!("unknown {tok}"));
                 Poly::var(n, i)
             };
             if t.get(*pos).is_some_and(|s| s == "^") {
@@ -857,7 +1342,10 @@ pub(crate) mod tests {
         assert_eq!(q("-2*x - 2*y").gcd(&q("4*x + 4*y")), q("x + y"));
         assert_eq!(q("x^2*y").gcd(&q("x*y^3*z")), q("x*y"));
         assert_eq!(q("x^2 + 1").gcd(&q("x + 1")), q("1"));
-        assert_eq!(q("(x*y + 1)^3*(x - y)").gcd(&q("(x*y + 1)^2*(x + y)")), q("(x*y + 1)^2"));
+        assert_eq!(
+            q("(x*y + 1)^3*(x - y)").gcd(&q("(x*y + 1)^2*(x + y)")),
+            q("(x*y + 1)^2")
+        );
         // Rational coefficients: the gcd is over ℚ, normalised to a primitive integer polynomial.
         let half = Q::frac(1, 2);
         assert_eq!(q("x + y").scale(&half).gcd(&q("3*x + 3*y")), q("x + y"));
@@ -925,7 +1413,10 @@ pub(crate) mod tests {
             assert_eq!(h, h.primitive(), "gcd normalised");
             let qa = ga.div_exact(&h).expect("gcd divides the first input");
             let qb = gb.div_exact(&h).expect("gcd divides the second input");
-            assert!(h.div_exact(&g).is_some(), "gcd is a multiple of the common factor: {g} | {h}");
+            assert!(
+                h.div_exact(&g).is_some(),
+                "gcd is a multiple of the common factor: {g} | {h}"
+            );
             assert!(qa.gcd(&qb).is_one(), "cofactors coprime");
             let coprime = a.gcd(&b);
             assert_eq!(h, g.mul(&coprime).primitive(), "gcd(ga, gb) = g gcd(a, b)");
@@ -959,18 +1450,87 @@ mod stress_tmp {
         for round in 0..40 {
             let nv = 2 + (round % 4);
             let mk = |rng: &mut Rng, k: usize, d: u64| {
-                let terms = (0..k).map(|_| ((0..nv).map(|_| rng.below(d + 1) as u32).collect(), Q::int(rng.below(19) as i64 - 9))).collect();
+                let terms = (0..k)
+                    .map(|_| {
+                        (
+                            (0..nv).map(|_| rng.below(d + 1) as u32).collect(),
+                            Q::int(rng.below(19) as i64 - 9),
+                        )
+                    })
+                    .collect();
                 Poly::from_terms(nv, terms)
             };
             let g = mk(&mut rng, 5, 3);
             let a = mk(&mut rng, 6, 3);
             let b = mk(&mut rng, 6, 3);
-            if g.is_zero() || a.is_zero() || b.is_zero() { continue; }
+            if g.is_zero() || a.is_zero() || b.is_zero() {
+                continue;
+            }
             let t0 = std::time::Instant::now();
-            eprintln!("A = {}\nB = {}", g.mul(&a), g.mul(&b));
             let h = g.mul(&a).gcd(&g.mul(&b));
             assert_eq!(h, g.mul(&a.gcd(&b)).primitive());
             eprintln!("round {round} nv {nv} len {} {:?}", g.mul(&a).len(), t0.elapsed());
+        }
+        eprintln!("total {:?}", t.elapsed());
+    }
+}
+#[cfg(test)]
+mod stress_tmp2 {
+    use super::tests::*;
+    use super::*;
+    #[test]
+    fn stress_tmp2() {
+        let mut rng = Rng(777);
+        let t = std::time::Instant::now();
+        for round in 0..30 {
+            let nv = 10;
+            let mk = |rng: &mut Rng, k: usize, d: u64| {
+                let terms = (0..k)
+                    .map(|_| {
+                        (
+                            (0..nv)
+                                .map(|_| {
+                                    if rng.below(3) == 0 {
+                                        rng.below(d + 1) as u32
+                                    } else {
+                                        0
+                                    }
+                                })
+                                .collect(),
+                            Q::int(rng.below(19) as i64 - 9),
+                        )
+                    })
+                    .collect();
+                Poly::from_terms(nv, terms)
+            };
+            let lin = |rng: &mut Rng| {
+                Poly::from_terms(
+                    nv,
+                    (0..nv)
+                        .map(|i| {
+                            let mut m = vec![0; nv];
+                            m[i] = 1 + rng.below(2) as u32;
+                            (m, Q::int(1 + rng.below(3) as i64))
+                        })
+                        .collect(),
+                )
+            };
+            let g = mk(&mut rng, 4, 2).add(&lin(&mut rng));
+            let a = mk(&mut rng, 6, 2).add(&lin(&mut rng));
+            let b = mk(&mut rng, 6, 2).add(&lin(&mut rng));
+            if g.is_zero() || a.is_zero() || b.is_zero() {
+                continue;
+            }
+            let t0 = std::time::Instant::now();
+            let h = g.mul(&a).gcd(&g.mul(&b));
+            let e = g.mul(&a.gcd(&b)).primitive();
+            assert_eq!(h, e);
+            eprintln!(
+                "round {round} nv {nv} len {} {} {:?}",
+                g.mul(&a).len(),
+                g.mul(&b).len(),
+                t0.elapsed()
+            );
         }
         eprintln!("total {:?}", t.elapsed());
     }

@@ -663,7 +663,10 @@ impl Pool {
 
     fn leading_term<'t>(&self, terms: &'t [(ExprId, Q)]) -> &'t (ExprId, Q) {
         let ord = crate::print::Order::new(self);
-        terms.iter().min_by(|x, y| ord.cmp(x.0, y.0)).expect("sums have terms")
+        terms
+            .iter()
+            .min_by(|x, y| ord.cmp(x.0, y.0))
+            .expect("sums have terms")
     }
 
     /// A sum as `content × primitive part`: the content is the gcd of the coefficients (and
@@ -691,7 +694,10 @@ impl Pool {
         } else {
             let inv = g.recip();
             let terms: Vec<(ExprId, Q)> = terms.iter().map(|(t, c)| (*t, c * &inv)).collect();
-            let p = self.intern(Node::Add { constant: &constant * &inv, terms: terms.into_boxed_slice() });
+            let p = self.intern(Node::Add {
+                constant: &constant * &inv,
+                terms: terms.into_boxed_slice(),
+            });
             self.primitive_cache.insert(p, (Q::one(), p));
             (g, p)
         };

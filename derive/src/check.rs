@@ -1,0 +1,317 @@
+//! Published versus derived: the thesis's printed forms, transcribed in
+//! `model-specs/published/*.toml`, compared with the derived equations by the exact zero test.
+//!
+//! Each item has a status:
+//! - `match`: the published form equals the derived one (a difference fails the check);
+//! - `erratum`: the published form is wrong; it must differ from the derived one, the
+//!   `corrected` form (if given) must equal it, and `evidence` says how a reader can see it;
+//! - `garbled`: the source text is unreadable; `published` is our reading, compared for
+//!   information only.
+//!
+//! A quantity names what is compared: `M[alpha, beta]`, `N[beta]`, `N[beta] @ alphad*gammad`
+//! (the coefficient of a velocity product in N̄ collected as the report prints it),
+//! `B[gamma, u1]`, `R[beta]`, `velocity[X]`, `T`, `V`, `energy`.
+
+use crate::diag::{Diagnostic, Diagnostics, FileId, Sources};
+use crate::equations::Equations;
+use crate::report::velocity_symbols;
+use crate::system::System;
+use expr::ExprId;
+use serde::Deserialize;
+use std::path::Path;
+use toml::Spanned;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PublishedFile {
+    /// The model spec (file stem in `model-specs/`) these forms belong to.
+    pub model: String,
+    #[serde(default)]
+    pub source: String,
+    #[serde(default, rename = "item")]
+    pub items: Vec<Spanned<Item>>,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Item {
+    pub id: String,
+    /// Section and equation number in the source.
+    #[serde(rename = "where")]
+    pub location: String,
+    pub quantity: Spanned<String>,
+    /// The published form in spec expression syntax (our transcription or reading).
+    pub published: Spanned<String>,
+    /// The OCR text as it stands in the seed, for the reader.
+    #[serde(default)]
+    pub ocr: String,
+    pub status: Spanned<String>,
+    #[serde(default)]
+    pub corrected: Option<Spanned<String>>,
+    #[serde(default)]
+    pub evidence: String,
+    #[serde(default)]
+    pub note: String,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    Match,
+    Erratum,
+    Garbled,
+}
+
+/// The outcome of one item.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    pub model: String,
+    pub id: String,
+    pub location: String,
+    pub quantity: String,
+    pub status: Status,
+    /// `None` when the item holds; otherwise why it failed.
+    pub failure: Option<String>,
+    /// For garbled items: does our reading agree with the derivation?
+    pub reading_agrees: Option<bool>,
+    pub published: String,
+    pub derived: String,
+    pub corrected: Option<String>,
+    pub evidence: String,
+    pub note: String,
+    pub ocr: String,
+}
+
+/// Look up a derived quantity by name.
+pub fn quantity(sys: &mut System, eqs: &Equations, q: &str) -> Result<ExprId, String> {
+    let q = q.trim();
+    let coord_index = |name: &str| -> Result<usize, String> {
+        let name = name.trim();
+        eqs.independent
+            .iter()
+            .position(|c| sys.coord(*c).name == name)
+            .ok_or_else(|| format!("`{name}` is not an independent coordinate of `{}`", sys.name))
+    };
+    let (head, args, mono) = {
+        let (main, mono) = match q.split_once('@') {
+            Some((a, b)) => (a.trim(), Some(b.trim())),
+            None => (q, None),
+        };
+        match main.split_once('[') {
+            Some((h, rest)) => {
+                let inner = rest.strip_suffix(']').ok_or("missing `]`")?;
+                (
+                    h.trim(),
+                    inner.split(',').map(|s| s.trim().to_string()).collect::<Vec<_>>(),
+                    mono,
+                )
+            }
+            None => (main, vec![], mono),
+        }
+    };
+    let e = match (head, args.len()) {
+        ("T", 0) => eqs.kinetic,
+        ("V", 0) => eqs.potential,
+        ("energy", 0) => eqs.energy,
+        ("M", 2) => eqs.mass.get(coord_index(&args[0])?, coord_index(&args[1])?),
+        ("N", 1) => eqs.forcing[coord_index(&args[0])?],
+        ("R", 1) => eqs.remainder[coord_index(&args[0])?],
+        ("B", 2) => {
+            let j = eqs
+                .input_names
+                .iter()
+                .position(|u| *u == args[1])
+                .ok_or_else(|| format!("`{}` is not an input of `{}`", args[1], sys.name))?;
+            eqs.input.get(coord_index(&args[0])?, j)
+        }
+        ("velocity", 1) => {
+            let i = sys
+                .coords
+                .iter()
+                .position(|c| c.name == args[0])
+                .ok_or_else(|| format!("`{}` is not a coordinate of `{}`", args[0], sys.name))?;
+            eqs.velocity_map[i]
+        }
+        _ => return Err(format!("unknown quantity `{q}`")),
+    };
+    match mono {
+        None => Ok(e),
+        Some(m) => {
+            let vars = velocity_symbols(sys);
+            let target = sys
+                .pool
+                .parse(m)
+                .map_err(|e| format!("bad monomial `{m}`: {e}"))?;
+            let target = if target == sys.pool.one() {
+                sys.pool.one()
+            } else {
+                target
+            };
+            let terms = sys.pool.collect(e, &vars);
+            Ok(terms
+                .into_iter()
+                .find(|(_, mm, _)| *mm == target)
+                .map(|(_, _, c)| c)
+                .unwrap_or_else(|| sys.pool.zero()))
+        }
+    }
+}
+
+/// Check one published file against its derived model.
+pub fn check_file(
+    path: &Path,
+    text: &str,
+    sys: &mut System,
+    eqs: &Equations,
+) -> Result<Vec<Outcome>, Diagnostics> {
+    let mut sources = Sources::default();
+    let fid: FileId = sources.add(path, text.to_string());
+    let file: PublishedFile = toml::from_str(text).map_err(|e| {
+        Diagnostics::new(
+            sources.clone(),
+            vec![Diagnostic::at(
+                fid,
+                e.span().unwrap_or(0..0),
+                e.message().to_string(),
+            )],
+        )
+    })?;
+    let mut errors = Vec::new();
+    let mut out = Vec::new();
+    let known = known_names(sys);
+    for it in &file.items {
+        let item = it.get_ref();
+        let status = match item.status.get_ref().as_str() {
+            "match" => Status::Match,
+            "erratum" => Status::Erratum,
+            "garbled" => Status::Garbled,
+            other => {
+                errors.push(
+                    Diagnostic::at(fid, item.status.span(), format!("unknown status `{other}`"))
+                        .help("use match, erratum or garbled"),
+                );
+                continue;
+            }
+        };
+        let derived = match quantity(sys, eqs, item.quantity.get_ref()) {
+            Ok(e) => e,
+            Err(msg) => {
+                errors.push(Diagnostic::at(fid, item.quantity.span(), msg));
+                continue;
+            }
+        };
+        let parse = |sys: &mut System, s: &Spanned<String>, errors: &mut Vec<Diagnostic>| -> Option<ExprId> {
+            let r = expr::parse(&mut sys.pool, s.get_ref(), &mut |n| {
+                known.iter().find(|(k, _)| k == n).map(|(_, e)| *e)
+            });
+            match r {
+                Ok(e) => Some(e),
+                Err(pe) => {
+                    // The span of a TOML basic string starts at its opening quote.
+                    let base = s.span().start + 1;
+                    errors.push(
+                        Diagnostic::at(fid, base + pe.span.start..base + pe.span.end, pe.message)
+                            .label("here"),
+                    );
+                    None
+                }
+            }
+        };
+        let Some(published) = parse(sys, &item.published, &mut errors) else {
+            continue;
+        };
+        let corrected = match &item.corrected {
+            Some(c) => match parse(sys, c, &mut errors) {
+                Some(e) => Some(e),
+                None => continue,
+            },
+            None => None,
+        };
+        let diff = sys.pool.sub(published, derived);
+        let equal = sys.pool.is_zero_exact(diff);
+        let (failure, reading_agrees) = match status {
+            Status::Match => (
+                (!equal).then(|| "the published form differs from the derived one".to_string()),
+                None,
+            ),
+            Status::Erratum => {
+                if equal {
+                    (
+                        Some("marked erratum, but the published form equals the derived one".to_string()),
+                        None,
+                    )
+                } else if item.evidence.trim().is_empty() {
+                    (Some("an erratum needs evidence".to_string()), None)
+                } else if let Some(c) = corrected {
+                    let d = sys.pool.sub(c, derived);
+                    let ok = sys.pool.is_zero_exact(d);
+                    (
+                        (!ok).then(|| "the corrected form differs from the derived one".to_string()),
+                        None,
+                    )
+                } else {
+                    (None, None)
+                }
+            }
+            Status::Garbled => (None, Some(equal)),
+        };
+        out.push(Outcome {
+            model: file.model.clone(),
+            id: item.id.clone(),
+            location: item.location.clone(),
+            quantity: item.quantity.get_ref().clone(),
+            status,
+            failure,
+            reading_agrees,
+            published: sys.pool.to_text(published),
+            derived: sys.pool.to_text(derived),
+            corrected: corrected.map(|c| sys.pool.to_text(c)),
+            evidence: item.evidence.clone(),
+            note: item.note.clone(),
+            ocr: item.ocr.clone(),
+        });
+    }
+    if errors.is_empty() {
+        Ok(out)
+    } else {
+        Err(Diagnostics::new(sources, errors))
+    }
+}
+
+/// The names a published form may use: parameters, coordinates and their rates, inputs and
+/// input rates.
+fn known_names(sys: &mut System) -> Vec<(String, ExprId)> {
+    let mut syms = Vec::new();
+    for c in &sys.coords {
+        for e in [c.q, c.qd, c.qdd] {
+            syms.push(sys.pool.as_sym(e).unwrap());
+        }
+        if let crate::system::Role::KinematicInput(u) = &c.role {
+            let s = sys.pool.as_sym(*u).unwrap();
+            syms.push(s);
+            syms.extend(sys.pool.existing_dt(s));
+        }
+    }
+    syms.extend(sys.params.iter().map(|p| p.sym));
+    syms.extend(sys.inputs.iter().map(|i| i.sym));
+    syms.into_iter()
+        .map(|s| (sys.pool.symbol_name(s).to_string(), sys.pool.sym_expr(s)))
+        .collect()
+}
+
+/// `published: N match, E errata, G garbled, F failed`.
+pub fn summary(outcomes: &[Outcome]) -> String {
+    let count = |s: Status| {
+        outcomes
+            .iter()
+            .filter(|o| o.status == s && o.failure.is_none())
+            .count()
+    };
+    let failed = outcomes.iter().filter(|o| o.failure.is_some()).count();
+    format!(
+        "published: {} match, {} errata, {} garbled, {} failed",
+        count(Status::Match),
+        count(Status::Erratum),
+        count(Status::Garbled),
+        failed
+    )
+}

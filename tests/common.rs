@@ -1,0 +1,86 @@
+//! Shared helpers: spec discovery, numeric evaluation of derived equations at random states.
+
+use expr::{Bindings, ExprId};
+use rollgen_derive::system::{Role, System};
+use rollgen_derive::Equations;
+use std::path::PathBuf;
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Every model spec, sorted.
+pub fn specs() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("model-specs"))
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+pub fn derive(path: &std::path::Path) -> (System, Equations) {
+    match rollgen_derive::derive_file(path) {
+        Ok(x) => x,
+        Err(d) => panic!("{} does not derive:\n{}", path.display(), d.render()),
+    }
+}
+
+/// A small deterministic generator (no test may depend on a random seed it does not print).
+pub struct Lcg(pub u64);
+
+impl Lcg {
+    pub fn next_f64(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next_f64()
+    }
+}
+
+/// Bindings with every parameter at its default, random coordinates (lean angles kept away
+/// from the singular β = 0, π), random velocities and inputs.
+pub fn random_state(sys: &System, rng: &mut Lcg) -> Bindings {
+    let mut b = Bindings::new();
+    for p in &sys.params {
+        b.set(p.sym, p.value);
+    }
+    for c in &sys.coords {
+        let q = sys.pool.as_sym(c.q).unwrap();
+        let v = if c.name.starts_with("beta") && !c.name.contains('_') {
+            rng.range(0.4, 2.7)
+        } else {
+            rng.range(-1.5, 1.5)
+        };
+        b.set(q, v);
+        b.set(sys.pool.as_sym(c.qd).unwrap(), rng.range(-2.0, 2.0));
+        if let Role::KinematicInput(u) = &c.role {
+            b.set(sys.pool.as_sym(*u).unwrap(), rng.range(-1.0, 1.0));
+        }
+    }
+    for i in &sys.inputs {
+        b.set(i.sym, rng.range(-1.0, 1.0));
+    }
+    b
+}
+
+pub fn eval(sys: &System, e: ExprId, b: &Bindings) -> f64 {
+    sys.pool
+        .eval(e, b)
+        .unwrap_or_else(|err| panic!("{}: {err}", sys.name))
+}
+
+pub fn eval_matrix(sys: &System, m: &expr::Matrix, b: &Bindings) -> Vec<Vec<f64>> {
+    (0..m.rows)
+        .map(|i| (0..m.cols).map(|j| eval(sys, m.get(i, j), b)).collect())
+        .collect()
+}
+
+pub fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
+}

@@ -1,0 +1,290 @@
+//! Independent numeric checks of every derived model at random states:
+//! M̄ symmetric positive definite; CᵀMC computed numerically equals the symbolic M̄; A C = 0;
+//! N̄ equals Cᵀ(N + M a₀) with a₀ = d/dt(C q̇₂) taken by finite differences; and energy is
+//! conserved along simulated frictionless, unforced motion.
+
+use crate::common::*;
+use expr::Bindings;
+use rollgen_derive::system::{Role, System};
+use rollgen_derive::Equations;
+
+const STATES: usize = 25;
+
+fn matmul(a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let (n, k, m) = (a.len(), b.len(), b.first().map_or(0, |r| r.len()));
+    (0..n)
+        .map(|i| (0..m).map(|j| (0..k).map(|l| a[i][l] * b[l][j]).sum()).collect())
+        .collect()
+}
+
+fn transpose(a: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    if a.is_empty() {
+        return vec![];
+    }
+    (0..a[0].len())
+        .map(|j| a.iter().map(|r| r[j]).collect())
+        .collect()
+}
+
+/// Cholesky: is the symmetric matrix positive definite?
+fn positive_definite(m: &[Vec<f64>]) -> bool {
+    let n = m.len();
+    let mut l = vec![vec![0.0; n]; n];
+    for i in 0..n {
+        for j in 0..=i {
+            let s: f64 = (0..j).map(|k| l[i][k] * l[j][k]).sum();
+            if i == j {
+                let d = m[i][i] - s;
+                if d <= 0.0 {
+                    return false;
+                }
+                l[i][j] = d.sqrt();
+            } else {
+                l[i][j] = (m[i][j] - s) / l[j][j];
+            }
+        }
+    }
+    true
+}
+
+/// Solve a small dense system by Gaussian elimination with partial pivoting.
+fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+    let n = b.len();
+    for c in 0..n {
+        let p = (c..n)
+            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+            .unwrap();
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..n {
+            let f = a[r][c] / a[c][c];
+            for k in c..n {
+                a[r][k] -= f * a[c][k];
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for i in (0..n).rev() {
+        let s: f64 = (i + 1..n).map(|k| a[i][k] * x[k]).sum();
+        x[i] = (b[i] - s) / a[i][i];
+    }
+    x
+}
+
+fn q_sym(sys: &System, c: usize) -> expr::SymId {
+    sys.pool.as_sym(sys.coords[c].q).unwrap()
+}
+fn qd_sym(sys: &System, c: usize) -> expr::SymId {
+    sys.pool.as_sym(sys.coords[c].qd).unwrap()
+}
+
+/// Bindings where the velocities of all coordinates follow the velocity map.
+fn consistent(sys: &System, eqs: &Equations, b: &Bindings) -> Bindings {
+    let mut b2 = b.clone();
+    for (i, v) in eqs.velocity_map.iter().enumerate() {
+        let val = eval(sys, *v, b);
+        b2.set(qd_sym(sys, i), val);
+    }
+    b2
+}
+
+#[test]
+fn reduced_mass_matrix_is_symmetric_positive_definite_and_equals_ct_m_c() {
+    for path in specs() {
+        let (sys, eqs) = derive(&path);
+        let n = eqs.independent.len();
+        for i in 0..n {
+            for j in 0..n {
+                assert_eq!(
+                    eqs.mass.get(i, j),
+                    eqs.mass.get(j, i),
+                    "{}: M̄ not symmetric",
+                    sys.name
+                );
+            }
+        }
+        let mut rng = Lcg(0x5eed ^ n as u64);
+        for _ in 0..STATES {
+            let b = random_state(&sys, &mut rng);
+            let b = consistent(&sys, &eqs, &b);
+            let mbar = eval_matrix(&sys, &eqs.mass, &b);
+            assert!(
+                positive_definite(&mbar),
+                "{}: M̄ not positive definite: {mbar:?}",
+                sys.name
+            );
+            let m = eval_matrix(&sys, &eqs.full_mass, &b);
+            let c = eval_matrix(&sys, &eqs.null_space, &b);
+            let ctmc = matmul(&transpose(&c), &matmul(&m, &c));
+            for i in 0..n {
+                for j in 0..n {
+                    assert!(
+                        close(ctmc[i][j], mbar[i][j], 1e-10),
+                        "{}: CᵀMC[{i}][{j}] = {} vs M̄ = {}",
+                        sys.name,
+                        ctmc[i][j],
+                        mbar[i][j]
+                    );
+                }
+            }
+            // Constraint satisfaction: A C = 0.
+            if eqs.constraint_matrix.rows > 0 {
+                let a = eval_matrix(&sys, &eqs.constraint_matrix, &b);
+                let ac = matmul(&a, &c);
+                for row in ac {
+                    for x in row {
+                        assert!(x.abs() < 1e-10, "{}: A C = {x}", sys.name);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn reduced_forcing_matches_finite_difference_drift() {
+    for path in specs() {
+        let (sys, eqs) = derive(&path);
+        let n = eqs.independent.len();
+        let nq = sys.coords.len();
+        let mut rng = Lcg(0xf0 ^ nq as u64);
+        for _ in 0..STATES {
+            let b0 = random_state(&sys, &mut rng);
+            let b = consistent(&sys, &eqs, &b0);
+            // a₀ = d/dt (C q̇₂ + d) along the motion, at q̈₂ = 0, by central differences in time.
+            let h = 1e-6;
+            let shifted = |sign: f64| {
+                let mut bs = b.clone();
+                for c in 0..nq {
+                    let q = b.get(q_sym(&sys, c)).unwrap();
+                    let v = b.get(qd_sym(&sys, c)).unwrap();
+                    bs.set(q_sym(&sys, c), q + sign * h * v);
+                }
+                eqs.velocity_map
+                    .iter()
+                    .map(|v| eval(&sys, *v, &bs))
+                    .collect::<Vec<f64>>()
+            };
+            let (vp, vm) = (shifted(1.0), shifted(-1.0));
+            let mut a0: Vec<f64> = (0..nq).map(|i| (vp[i] - vm[i]) / (2.0 * h)).collect();
+            for (i, c) in sys.coords.iter().enumerate() {
+                if let Role::KinematicInput(_) = c.role {
+                    a0[i] = 0.0; // the input rate u̇ is bound to zero here
+                }
+            }
+            let mut bz = b.clone();
+            for c in &sys.coords {
+                if let Role::KinematicInput(u) = &c.role {
+                    let ud = sys.pool.existing_dt(sys.pool.as_sym(*u).unwrap());
+                    if let Some(ud) = ud {
+                        bz.set(ud, 0.0);
+                    }
+                }
+            }
+            let m = eval_matrix(&sys, &eqs.full_mass, &bz);
+            let nfull: Vec<f64> = eqs.full_forcing.iter().map(|e| eval(&sys, *e, &bz)).collect();
+            let c = eval_matrix(&sys, &eqs.null_space, &bz);
+            let ma0 = matmul(&m, &a0.iter().map(|x| vec![*x]).collect::<Vec<_>>());
+            let inner: Vec<Vec<f64>> = (0..nq).map(|i| vec![nfull[i] + ma0[i][0]]).collect();
+            let want = matmul(&transpose(&c), &inner);
+            // The symbolic N̄ with the kinematic-input terms put back: N̄ − B̄_kin u − R.
+            let nin = sys.inputs.len();
+            for i in 0..n {
+                let mut got = eval(&sys, eqs.forcing[i], &bz);
+                for (k, c) in sys
+                    .coords
+                    .iter()
+                    .filter(|c| matches!(c.role, Role::KinematicInput(_)))
+                    .enumerate()
+                {
+                    let Role::KinematicInput(u) = &c.role else {
+                        unreachable!()
+                    };
+                    let uv = eval(&sys, *u, &bz);
+                    got -= eval(&sys, eqs.input.get(i, nin + k), &bz) * uv;
+                }
+                got -= eval(&sys, eqs.remainder[i], &bz);
+                assert!(
+                    close(got, want[i][0], 1e-6),
+                    "{}: N̄[{i}] = {got} vs Cᵀ(N + M a₀) = {}",
+                    sys.name,
+                    want[i][0]
+                );
+            }
+        }
+    }
+}
+
+/// Models with nothing that adds or removes energy.
+fn conservative(sys: &System) -> bool {
+    sys.coords
+        .iter()
+        .all(|c| matches!(c.role, Role::Independent | Role::Dependent))
+}
+
+#[test]
+fn energy_is_conserved_along_unforced_frictionless_motion() {
+    let mut tested = 0;
+    for path in specs() {
+        let (sys, eqs) = derive(&path);
+        if !conservative(&sys) {
+            continue;
+        }
+        tested += 1;
+        let mut rng = Lcg(42);
+        let mut b = random_state(&sys, &mut rng);
+        for i in &sys.inputs {
+            b.set(i.sym, 0.0);
+        }
+        for f in &sys.friction {
+            for s in sys.pool.symbols(f.coefficient) {
+                b.set(s, 0.0);
+            }
+        }
+        let ind: Vec<usize> = eqs.independent.iter().map(|c| c.index()).collect();
+        let nq = sys.coords.len();
+        // State: all positions, independent velocities.
+        let mut x: Vec<f64> = (0..nq).map(|c| b.get(q_sym(&sys, c)).unwrap()).collect();
+        x.extend(ind.iter().map(|&c| b.get(qd_sym(&sys, c)).unwrap()));
+        let rhs = |x: &[f64], b: &mut Bindings| -> Vec<f64> {
+            for c in 0..nq {
+                b.set(q_sym(&sys, c), x[c]);
+            }
+            for (k, &c) in ind.iter().enumerate() {
+                b.set(qd_sym(&sys, c), x[nq + k]);
+            }
+            let mut dx: Vec<f64> = eqs.velocity_map.iter().map(|v| eval(&sys, *v, b)).collect();
+            let m = eval_matrix(&sys, &eqs.mass, b);
+            let f: Vec<f64> = eqs.forcing.iter().map(|e| -eval(&sys, *e, b)).collect();
+            dx.extend(solve(m, f));
+            dx
+        };
+        let energy = |x: &[f64], b: &mut Bindings| {
+            for c in 0..nq {
+                b.set(q_sym(&sys, c), x[c]);
+            }
+            for (k, &c) in ind.iter().enumerate() {
+                b.set(qd_sym(&sys, c), x[nq + k]);
+            }
+            eval(&sys, eqs.energy, b)
+        };
+        let e0 = energy(&x, &mut b);
+        let dt = 1e-3;
+        for _ in 0..2000 {
+            let k1 = rhs(&x, &mut b);
+            let x2: Vec<f64> = x.iter().zip(&k1).map(|(a, k)| a + 0.5 * dt * k).collect();
+            let k2 = rhs(&x2, &mut b);
+            let x3: Vec<f64> = x.iter().zip(&k2).map(|(a, k)| a + 0.5 * dt * k).collect();
+            let k3 = rhs(&x3, &mut b);
+            let x4: Vec<f64> = x.iter().zip(&k3).map(|(a, k)| a + dt * k).collect();
+            let k4 = rhs(&x4, &mut b);
+            for i in 0..x.len() {
+                x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        let e1 = energy(&x, &mut b);
+        assert!(close(e0, e1, 1e-8), "{}: energy {e0} -> {e1} after 2 s", sys.name);
+    }
+    assert!(tested >= 1, "no conservative model was tested");
+}
