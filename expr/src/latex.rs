@@ -486,7 +486,7 @@ mod tests {
             ("x*(a + b)", "x \\left(a + b\\right)"),
             ("(-2)^(1/3)", "\\sqrt[3]{-2}"),
             ("(-2)^(2/3)", "\\left(-2\\right)^{2/3}"),
-            ("5*y/(4*(a+b))", "\\frac{5 y}{4 a + 4 b}"),
+            ("5*y/(4*(a+b))", "\\frac{5 y}{4 \\left(a + b\\right)}"),
         ];
         for (src, want) in cases {
             assert_eq!(latex(&mut pool, src, false), want, "{src}");

@@ -672,7 +672,8 @@ mod tests {
         let q = pool.div(ab, c);
         let want = pool.neg(q);
         assert_eq!(p(&mut pool, "-(a+b)/c"), want);
-        assert_ne!(p(&mut pool, "(-a-b)/c"), want);
+        // Sum factors are primitive, so the sign moves out: the same node.
+        assert_eq!(p(&mut pool, "(-a-b)/c"), want);
         let x_inv = pool.powi(x, -1);
         assert_eq!(p(&mut pool, "x^-1"), x_inv);
         assert_eq!(p(&mut pool, "1/x"), x_inv);

@@ -11,7 +11,7 @@
 //! - a product as coefficient, then the factors with positive exponents, then `/` and the
 //!   factors with negative exponents, parenthesised when there is more than one:
 //!   `3*m*x^2/(2*R*sqrt(l))`; a fractional coefficient splits the same way (`x/2`), except
-//!   over a lone sum, where `y/(4*(a + b))` would parse as `y/(4*a + 4*b)`: `5/4*y/(a + b)`;
+//!   over a lone sum, which keeps the coefficient in front: `5/4*y/(a + b)`;
 //! - exponent `1/2` as `sqrt(..)`, other fractions as `x^(3/2)`;
 //! - a power base in parentheses unless it is a symbol, `pi`, a function call or a
 //!   non-negative integer: `(a + b)^2`, `(-2)^(1/3)`, `(x^2)^(1/3)`;
@@ -467,7 +467,7 @@ mod tests {
             ("2^(1/3)", "2^(1/3)"),
             ("sqrt(2)/2", "sqrt(2)/2"),
             ("exp(-x)", "exp(-x)"),
-            ("5*y/(4*(a+b))", "5*y/(4*a + 4*b)"),
+            ("5*y/(4*(a+b))", "5/4*y/(a + b)"),
             ("5/4*y/(a+b)", "5/4*y/(a + b)"),
             ("1/4/(a+b)", "1/4/(a + b)"),
             ("1/(4*x*(a+b))", "1/(4*x*(a + b))"),
