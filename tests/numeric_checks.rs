@@ -9,6 +9,9 @@ use rollgen_derive::system::{Role, System};
 use rollgen_derive::Equations;
 
 const STATES: usize = 25;
+/// Length of the energy-conservation runs: short enough that no model falls through the
+/// singular lean β = 0 from the gentle start.
+const DURATION: f64 = 0.5;
 
 fn matmul(a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<Vec<f64>> {
     let (n, k, m) = (a.len(), b.len(), b.first().map_or(0, |r| r.len()));
@@ -216,11 +219,11 @@ fn reduced_forcing_matches_finite_difference_drift() {
     }
 }
 
-/// Models with nothing that adds or removes energy.
+/// Models that conserve energy once inputs and friction are off and prescribed rates are zero
+/// (a rate held at zero is a workless holonomic constraint; a non-zero one is driven by a
+/// motor that does work).
 fn conservative(sys: &System) -> bool {
-    sys.coords
-        .iter()
-        .all(|c| matches!(c.role, Role::Independent | Role::Dependent))
+    sys.coords.iter().all(|c| !matches!(c.role, Role::KinematicInput(_)))
 }
 
 #[test]
@@ -234,12 +237,26 @@ fn energy_is_conserved_along_unforced_frictionless_motion() {
         tested += 1;
         let mut rng = Lcg(42);
         let mut b = random_state(&sys, &mut rng);
+        // A gentle start (no fall through the singular β = 0 within 2 s), so that RK4's own
+        // error stays far below the tolerance: lean near upright, small rates.
+        for c in &sys.coords {
+            let qd = sys.pool.as_sym(c.qd).unwrap();
+            b.set(qd, 0.5 * b.get(qd).unwrap());
+            if c.name == "beta" {
+                b.set(sys.pool.as_sym(c.q).unwrap(), rng.range(1.3, 1.8));
+            }
+        }
         for i in &sys.inputs {
             b.set(i.sym, 0.0);
         }
         for f in &sys.friction {
             for s in sys.pool.symbols(f.coefficient) {
                 b.set(s, 0.0);
+            }
+        }
+        for c in &sys.coords {
+            if let Role::Prescribed(r) = &c.role {
+                b.set(sys.pool.as_sym(*r).unwrap(), 0.0);
             }
         }
         let ind: Vec<usize> = eqs.independent.iter().map(|c| c.index()).collect();
@@ -270,21 +287,31 @@ fn energy_is_conserved_along_unforced_frictionless_motion() {
             eval(&sys, eqs.energy, b)
         };
         let e0 = energy(&x, &mut b);
-        let dt = 1e-3;
-        for _ in 0..2000 {
-            let k1 = rhs(&x, &mut b);
-            let x2: Vec<f64> = x.iter().zip(&k1).map(|(a, k)| a + 0.5 * dt * k).collect();
-            let k2 = rhs(&x2, &mut b);
-            let x3: Vec<f64> = x.iter().zip(&k2).map(|(a, k)| a + 0.5 * dt * k).collect();
-            let k3 = rhs(&x3, &mut b);
-            let x4: Vec<f64> = x.iter().zip(&k3).map(|(a, k)| a + dt * k).collect();
-            let k4 = rhs(&x4, &mut b);
-            for i in 0..x.len() {
-                x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        let x_start = x.clone();
+        // Energy drift after 2 s with RK4 at n steps.
+        let mut drift = |steps: usize| -> f64 {
+            let mut x = x_start.clone();
+            let dt = DURATION / steps as f64;
+            for _ in 0..steps {
+                let k1 = rhs(&x, &mut b);
+                let x2: Vec<f64> = x.iter().zip(&k1).map(|(a, k)| a + 0.5 * dt * k).collect();
+                let k2 = rhs(&x2, &mut b);
+                let x3: Vec<f64> = x.iter().zip(&k2).map(|(a, k)| a + 0.5 * dt * k).collect();
+                let k3 = rhs(&x3, &mut b);
+                let x4: Vec<f64> = x.iter().zip(&k3).map(|(a, k)| a + dt * k).collect();
+                let k4 = rhs(&x4, &mut b);
+                for i in 0..x.len() {
+                    x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
             }
-        }
-        let e1 = energy(&x, &mut b);
-        assert!(close(e0, e1, 1e-8), "{}: energy {e0} -> {e1} after 2 s", sys.name);
+            ((energy(&x, &mut b) - e0) / e0).abs()
+        };
+        // Conserved by the equations, so the only drift is RK4's: it must be small and shrink
+        // like dt⁴ (a wrong term in N̄ would leave a drift that does not converge away).
+        let (d1, d2) = (drift(1000), drift(2000));
+        eprintln!("{}: relative energy drift {d1:e} (1000 steps), {d2:e} (2000 steps)", sys.name);
+        assert!(d2 < 1e-7, "{}: relative energy drift {d2:e} after {DURATION} s", sys.name);
+        assert!(d2 < d1 / 8.0 || d2 < 1e-12, "{}: drift {d1:e} -> {d2:e} does not converge at fourth order", sys.name);
     }
     assert!(tested >= 1, "no conservative model was tested");
 }

@@ -389,6 +389,11 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
             if fix.contains_key(cname) {
                 continue;
             }
+            if let Some(prev) = r.kinds.get(cname.as_str()) {
+                let d = r.err(*f, c.span(), format!("duplicate name `{cname}`: already declared as a {prev}"));
+                r.errors.push(d.label("second declaration"));
+                continue;
+            }
             match r.pool.coord(cname) {
                 Ok((q, qd, qdd)) => {
                     r.declare(cname, "coordinate", Binding::Expr(q), *f, c.span());

@@ -1,299 +1,646 @@
-//! Rational functions: expressions as `num/den` over their atoms, in lowest terms, and the exact
-//! zero test.
+//! Rational functions of expressions: numerator and denominator polynomials over the atoms of an
+//! expression, cancellation to lowest terms, and the exact zero test.
 //!
-//! The *atoms* of an expression are its symbols, π, function applications (`sin(x)`, `atan2`…)
-//! and roots: a power `b^(p/q)` with `q > 1` is the atom `b^(1/q)` raised to `p`. Sums and
-//! integer powers are polynomial operations over the atoms; negative powers go to the
-//! denominator. Atoms are ordered by [`Pool::cmp_structural`], so the variable order (and so
-//! every result) is independent of id history. The denominator is normalised to a leading
-//! coefficient of one.
+//! Atoms (the variables of a [`RatFun`]):
+//! - symbols, π, function applications (`sin(u)`, `cos(u)`, `tan`, `abs`, `sign`, `exp`, `ln`)
+//!   and `atan2(y, x)`, with their arguments first put in lowest terms themselves (so
+//!   `sin(x (y + 1))` and `sin(x y + x)` are one atom);
+//! - roots: for each base `b` raised to fractional powers, one atom `r = b^(1/q)` with `q` the
+//!   lcm of those powers' denominators, and `b^(p/q)` is `r^p` (a negative `p` goes to the
+//!   denominator). Each root carries the relation `r^q = b` whenever `b` is a polynomial in the
+//!   atoms (numbers included: `sqrt(3)^2 = 3`), and powers `r^k` with `k ≥ q` are reduced by
+//!   it, so `x^(3/2)` is `x·r` and `(1 + sqrt(2))^2` is `3 + 2 sqrt(2)`;
+//! - a power with a negative exponent of something that is exactly zero (`0^-1`, or
+//!   `(x y + x − x (y + 1))^-1`) is an atom as well: the pool keeps division by zero visible,
+//!   and so does this module.
 //!
-//! Atoms are treated as independent variables. The one algebraic relation the engine uses is
-//! sin² u + cos² u = 1, applied by [`Pool::is_zero_exact`] through [`reduce_pythagoras`] (the
-//! unique normal form modulo the ideal, with `sin u` of degree at most one).
+//! Negative integer powers go to the denominator; sums are put over a common denominator
+//! (Henrici's algorithm: only the gcd of the denominators and one gcd of the new numerator
+//! with it are computed) and products cancel crosswise, so every intermediate result is in
+//! lowest terms and shared subexpressions are converted once.
+//!
+//! Normal form: `num / den` with `gcd(num, den) = 1` and `den` normalised (integer coefficients
+//! with gcd one, positive leading coefficient, see `poly`); `num` carries the rational factor;
+//! zero is `0 / 1`. The variables are the atoms that occur, in the structural order of
+//! [`Pool::cmp_structural`], so the form does not depend on the order in which nodes were made. Atoms are independent variables here: `sin u` and `cos u`
+//! are related only by [`reduce_pythagoras`], which the exact zero test applies. With roots
+//! the result is in lowest terms over the polynomials in the atoms, not over the algebraic
+//! extension (`1/(1 + sqrt 2)` is not rationalised).
 
 use crate::num::Q;
-use crate::poly::{Mono, Poly};
 use crate::pool::{ExprId, Func, Node, Pool};
-use rustc_hash::FxHashMap;
+use crate::print::Order;
+use crate::poly::{Mono, Poly};
+use rustc_hash::{FxHashMap, FxHashSet};
+use std::collections::{BTreeMap, BTreeSet};
 
-/// `num/den` over the atoms `vars`.
+/// A rational function `num / den` over the atoms `vars` (see the module docs).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct RatFun {
+    /// The atoms: variable `i` of the polynomials is `vars[i]`; in structural order.
     pub vars: Vec<ExprId>,
     pub num: Poly,
     pub den: Poly,
 }
 
-/// Rewrite `s^2 → 1 − c^2` for each `(s, c)` pair of variable indices until every `s` has
-/// degree at most one: the normal form of a polynomial modulo `s² + c² − 1`.
-pub fn reduce_pythagoras(p: &Poly, pairs: &[(usize, usize)]) -> Poly {
-    let mut cur = p.clone();
-    let n = p.nvars();
-    for &(s, c) in pairs {
-        if cur.degree(s) < 2 {
-            continue;
-        }
-        let one_minus_c2 = {
-            let mut m = vec![0; n];
-            m[c] = 2;
-            Poly::one(n).sub(&Poly::monomial(n, m, Q::one()))
-        };
-        let mut pows = vec![Poly::one(n)];
-        let mut terms = Vec::new();
-        for (m, k) in cur.terms() {
-            let e = m[s];
-            if e < 2 {
-                terms.push(Poly::monomial(n, m.clone(), k.clone()));
-                continue;
-            }
-            let half = (e / 2) as usize;
-            while pows.len() <= half {
-                let next = pows.last().unwrap().mul(&one_minus_c2);
-                pows.push(next);
-            }
-            let mut mm: Mono = m.clone();
-            mm[s] = e % 2;
-            terms.push(pows[half].mul_term(&mm, k));
-        }
-        let mut acc = Poly::zero(n);
-        for t in terms {
-            acc = acc.add(&t);
-        }
-        cur = acc;
+impl RatFun {
+    pub fn is_zero(&self) -> bool {
+        self.num.is_zero()
     }
-    cur
+    /// True when the denominator is one.
+    pub fn is_polynomial(&self) -> bool {
+        self.den.is_one()
+    }
 }
 
-struct Conv<'a> {
-    vars: &'a [ExprId],
+/// `p` with `x_var^q` replaced by `repl` until the degree in `x_var` is below `q`.
+pub fn reduce_power(p: &Poly, var: usize, q: u32, repl: &Poly) -> Poly {
+    assert!(q > 0, "reduce_power by a zeroth power");
+    if p.degree(var) < q {
+        return p.clone();
+    }
+    let n = p.nvars();
+    let mut powers: Vec<Poly> = vec![Poly::one(n)];
+    let mut terms: Vec<(Mono, Q)> = Vec::with_capacity(p.len());
+    for (m, c) in p.terms() {
+        let e = m[var];
+        if e < q {
+            terms.push((m.clone(), c.clone()));
+            continue;
+        }
+        let j = (e / q) as usize;
+        while powers.len() <= j {
+            let next = powers[powers.len() - 1].mul(repl);
+            powers.push(next);
+        }
+        let mut mm = m.clone();
+        mm[var] = e % q;
+        terms.extend(powers[j].mul_term(&mm, c).terms().iter().cloned());
+    }
+    Poly::from_terms(n, terms)
+}
+
+/// The normal form of `p` modulo `s² + c² − 1` for each `(s, c)` of `pairs`: every `s²` is
+/// rewritten as `1 − c²`, leaving degree at most one in each `s`. The sine variables must be
+/// distinct from the cosine variables. Since `{s² + c² − 1}` is a Gröbner basis (coprime
+/// leading monomials `s²`), the result is zero exactly when `p` vanishes on every
+/// `s² + c² = 1`, and equal polynomials modulo the relations get equal normal forms.
+pub fn reduce_pythagoras(p: &Poly, pairs: &[(usize, usize)]) -> Poly {
+    debug_assert!(pairs.iter().all(|(s, _)| pairs.iter().all(|(_, c)| s != c)));
+    let n = p.nvars();
+    let mut out = p.clone();
+    for &(s, c) in pairs {
+        let mut m = vec![0; n];
+        m[c] = 2;
+        let repl = Poly::one(n).sub(&Poly::monomial(n, m, Q::one()));
+        out = reduce_power(&out, s, 2, &repl);
+    }
+    out
+}
+
+type Frac = (Poly, Poly);
+
+/// What a base raised to fractional powers becomes.
+#[derive(Clone, Copy)]
+enum Root {
+    /// Variable `var` is `base^(1/q)`.
+    Atom { var: usize, q: u32 },
+}
+
+/// The atoms of one conversion.
+struct Atoms {
+    vars: Vec<ExprId>,
     index: FxHashMap<ExprId, usize>,
-    memo: FxHashMap<ExprId, (Poly, Poly)>,
+    roots: FxHashMap<ExprId, Root>,
+    /// Bases known to be zero, raised to negative powers: the variable of `base^-1`.
+    inverses: FxHashMap<ExprId, usize>,
+    /// `(var, base, q)` of every root, for the relations.
+    root_list: Vec<(usize, ExprId, u32)>,
 }
 
 impl Pool {
-    /// The atoms of `e` in structural order.
-    fn atoms(&mut self, e: ExprId) -> Vec<ExprId> {
-        let mut out = Vec::new();
-        let mut seen = rustc_hash::FxHashSet::default();
-        let mut stack = vec![e];
-        while let Some(x) = stack.pop() {
-            if !seen.insert(x) {
-                continue;
-            }
-            match self.node(x).clone() {
-                Node::Num(_) => {}
-                Node::Sym(_) | Node::Pi | Node::Func(..) | Node::Atan2(..) => out.push(x),
-                Node::Add { terms, .. } => stack.extend(terms.iter().map(|t| t.0)),
-                Node::Mul { factors, .. } => {
-                    for (b, k) in factors.iter() {
-                        if k.is_integer() {
-                            stack.push(*b);
-                        } else {
-                            let a = self.root_atom(*b, k);
-                            if seen.insert(a) {
-                                out.push(a);
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        out.sort_by(|a, b| self.cmp_structural(*a, *b));
-        out.dedup();
-        out
-    }
-
-    /// `b^(1/q)` for an exponent `p/q`.
-    fn root_atom(&mut self, b: ExprId, k: &Q) -> ExprId {
-        let q = Q::from_bigint(k.denom().clone());
-        self.pow(b, q.recip())
-    }
-
-    /// `e` as a rational function in lowest terms over its atoms.
+    /// `e` as a rational function in lowest terms over its atoms (see the module docs).
     pub fn to_ratfun(&mut self, e: ExprId) -> RatFun {
-        let vars = self.atoms(e);
-        let index = vars.iter().enumerate().map(|(i, v)| (*v, i)).collect();
-        let mut conv = Conv {
-            vars: &vars,
-            index,
-            memo: FxHashMap::default(),
-        };
-        let (num, den) = self.conv(e, &mut conv);
-        let (num, den) = normalise(num, den);
-        RatFun {
-            vars: vars.clone(),
-            num,
-            den,
-        }
+        let mut canon = FxHashMap::default();
+        self.ratfun_with(e, &mut canon)
     }
 
-    fn conv(&mut self, e: ExprId, c: &mut Conv) -> (Poly, Poly) {
-        if let Some(r) = c.memo.get(&e) {
-            return r.clone();
-        }
-        let n = c.vars.len();
-        let r = match self.node(e).clone() {
-            Node::Num(q) => (Poly::constant(n, q), Poly::one(n)),
-            Node::Sym(_) | Node::Pi | Node::Func(..) | Node::Atan2(..) => {
-                (Poly::var(n, c.index[&e]), Poly::one(n))
-            }
-            Node::Add { constant, terms } => {
-                let mut num = Poly::constant(n, constant);
-                let mut den = Poly::one(n);
-                for (t, k) in terms.iter() {
-                    let (tn, td) = self.conv(*t, c);
-                    let tn = tn.scale(k);
-                    if td == den {
-                        num = num.add(&tn);
-                    } else if td.is_one() {
-                        num = num.add(&tn.mul(&den));
-                    } else {
-                        let l = den.lcm(&td);
-                        let fa = l.div_exact(&den).expect("lcm is a multiple");
-                        let fb = l.div_exact(&td).expect("lcm is a multiple");
-                        num = num.mul(&fa).add(&tn.mul(&fb));
-                        den = l;
-                    }
-                }
-                reduce(num, den)
-            }
-            Node::Mul { coeff, factors } => {
-                let mut num = Poly::constant(n, coeff);
-                let mut den = Poly::one(n);
-                for (b, k) in factors.iter() {
-                    let (fnum, fden) = if k.is_integer() {
-                        let (bn, bd) = self.conv(*b, c);
-                        let p = k.to_i64().expect("exponent fits");
-                        let m = p.unsigned_abs() as u32;
-                        if p >= 0 {
-                            (bn.pow(m), bd.pow(m))
-                        } else {
-                            (bd.pow(m), bn.pow(m))
-                        }
-                    } else {
-                        let a = self.root_atom(*b, k);
-                        let i = c.index[&a];
-                        let p = k.numer().clone();
-                        let p: i64 = i64::try_from(p).expect("exponent fits");
-                        let mut mono = vec![0u32; n];
-                        mono[i] = p.unsigned_abs() as u32;
-                        let v = Poly::monomial(n, mono, Q::one());
-                        if p >= 0 {
-                            (v, Poly::one(n))
-                        } else {
-                            (Poly::one(n), v)
-                        }
-                    };
-                    num = num.mul(&fnum);
-                    den = den.mul(&fden);
-                }
-                reduce(num, den)
-            }
-        };
-        c.memo.insert(e, r.clone());
-        r
-    }
-
-    /// Rebuild an expression from a rational function.
+    /// The expression of `r`: the expanded numerator when the denominator is one, else
+    /// `c · M · N / (M' · D)` with `c` rational, `M`, `M'` monomials in the atoms and `N`, `D`
+    /// normalised polynomials without monomial factors. So `cancel` of a polynomial expands it.
     pub fn from_ratfun(&mut self, r: &RatFun) -> ExprId {
-        let num = self.poly_expr(&r.num, &r.vars);
+        if r.num.is_zero() {
+            return self.zero();
+        }
         if r.den.is_one() {
-            return num;
+            return self.poly_expr(&r.num, &r.vars);
         }
-        let den = self.poly_expr(&r.den, &r.vars);
-        self.div(num, den)
-    }
-
-    /// A polynomial over `vars` as an expression.
-    pub fn poly_expr(&mut self, p: &Poly, vars: &[ExprId]) -> ExprId {
-        let mut terms = Vec::with_capacity(p.len());
-        for (m, k) in p.terms() {
-            let mut fs = Vec::new();
-            for (i, &e) in m.iter().enumerate() {
-                if e > 0 {
-                    fs.push(self.powi(vars[i], e as i64));
-                }
+        let c = r.num.num_content();
+        let (mn, pn) = r.num.primitive().split_monomial();
+        let (md, pd) = r.den.split_monomial();
+        let mut args = vec![self.num(c)];
+        for (i, (&en, &ed)) in mn.iter().zip(&md).enumerate() {
+            let e = i64::from(en) - i64::from(ed);
+            if e != 0 {
+                args.push(self.powi(r.vars[i], e));
             }
-            let t = self.mul(&fs);
-            terms.push(self.scale(t, k));
         }
-        self.add(&terms)
+        if !pn.is_one() {
+            args.push(self.poly_expr(&pn, &r.vars));
+        }
+        if !pd.is_one() {
+            let d = self.poly_expr(&pd, &r.vars);
+            args.push(self.powi(d, -1));
+        }
+        self.mul(&args)
     }
 
-    /// `e` in lowest terms: one fraction, numerator and denominator without common factors.
+    /// `e` as a rational function in lowest terms, `from_ratfun(to_ratfun(e))`.
     pub fn cancel(&mut self, e: ExprId) -> ExprId {
-        let r = self.to_ratfun(e);
-        self.from_ratfun(&r)
+        let mut canon = FxHashMap::default();
+        self.cancel_with(e, &mut canon)
     }
 
-    /// Is `e` exactly zero, modulo sin² + cos² = 1? Decided on the trig normal form as a rational
-    /// function whose numerator is reduced modulo sin² u + cos² u − 1 for every angle u.
-    /// Expressions equal only through other identities (√2·√3 = √6, exp/ln rules) are reported
-    /// non-zero: the test never claims zero for a non-zero expression.
+    /// The numerator and denominator of `cancel(e)`, each as an expression (the denominator
+    /// normalised, so `1` for polynomials).
+    pub fn num_den(&mut self, e: ExprId) -> (ExprId, ExprId) {
+        let r = self.to_ratfun(e);
+        let n = self.poly_expr(&r.num, &r.vars);
+        let d = self.poly_expr(&r.den, &r.vars);
+        (n, d)
+    }
+
+    /// Is `e` exactly zero? `e` is first put in trigonometric normal form ([`Pool::trig_normal`]:
+    /// `tan` as `sin / cos`, everything expanded, sines and cosines of sums and multiples of
+    /// angles expanded into those of single angles), then over a common denominator, and the
+    /// numerator is reduced modulo `sin² u + cos² u = 1` for every pair of atoms `sin u`,
+    /// `cos u`. Complete for rational functions of independent atoms and of sines and cosines
+    /// of independent angles; `exp`/`ln` rules, products of different roots (`√2·√3 = √6`) and
+    /// relations between angles other than sums are not seen, so `false` means "not provably
+    /// zero": the test never claims zero for a non-zero expression. An undefined expression
+    /// (a zero denominator) counts as zero when its numerator is.
     pub fn is_zero_exact(&mut self, e: ExprId) -> bool {
         if self.is_zero(e) {
             return true;
         }
-        let t = self.trig_normal(e);
-        if self.is_zero(t) {
-            return true;
-        }
-        if self.as_num(t).is_some() {
+        if self.as_num(e).is_some() {
             return false;
         }
-        let r = self.to_ratfun(t);
+        let e = self.trig_normal(e);
+        let r = self.to_ratfun(e);
+        if r.num.is_zero() {
+            return true;
+        }
         let pairs = self.sin_cos_pairs(&r.vars);
-        reduce_pythagoras(&r.num, &pairs).is_zero()
+        !pairs.is_empty() && reduce_pythagoras(&r.num, &pairs).is_zero()
     }
 
-    /// Index pairs `(sin u, cos u)` among the atoms.
-    fn sin_cos_pairs(&self, vars: &[ExprId]) -> Vec<(usize, usize)> {
+    /// Indices `(i, j)` with `vars[i] = sin u` and `vars[j] = cos u` for the same `u`.
+    pub fn sin_cos_pairs(&self, vars: &[ExprId]) -> Vec<(usize, usize)> {
+        let mut cos_of: BTreeMap<ExprId, usize> = BTreeMap::new();
+        for (j, &v) in vars.iter().enumerate() {
+            if let Node::Func(Func::Cos, u) = self.node(v) {
+                cos_of.insert(*u, j);
+            }
+        }
         let mut pairs = Vec::new();
-        for (i, v) in vars.iter().enumerate() {
-            if let Node::Func(Func::Sin, u) = self.node(*v) {
-                if let Some(j) = vars
-                    .iter()
-                    .position(|w| matches!(self.node(*w), Node::Func(Func::Cos, x) if x == u))
-                {
+        for (i, &v) in vars.iter().enumerate() {
+            if let Node::Func(Func::Sin, u) = self.node(v) {
+                if let Some(&j) = cos_of.get(u) {
                     pairs.push((i, j));
                 }
             }
         }
         pairs
     }
+
+    /// A polynomial over the atoms `vars` as an expression, `Σ c · Π vars[i]^e_i`.
+    pub fn poly_expr(&mut self, p: &Poly, vars: &[ExprId]) -> ExprId {
+        let mut terms = Vec::with_capacity(p.len());
+        for (m, c) in p.terms() {
+            let mut args = Vec::with_capacity(m.len() + 1);
+            args.push(self.num(c.clone()));
+            for (i, &e) in m.iter().enumerate() {
+                if e > 0 {
+                    args.push(self.powi(vars[i], i64::from(e)));
+                }
+            }
+            terms.push(self.mul(&args));
+        }
+        self.add(&terms)
+    }
+
+    fn cancel_with(&mut self, e: ExprId, canon: &mut FxHashMap<ExprId, ExprId>) -> ExprId {
+        let r = self.ratfun_with(e, canon);
+        self.from_ratfun(&r)
+    }
+
+    fn ratfun_with(&mut self, e: ExprId, canon: &mut FxHashMap<ExprId, ExprId>) -> RatFun {
+        let e = self.canon_args(e, canon, &mut FxHashMap::default());
+        let mut zero_bases: BTreeSet<ExprId> = BTreeSet::new();
+        loop {
+            let atoms = self.collect_atoms(e, &zero_bases);
+            let mut conv = Conv::new(self, &atoms);
+            match conv.run(e) {
+                Ok((num, den)) => return compact(atoms.vars, num, den),
+                // A base that is exactly zero raised to a negative power: make it an atom.
+                Err(base) => {
+                    zero_bases.insert(base);
+                }
+            }
+        }
+    }
+
+    /// `e` with every function argument and every base of a fractional power in lowest terms.
+    fn canon_args(
+        &mut self,
+        e: ExprId,
+        canon: &mut FxHashMap<ExprId, ExprId>,
+        memo: &mut FxHashMap<ExprId, ExprId>,
+    ) -> ExprId {
+        if let Some(&r) = memo.get(&e) {
+            return r;
+        }
+        let r = match self.node(e).clone() {
+            Node::Num(_) | Node::Sym(_) | Node::Pi => e,
+            Node::Add { constant, terms } => {
+                let new: Vec<ExprId> = terms.iter().map(|(t, _)| self.canon_args(*t, canon, memo)).collect();
+                if new.iter().zip(terms.iter()).all(|(n, t)| *n == t.0) {
+                    e
+                } else {
+                    let mut parts = vec![self.num(constant)];
+                    for (t, (_, c)) in new.into_iter().zip(terms.iter()) {
+                        let c = self.num(c.clone());
+                        parts.push(self.mul(&[c, t]));
+                    }
+                    self.add(&parts)
+                }
+            }
+            Node::Mul { coeff, factors } => {
+                let new: Vec<ExprId> = factors
+                    .iter()
+                    .map(|(b, k)| if k.is_integer() { self.canon_args(*b, canon, memo) } else { self.canon_arg(*b, canon) })
+                    .collect();
+                if new.iter().zip(factors.iter()).all(|(n, f)| *n == f.0) {
+                    e
+                } else {
+                    let mut parts = vec![self.num(coeff)];
+                    for (b, (_, k)) in new.into_iter().zip(factors.iter()) {
+                        parts.push(self.pow(b, k.clone()));
+                    }
+                    self.mul(&parts)
+                }
+            }
+            Node::Func(f, a) => {
+                let ca = self.canon_arg(a, canon);
+                if ca == a {
+                    e
+                } else {
+                    self.func(f, ca)
+                }
+            }
+            Node::Atan2(y, x) => {
+                let (cy, cx) = (self.canon_arg(y, canon), self.canon_arg(x, canon));
+                if (cy, cx) == (y, x) {
+                    e
+                } else {
+                    self.atan2(cy, cx)
+                }
+            }
+        };
+        memo.insert(e, r);
+        r
+    }
+
+    fn canon_arg(&mut self, a: ExprId, canon: &mut FxHashMap<ExprId, ExprId>) -> ExprId {
+        if matches!(self.node(a), Node::Num(_) | Node::Sym(_) | Node::Pi) {
+            return a;
+        }
+        if let Some(&c) = canon.get(&a) {
+            return c;
+        }
+        let c = self.cancel_with(a, canon);
+        canon.insert(a, c);
+        c
+    }
+
+    /// The atoms of `e` (pass one), creating the root and inverse atoms.
+    fn collect_atoms(&mut self, e: ExprId, zero_bases: &BTreeSet<ExprId>) -> Atoms {
+        let mut seen: FxHashSet<ExprId> = FxHashSet::default();
+        let mut plain: BTreeSet<ExprId> = BTreeSet::new();
+        let mut root_q: BTreeMap<ExprId, u32> = BTreeMap::new();
+        let mut inverse_bases: BTreeSet<ExprId> = BTreeSet::new();
+        let mut stack = vec![e];
+        while let Some(x) = stack.pop() {
+            if !seen.insert(x) {
+                continue;
+            }
+            match self.node(x) {
+                Node::Num(_) => {}
+                Node::Sym(_) | Node::Pi | Node::Func(..) | Node::Atan2(..) => {
+                    plain.insert(x);
+                }
+                Node::Add { terms, .. } => stack.extend(terms.iter().map(|t| t.0)),
+                Node::Mul { factors, .. } => {
+                    for (b, k) in factors.iter() {
+                        if k.is_integer() {
+                            let zero = zero_bases.contains(b) || self.is_zero(*b);
+                            if zero && k.is_negative() {
+                                inverse_bases.insert(*b);
+                            } else {
+                                stack.push(*b);
+                            }
+                        } else {
+                            let q = u32::try_from(k.denom().clone()).expect("root index out of range");
+                            let entry = root_q.entry(*b).or_insert(1);
+                            *entry = num_integer::lcm(*entry, q);
+                            stack.push(*b);
+                        }
+                    }
+                }
+            }
+        }
+        // Root and inverse atoms are new nodes; make them now so all ids are known.
+        let mut made: Vec<(ExprId, ExprId, u32)> = Vec::new();
+        for (&b, &q) in &root_q {
+            let r = self.pow(b, Q::frac(1, i64::from(q)));
+            made.push((r, b, q));
+        }
+        let inverses: Vec<(ExprId, ExprId)> = inverse_bases.iter().map(|&b| (self.pow(b, Q::int(-1)), b)).collect();
+        let mut all: BTreeSet<ExprId> = plain;
+        all.extend(made.iter().map(|m| m.0));
+        all.extend(inverses.iter().map(|m| m.0));
+        // The structural order, so that the variable order, hence the sign normalisation and
+        // every result, is independent of id history.
+        let mut vars: Vec<ExprId> = all.into_iter().collect();
+        let ord = Order::new(self);
+        vars.sort_by(|a, b| ord.cmp(*a, *b));
+        let index: FxHashMap<ExprId, usize> = vars.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+        let mut roots = FxHashMap::default();
+        let mut root_list = Vec::new();
+        for &(r, b, q) in &made {
+            let var = index[&r];
+            roots.insert(b, Root::Atom { var, q });
+            root_list.push((var, b, q));
+        }
+        let inverses = inverses.into_iter().map(|(r, b)| (b, index[&r])).collect();
+        Atoms { vars, index, roots, inverses, root_list }
+    }
 }
 
-/// Cancel the gcd of a fraction.
-fn reduce(num: Poly, den: Poly) -> (Poly, Poly) {
-    if num.is_zero() {
-        let n = num.nvars();
-        return (Poly::zero(n), Poly::one(n));
+/// Drop the variables that occur in neither polynomial.
+fn compact(vars: Vec<ExprId>, num: Poly, den: Poly) -> RatFun {
+    let (dn, dd) = (num.degrees(), den.degrees());
+    let keep: Vec<usize> = (0..vars.len()).filter(|&i| dn[i] > 0 || dd[i] > 0).collect();
+    if keep.len() == vars.len() {
+        return RatFun { vars, num, den };
     }
-    if den.is_constant() {
-        let c = den.as_constant().expect("constant");
-        let n = num.nvars();
-        return (num.scale(&c.recip()), Poly::one(n));
-    }
-    let g = num.gcd(&den);
-    if g.is_one() {
-        (num, den)
-    } else {
-        (
-            num.div_exact(&g).expect("gcd divides"),
-            den.div_exact(&g).expect("gcd divides"),
-        )
+    RatFun {
+        vars: keep.iter().map(|&i| vars[i]).collect(),
+        num: num.select_vars(&keep),
+        den: den.select_vars(&keep),
     }
 }
 
-/// Lowest terms with a denominator whose leading coefficient is one.
-fn normalise(num: Poly, den: Poly) -> (Poly, Poly) {
-    let (num, den) = reduce(num, den);
-    let lc = den.leading_num();
-    if lc.is_one() {
-        (num, den)
-    } else {
-        let inv = lc.recip();
-        (num.scale(&inv), den.scale(&inv))
+/// Pass two: the rational function of every node, memoised.
+struct Conv<'a> {
+    pool: &'a Pool,
+    atoms: &'a Atoms,
+    n: usize,
+    /// `r^q → base` relations of the roots whose bases are polynomials.
+    rels: Vec<(usize, u32, Poly)>,
+    memo: FxHashMap<ExprId, Frac>,
+}
+
+impl<'a> Conv<'a> {
+    fn new(pool: &'a Pool, atoms: &'a Atoms) -> Conv<'a> {
+        Conv { pool, atoms, n: atoms.vars.len(), rels: Vec::new(), memo: FxHashMap::default() }
+    }
+
+    /// The rational function of `e`, or the base of a zero raised to a negative power.
+    fn run(&mut self, e: ExprId) -> Result<Frac, ExprId> {
+        // Relations first, so that every polynomial is reduced from the start.
+        for &(var, base, q) in &self.atoms.root_list {
+            let (num, den) = self.convert(base)?;
+            if let Some(d) = den.as_constant() {
+                self.rels.push((var, q, num.scale(&d.recip())));
+            }
+        }
+        // Earlier results may predate a relation; the relations only matter from here on.
+        if !self.rels.is_empty() {
+            self.memo.clear();
+        }
+        self.convert(e)
+    }
+
+    fn one(&self) -> Poly {
+        Poly::one(self.n)
+    }
+
+    fn convert(&mut self, e: ExprId) -> Result<Frac, ExprId> {
+        if let Some(&i) = self.atoms.index.get(&e) {
+            return Ok((Poly::var(self.n, i), self.one()));
+        }
+        if let Some(f) = self.memo.get(&e) {
+            return Ok(f.clone());
+        }
+        let pool = self.pool;
+        let f = match pool.node(e) {
+            Node::Num(q) => (Poly::constant(self.n, q.clone()), self.one()),
+            Node::Add { constant, terms } => {
+                let mut poly_terms: Vec<(Mono, Q)> = Vec::new();
+                if !constant.is_zero() {
+                    poly_terms.push((vec![0; self.n], constant.clone()));
+                }
+                // Numerators over equal denominators are summed before any gcd is taken.
+                let mut buckets: BTreeMap<Poly, Poly> = BTreeMap::new();
+                for (t, k) in terms.iter() {
+                    let (num, den) = self.convert(*t)?;
+                    if den.is_one() {
+                        poly_terms.extend(num.terms().iter().map(|(m, c)| (m.clone(), c * k)));
+                    } else {
+                        let slot = buckets.entry(den).or_insert_with(|| Poly::zero(self.n));
+                        *slot = slot.add(&num.scale(k));
+                    }
+                }
+                let mut acc = (self.reduce(Poly::from_terms(self.n, poly_terms)), self.one());
+                for (den, num) in buckets {
+                    let f = self.normalize(num, den);
+                    acc = self.add_frac(acc, f);
+                }
+                acc
+            }
+            Node::Mul { coeff, factors } => {
+                let mut c = coeff.clone();
+                let mut up = vec![0u32; self.n];
+                let mut down = vec![0u32; self.n];
+                let mut fracs: Vec<Frac> = Vec::new();
+                for (b, k) in factors.iter() {
+                    if k.is_integer() {
+                        let k = k.to_i64().expect("integer exponent out of range");
+                        let mag = u32::try_from(k.unsigned_abs()).expect("exponent out of range");
+                        let slot = if k > 0 { &mut up } else { &mut down };
+                        if let Some(&i) = self.atoms.index.get(b) {
+                            slot[i] += mag;
+                        } else if let Some(&i) = self.atoms.inverses.get(b) {
+                            // b^k with b zero and k < 0 is (b^-1)^|k|.
+                            up[i] += mag;
+                        } else if let Node::Num(q) = pool.node(*b) {
+                            c *= &q.powi(k);
+                        } else {
+                            let (num, den) = self.convert(*b)?;
+                            if k < 0 && num.is_zero() {
+                                return Err(*b);
+                            }
+                            fracs.push(self.pow_frac(num, den, k));
+                        }
+                    } else {
+                        let Some(&Root::Atom { var, q }) = self.atoms.roots.get(b) else {
+                            unreachable!("every fractional power has a root atom");
+                        };
+                        let e = k * &Q::int(i64::from(q));
+                        let e = e.to_i64().expect("root exponent out of range");
+                        let mag = u32::try_from(e.unsigned_abs()).expect("exponent out of range");
+                        if e > 0 {
+                            up[var] += mag;
+                        } else {
+                            down[var] += mag;
+                        }
+                    }
+                }
+                for (u, d) in up.iter_mut().zip(down.iter_mut()) {
+                    let m = (*u).min(*d);
+                    *u -= m;
+                    *d -= m;
+                }
+                let num = self.reduce(Poly::monomial(self.n, up, c));
+                let mut acc = (num, self.reduce(Poly::monomial(self.n, down, Q::one())));
+                if !self.rels.is_empty() {
+                    acc = self.normalize(acc.0, acc.1);
+                }
+                for f in fracs {
+                    acc = self.mul_frac(acc, f);
+                }
+                acc
+            }
+            Node::Sym(_) | Node::Pi | Node::Func(..) | Node::Atan2(..) => {
+                unreachable!("atoms are collected before conversion")
+            }
+        };
+        self.memo.insert(e, f.clone());
+        Ok(f)
+    }
+
+    /// `p` reduced by the root relations.
+    fn reduce(&self, mut p: Poly) -> Poly {
+        if self.rels.is_empty() {
+            return p;
+        }
+        // Each replacement only has atoms of smaller bases, so this terminates.
+        loop {
+            let mut changed = false;
+            for (var, q, repl) in &self.rels {
+                if p.degree(*var) >= *q {
+                    p = reduce_power(&p, *var, *q, repl);
+                    changed = true;
+                }
+            }
+            if !changed {
+                return p;
+            }
+        }
+    }
+
+    /// `num / den` in lowest terms, the denominator normalised.
+    fn normalize(&self, num: Poly, den: Poly) -> Frac {
+        if num.is_zero() {
+            return (num, self.one());
+        }
+        let (num, den) = (self.reduce(num), self.reduce(den));
+        let g = num.gcd(&den);
+        let (num, den) = if g.is_one() {
+            (num, den)
+        } else {
+            (num.div_exact(&g).expect("gcd divides"), den.div_exact(&g).expect("gcd divides"))
+        };
+        let c = den.num_content();
+        if c.is_one() {
+            (num, den)
+        } else {
+            let inv = c.recip();
+            (num.scale(&inv), den.scale(&inv))
+        }
+    }
+
+    /// After a product, reduce by the relations and, if that changed anything, cancel again.
+    fn settle(&self, num: Poly, den: Poly) -> Frac {
+        if self.rels.is_empty() {
+            (num, den)
+        } else {
+            self.normalize(num, den)
+        }
+    }
+
+    /// Sum of two fractions in lowest terms (Henrici).
+    fn add_frac(&self, (a, b): Frac, (c, d): Frac) -> Frac {
+        if a.is_zero() {
+            return (c, d);
+        }
+        if c.is_zero() {
+            return (a, b);
+        }
+        if b == d {
+            return self.normalize(a.add(&c), b);
+        }
+        if b.is_one() {
+            return self.settle(a.mul(&d).add(&c), d);
+        }
+        if d.is_one() {
+            return self.settle(a.add(&c.mul(&b)), b);
+        }
+        let g = b.gcd(&d);
+        if g.is_one() {
+            return self.settle(a.mul(&d).add(&c.mul(&b)), b.mul(&d));
+        }
+        let b1 = b.div_exact(&g).expect("gcd divides");
+        let d1 = d.div_exact(&g).expect("gcd divides");
+        let num = a.mul(&d1).add(&c.mul(&b1));
+        let den = b1.mul(&d);
+        if num.is_zero() {
+            return (num, self.one());
+        }
+        let h = num.gcd(&g);
+        if h.is_one() {
+            self.settle(num, den)
+        } else {
+            let num = num.div_exact(&h).expect("gcd divides");
+            let den = den.div_exact(&h).expect("gcd divides");
+            self.settle(num, den)
+        }
+    }
+
+    /// Product of two fractions in lowest terms, cancelling crosswise.
+    fn mul_frac(&self, (a, b): Frac, (c, d): Frac) -> Frac {
+        if a.is_zero() || c.is_zero() {
+            return (Poly::zero(self.n), self.one());
+        }
+        let g1 = a.gcd(&d);
+        let g2 = c.gcd(&b);
+        let div = |x: &Poly, g: &Poly| if g.is_one() { x.clone() } else { x.div_exact(g).expect("gcd divides") };
+        let num = div(&a, &g1).mul(&div(&c, &g2));
+        let den = div(&b, &g2).mul(&div(&d, &g1));
+        self.settle(num, den)
+    }
+
+    /// `(num / den)^k` for a fraction in lowest terms (`num ≠ 0` when `k < 0`).
+    fn pow_frac(&self, num: Poly, den: Poly, k: i64) -> Frac {
+        let m = u32::try_from(k.unsigned_abs()).expect("exponent out of range");
+        let (num, den) = if k >= 0 { (num.pow(m), den.pow(m)) } else { (den.pow(m), num.pow(m)) };
+        let c = den.num_content();
+        let (num, den) = if c.is_one() { (num, den) } else { (num.scale(&c.recip()), den.scale(&c.recip())) };
+        self.settle(num, den)
     }
 }
+
+#[cfg(test)]
+mod tests;
