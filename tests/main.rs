@@ -4,3 +4,4 @@ mod common;
 mod derive_snapshots;
 mod fail_corpus;
 mod numeric_checks;
+mod published_errata;

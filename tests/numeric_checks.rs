@@ -11,7 +11,7 @@ use rollgen_derive::Equations;
 const STATES: usize = 25;
 /// Length of the energy-conservation runs: short enough that no model falls through the
 /// singular lean β = 0 from the gentle start.
-const DURATION: f64 = 0.5;
+pub const DURATION: f64 = 0.5;
 
 fn matmul(a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<Vec<f64>> {
     let (n, k, m) = (a.len(), b.len(), b.first().map_or(0, |r| r.len()));
@@ -226,6 +226,79 @@ fn conservative(sys: &System) -> bool {
     sys.coords.iter().all(|c| !matches!(c.role, Role::KinematicInput(_)))
 }
 
+/// The start of an energy run: parameters at their defaults, inputs, friction and prescribed
+/// rates zero, a gentle random state (lean near upright, small rates).
+pub fn energy_start(sys: &System, seed: u64) -> Bindings {
+    let mut rng = Lcg(seed);
+    let mut b = random_state(sys, &mut rng);
+    // A gentle start (no fall through the singular β = 0 within the run), so that RK4's own
+    // error stays far below the tolerance: lean near upright, small rates.
+    for c in &sys.coords {
+        let qd = sys.pool.as_sym(c.qd).unwrap();
+        b.set(qd, 0.5 * b.get(qd).unwrap());
+        if c.name == "beta" {
+            b.set(sys.pool.as_sym(c.q).unwrap(), rng.range(1.3, 1.8));
+        }
+    }
+    for i in &sys.inputs {
+        b.set(i.sym, 0.0);
+    }
+    for f in &sys.friction {
+        for s in sys.pool.symbols(f.coefficient) {
+            b.set(s, 0.0);
+        }
+    }
+    for c in &sys.coords {
+        if let Role::Prescribed(r) = &c.role {
+            b.set(sys.pool.as_sym(*r).unwrap(), 0.0);
+        }
+    }
+    b
+}
+
+/// Relative change of T + V after `DURATION` s of RK4 with `steps` steps of the reduced
+/// equations `M̄ q̈₂ = −forcing`, from the state in `start`.
+pub fn energy_drift(sys: &System, eqs: &Equations, forcing: &[expr::ExprId], start: &Bindings, steps: usize) -> f64 {
+    let mut b = start.clone();
+    let ind: Vec<usize> = eqs.independent.iter().map(|c| c.index()).collect();
+    let nq = sys.coords.len();
+    let mut x: Vec<f64> = (0..nq).map(|c| b.get(q_sym(sys, c)).unwrap()).collect();
+    x.extend(ind.iter().map(|&c| b.get(qd_sym(sys, c)).unwrap()));
+    let load = |x: &[f64], b: &mut Bindings| {
+        for c in 0..nq {
+            b.set(q_sym(sys, c), x[c]);
+        }
+        for (k, &c) in ind.iter().enumerate() {
+            b.set(qd_sym(sys, c), x[nq + k]);
+        }
+    };
+    let rhs = |x: &[f64], b: &mut Bindings| -> Vec<f64> {
+        load(x, b);
+        let mut dx: Vec<f64> = eqs.velocity_map.iter().map(|v| eval(sys, *v, b)).collect();
+        let m = eval_matrix(sys, &eqs.mass, b);
+        let f: Vec<f64> = forcing.iter().map(|e| -eval(sys, *e, b)).collect();
+        dx.extend(solve(m, f));
+        dx
+    };
+    load(&x, &mut b);
+    let e0 = eval(sys, eqs.energy, &b);
+    let dt = DURATION / steps as f64;
+    for _ in 0..steps {
+        let k1 = rhs(&x, &mut b);
+        let x2: Vec<f64> = x.iter().zip(&k1).map(|(a, k)| a + 0.5 * dt * k).collect();
+        let k2 = rhs(&x2, &mut b);
+        let x3: Vec<f64> = x.iter().zip(&k2).map(|(a, k)| a + 0.5 * dt * k).collect();
+        let k3 = rhs(&x3, &mut b);
+        let x4: Vec<f64> = x.iter().zip(&k3).map(|(a, k)| a + dt * k).collect();
+        let k4 = rhs(&x4, &mut b);
+        for i in 0..x.len() {
+            x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+    load(&x, &mut b);
+    ((eval(sys, eqs.energy, &b) - e0) / e0).abs()
+}
+
 #[test]
 fn energy_is_conserved_along_unforced_frictionless_motion() {
     let mut tested = 0;
@@ -235,80 +308,11 @@ fn energy_is_conserved_along_unforced_frictionless_motion() {
             continue;
         }
         tested += 1;
-        let mut rng = Lcg(42);
-        let mut b = random_state(&sys, &mut rng);
-        // A gentle start (no fall through the singular β = 0 within 2 s), so that RK4's own
-        // error stays far below the tolerance: lean near upright, small rates.
-        for c in &sys.coords {
-            let qd = sys.pool.as_sym(c.qd).unwrap();
-            b.set(qd, 0.5 * b.get(qd).unwrap());
-            if c.name == "beta" {
-                b.set(sys.pool.as_sym(c.q).unwrap(), rng.range(1.3, 1.8));
-            }
-        }
-        for i in &sys.inputs {
-            b.set(i.sym, 0.0);
-        }
-        for f in &sys.friction {
-            for s in sys.pool.symbols(f.coefficient) {
-                b.set(s, 0.0);
-            }
-        }
-        for c in &sys.coords {
-            if let Role::Prescribed(r) = &c.role {
-                b.set(sys.pool.as_sym(*r).unwrap(), 0.0);
-            }
-        }
-        let ind: Vec<usize> = eqs.independent.iter().map(|c| c.index()).collect();
-        let nq = sys.coords.len();
-        // State: all positions, independent velocities.
-        let mut x: Vec<f64> = (0..nq).map(|c| b.get(q_sym(&sys, c)).unwrap()).collect();
-        x.extend(ind.iter().map(|&c| b.get(qd_sym(&sys, c)).unwrap()));
-        let rhs = |x: &[f64], b: &mut Bindings| -> Vec<f64> {
-            for c in 0..nq {
-                b.set(q_sym(&sys, c), x[c]);
-            }
-            for (k, &c) in ind.iter().enumerate() {
-                b.set(qd_sym(&sys, c), x[nq + k]);
-            }
-            let mut dx: Vec<f64> = eqs.velocity_map.iter().map(|v| eval(&sys, *v, b)).collect();
-            let m = eval_matrix(&sys, &eqs.mass, b);
-            let f: Vec<f64> = eqs.forcing.iter().map(|e| -eval(&sys, *e, b)).collect();
-            dx.extend(solve(m, f));
-            dx
-        };
-        let energy = |x: &[f64], b: &mut Bindings| {
-            for c in 0..nq {
-                b.set(q_sym(&sys, c), x[c]);
-            }
-            for (k, &c) in ind.iter().enumerate() {
-                b.set(qd_sym(&sys, c), x[nq + k]);
-            }
-            eval(&sys, eqs.energy, b)
-        };
-        let e0 = energy(&x, &mut b);
-        let x_start = x.clone();
-        // Energy drift after 2 s with RK4 at n steps.
-        let mut drift = |steps: usize| -> f64 {
-            let mut x = x_start.clone();
-            let dt = DURATION / steps as f64;
-            for _ in 0..steps {
-                let k1 = rhs(&x, &mut b);
-                let x2: Vec<f64> = x.iter().zip(&k1).map(|(a, k)| a + 0.5 * dt * k).collect();
-                let k2 = rhs(&x2, &mut b);
-                let x3: Vec<f64> = x.iter().zip(&k2).map(|(a, k)| a + 0.5 * dt * k).collect();
-                let k3 = rhs(&x3, &mut b);
-                let x4: Vec<f64> = x.iter().zip(&k3).map(|(a, k)| a + dt * k).collect();
-                let k4 = rhs(&x4, &mut b);
-                for i in 0..x.len() {
-                    x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-                }
-            }
-            ((energy(&x, &mut b) - e0) / e0).abs()
-        };
+        let start = energy_start(&sys, 42);
         // Conserved by the equations, so the only drift is RK4's: it must be small and shrink
         // like dt⁴ (a wrong term in N̄ would leave a drift that does not converge away).
-        let (d1, d2) = (drift(1000), drift(2000));
+        let d1 = energy_drift(&sys, &eqs, &eqs.forcing, &start, 1000);
+        let d2 = energy_drift(&sys, &eqs, &eqs.forcing, &start, 2000);
         eprintln!("{}: relative energy drift {d1:e} (1000 steps), {d2:e} (2000 steps)", sys.name);
         assert!(d2 < 1e-7, "{}: relative energy drift {d2:e} after {DURATION} s", sys.name);
         assert!(d2 < d1 / 8.0 || d2 < 1e-12, "{}: drift {d1:e} -> {d2:e} does not converge at fourth order", sys.name);
