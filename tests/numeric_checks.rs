@@ -223,7 +223,9 @@ fn reduced_forcing_matches_finite_difference_drift() {
 /// (a rate held at zero is a workless holonomic constraint; a non-zero one is driven by a
 /// motor that does work).
 fn conservative(sys: &System) -> bool {
-    sys.coords.iter().all(|c| !matches!(c.role, Role::KinematicInput(_)))
+    sys.coords
+        .iter()
+        .all(|c| !matches!(c.role, Role::KinematicInput(_)))
 }
 
 /// The start of an energy run: parameters at their defaults, inputs, friction and prescribed
@@ -258,7 +260,13 @@ pub fn energy_start(sys: &System, seed: u64) -> Bindings {
 
 /// Relative change of T + V after `DURATION` s of RK4 with `steps` steps of the reduced
 /// equations `M̄ q̈₂ = −forcing`, from the state in `start`.
-pub fn energy_drift(sys: &System, eqs: &Equations, forcing: &[expr::ExprId], start: &Bindings, steps: usize) -> f64 {
+pub fn energy_drift(
+    sys: &System,
+    eqs: &Equations,
+    forcing: &[expr::ExprId],
+    start: &Bindings,
+    steps: usize,
+) -> f64 {
     let mut b = start.clone();
     let ind: Vec<usize> = eqs.independent.iter().map(|c| c.index()).collect();
     let nq = sys.coords.len();
@@ -313,9 +321,20 @@ fn energy_is_conserved_along_unforced_frictionless_motion() {
         // like dt⁴ (a wrong term in N̄ would leave a drift that does not converge away).
         let d1 = energy_drift(&sys, &eqs, &eqs.forcing, &start, 1000);
         let d2 = energy_drift(&sys, &eqs, &eqs.forcing, &start, 2000);
-        eprintln!("{}: relative energy drift {d1:e} (1000 steps), {d2:e} (2000 steps)", sys.name);
-        assert!(d2 < 1e-7, "{}: relative energy drift {d2:e} after {DURATION} s", sys.name);
-        assert!(d2 < d1 / 8.0 || d2 < 1e-12, "{}: drift {d1:e} -> {d2:e} does not converge at fourth order", sys.name);
+        eprintln!(
+            "{}: relative energy drift {d1:e} (1000 steps), {d2:e} (2000 steps)",
+            sys.name
+        );
+        assert!(
+            d2 < 1e-7,
+            "{}: relative energy drift {d2:e} after {DURATION} s",
+            sys.name
+        );
+        assert!(
+            d2 < d1 / 8.0 || d2 < 1e-12,
+            "{}: drift {d1:e} -> {d2:e} does not converge at fourth order",
+            sys.name
+        );
     }
     assert!(tested >= 1, "no conservative model was tested");
 }

@@ -20,7 +20,10 @@ fn errata_document_is_up_to_date() {
     let outcomes = rollgen::check_all(&root().join("model-specs")).unwrap();
     let want = rollgen::errata_markdown(&outcomes);
     let have = std::fs::read_to_string(root().join("docs/errata.md")).unwrap_or_default();
-    assert!(have == want, "docs/errata.md is stale: run `cargo run -- check --errata docs/errata.md`");
+    assert!(
+        have == want,
+        "docs/errata.md is stale: run `cargo run -- check --errata docs/errata.md`"
+    );
 }
 
 /// Erratum 3.1-N2-gyro: with the published coefficient (m R² + I_x) of α̇γ̇ in the lean equation
@@ -28,7 +31,11 @@ fn errata_document_is_up_to_date() {
 #[test]
 fn published_disk_gyroscopic_term_violates_energy_balance() {
     let (mut sys, eqs) = derive(&root().join("model-specs/disk_ground.toml"));
-    let beta = eqs.independent.iter().position(|c| sys.coord(*c).name == "beta").unwrap();
+    let beta = eqs
+        .independent
+        .iter()
+        .position(|c| sys.coord(*c).name == "beta")
+        .unwrap();
     let p = &mut sys.pool;
     let published = p.parse("(m*R^2 + I_x)*sin(beta)*alphad*gammad").unwrap();
     let derived = p.parse("(m*R^2 + 2*I_x)*sin(beta)*alphad*gammad").unwrap();
@@ -47,5 +54,8 @@ fn published_disk_gyroscopic_term_violates_energy_balance() {
     eprintln!("derived: {good1:e} -> {good2:e}; published: {bad1:e} -> {bad2:e}");
     assert!(good2 < good1 / 8.0, "derived drift converges away");
     // The published version's drift does not shrink with the step: it is the model's.
-    assert!(bad2 > 1e-4 && (bad1 - bad2).abs() < 0.05 * bad1, "published drift {bad1:e} -> {bad2:e}");
+    assert!(
+        bad2 > 1e-4 && (bad1 - bad2).abs() < 0.05 * bad1,
+        "published drift {bad1:e} -> {bad2:e}"
+    );
 }

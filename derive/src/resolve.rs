@@ -390,7 +390,11 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                 continue;
             }
             if let Some(prev) = r.kinds.get(cname.as_str()) {
-                let d = r.err(*f, c.span(), format!("duplicate name `{cname}`: already declared as a {prev}"));
+                let d = r.err(
+                    *f,
+                    c.span(),
+                    format!("duplicate name `{cname}`: already declared as a {prev}"),
+                );
                 r.errors.push(d.label("second declaration"));
                 continue;
             }

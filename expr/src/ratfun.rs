@@ -28,9 +28,9 @@
 //! extension (`1/(1 + sqrt 2)` is not rationalised).
 
 use crate::num::Q;
+use crate::poly::{Mono, Poly};
 use crate::pool::{ExprId, Func, Node, Pool};
 use crate::print::Order;
-use crate::poly::{Mono, Poly};
 use rustc_hash::{FxHashMap, FxHashSet};
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -264,7 +264,10 @@ impl Pool {
         let r = match self.node(e).clone() {
             Node::Num(_) | Node::Sym(_) | Node::Pi => e,
             Node::Add { constant, terms } => {
-                let new: Vec<ExprId> = terms.iter().map(|(t, _)| self.canon_args(*t, canon, memo)).collect();
+                let new: Vec<ExprId> = terms
+                    .iter()
+                    .map(|(t, _)| self.canon_args(*t, canon, memo))
+                    .collect();
                 if new.iter().zip(terms.iter()).all(|(n, t)| *n == t.0) {
                     e
                 } else {
@@ -279,7 +282,13 @@ impl Pool {
             Node::Mul { coeff, factors } => {
                 let new: Vec<ExprId> = factors
                     .iter()
-                    .map(|(b, k)| if k.is_integer() { self.canon_args(*b, canon, memo) } else { self.canon_arg(*b, canon) })
+                    .map(|(b, k)| {
+                        if k.is_integer() {
+                            self.canon_args(*b, canon, memo)
+                        } else {
+                            self.canon_arg(*b, canon)
+                        }
+                    })
                     .collect();
                 if new.iter().zip(factors.iter()).all(|(n, f)| *n == f.0) {
                     e
@@ -366,7 +375,10 @@ impl Pool {
             let r = self.pow(b, Q::frac(1, i64::from(q)));
             made.push((r, b, q));
         }
-        let inverses: Vec<(ExprId, ExprId)> = inverse_bases.iter().map(|&b| (self.pow(b, Q::int(-1)), b)).collect();
+        let inverses: Vec<(ExprId, ExprId)> = inverse_bases
+            .iter()
+            .map(|&b| (self.pow(b, Q::int(-1)), b))
+            .collect();
         let mut all: BTreeSet<ExprId> = plain;
         all.extend(made.iter().map(|m| m.0));
         all.extend(inverses.iter().map(|m| m.0));
@@ -384,7 +396,13 @@ impl Pool {
             root_list.push((var, b, q));
         }
         let inverses = inverses.into_iter().map(|(r, b)| (b, index[&r])).collect();
-        Atoms { vars, index, roots, inverses, root_list }
+        Atoms {
+            vars,
+            index,
+            roots,
+            inverses,
+            root_list,
+        }
     }
 }
 
@@ -414,7 +432,13 @@ struct Conv<'a> {
 
 impl<'a> Conv<'a> {
     fn new(pool: &'a Pool, atoms: &'a Atoms) -> Conv<'a> {
-        Conv { pool, atoms, n: atoms.vars.len(), rels: Vec::new(), memo: FxHashMap::default() }
+        Conv {
+            pool,
+            atoms,
+            n: atoms.vars.len(),
+            rels: Vec::new(),
+            memo: FxHashMap::default(),
+        }
     }
 
     /// The rational function of `e`, or the base of a zero raised to a negative power.
@@ -561,7 +585,10 @@ impl<'a> Conv<'a> {
         let (num, den) = if g.is_one() {
             (num, den)
         } else {
-            (num.div_exact(&g).expect("gcd divides"), den.div_exact(&g).expect("gcd divides"))
+            (
+                num.div_exact(&g).expect("gcd divides"),
+                den.div_exact(&g).expect("gcd divides"),
+            )
         };
         let c = den.num_content();
         if c.is_one() {
@@ -626,7 +653,13 @@ impl<'a> Conv<'a> {
         }
         let g1 = a.gcd(&d);
         let g2 = c.gcd(&b);
-        let div = |x: &Poly, g: &Poly| if g.is_one() { x.clone() } else { x.div_exact(g).expect("gcd divides") };
+        let div = |x: &Poly, g: &Poly| {
+            if g.is_one() {
+                x.clone()
+            } else {
+                x.div_exact(g).expect("gcd divides")
+            }
+        };
         let num = div(&a, &g1).mul(&div(&c, &g2));
         let den = div(&b, &g2).mul(&div(&d, &g1));
         self.settle(num, den)
@@ -635,9 +668,17 @@ impl<'a> Conv<'a> {
     /// `(num / den)^k` for a fraction in lowest terms (`num ≠ 0` when `k < 0`).
     fn pow_frac(&self, num: Poly, den: Poly, k: i64) -> Frac {
         let m = u32::try_from(k.unsigned_abs()).expect("exponent out of range");
-        let (num, den) = if k >= 0 { (num.pow(m), den.pow(m)) } else { (den.pow(m), num.pow(m)) };
+        let (num, den) = if k >= 0 {
+            (num.pow(m), den.pow(m))
+        } else {
+            (den.pow(m), num.pow(m))
+        };
         let c = den.num_content();
-        let (num, den) = if c.is_one() { (num, den) } else { (num.scale(&c.recip()), den.scale(&c.recip())) };
+        let (num, den) = if c.is_one() {
+            (num, den)
+        } else {
+            (num.scale(&c.recip()), den.scale(&c.recip()))
+        };
         self.settle(num, den)
     }
 }

@@ -253,4 +253,3 @@ fn prem(f: &Poly, g: &Poly, v: usize, full: bool) -> Poly {
         r
     }
 }
-

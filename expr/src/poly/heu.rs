@@ -167,4 +167,3 @@ pub(super) fn heu_gcd(f: &Poly, g: &Poly, vars: &[usize]) -> Option<(Poly, Poly,
     }
     None
 }
-

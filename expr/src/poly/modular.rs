@@ -168,7 +168,10 @@ impl ModRng {
 type ModTerms<'a> = Vec<(&'a [u32], u64)>;
 
 fn to_mod(p: &Poly) -> Option<ModTerms<'_>> {
-    p.terms.iter().map(|(m, c)| Some((m.as_slice(), q_mod(c)?))).collect()
+    p.terms
+        .iter()
+        .map(|(m, c)| Some((m.as_slice(), q_mod(c)?)))
+        .collect()
 }
 
 /// The image in `F_p[x_v]` with every other variable `w` at `pt[w]`, trailing zeros dropped.
@@ -192,7 +195,13 @@ fn image_mod(f: &[(&[u32], u64)], v: usize, pt: &[u64], deg: usize) -> Vec<u64> 
 
 fn eval_mod(f: &[(&[u32], u64)], pt: &[u64]) -> u64 {
     f.iter().fold(0, |acc, (m, c)| {
-        let t = m.iter().enumerate().fold(*c, |t, (w, &e)| if e > 0 { mulm(t, powm(pt[w], u64::from(e))) } else { t });
+        let t = m.iter().enumerate().fold(*c, |t, (w, &e)| {
+            if e > 0 {
+                mulm(t, powm(pt[w], u64::from(e)))
+            } else {
+                t
+            }
+        });
         addm(acc, t)
     })
 }
@@ -268,7 +277,9 @@ pub(super) fn zippel_gcd(pa: &Poly, pb: &Poly, v: usize) -> Option<Poly> {
     let ys: Vec<usize> = (0..n).filter(|&w| w != v && (da[w] > 0 || db[w] > 0)).collect();
     // Over ℤ, so the integer content counts: lc(G) divides γ in ℤ[y].
     let (la, lb) = (pa.leading_coeff(v), pb.leading_coeff(v));
-    let gamma = la.gcd(&lb).scale(&Q::from_bigint(int_content(&la).gcd(&int_content(&lb))));
+    let gamma = la
+        .gcd(&lb)
+        .scale(&Q::from_bigint(int_content(&la).gcd(&int_content(&lb))));
     let dgam = gamma.degrees();
     let (am, bm, gm) = (to_mod(pa)?, to_mod(pb)?, to_mod(&gamma)?);
     let (dav, dbv) = (da[v] as usize, db[v] as usize);
@@ -291,8 +302,12 @@ pub(super) fn zippel_gcd(pa: &Poly, pb: &Poly, v: usize) -> Option<Poly> {
             return Some(Poly::one(n));
         }
         // Terms (degree in x_v, exponents of ys[..j], coefficient mod p).
-        let mut h: Vec<(usize, Vec<u32>, u64)> =
-            u0.iter().enumerate().filter(|(_, &c)| c != 0).map(|(k, &c)| (k, Vec::new(), c)).collect();
+        let mut h: Vec<(usize, Vec<u32>, u64)> = u0
+            .iter()
+            .enumerate()
+            .filter(|(_, &c)| c != 0)
+            .map(|(k, &c)| (k, Vec::new(), c))
+            .collect();
         for (j, &y) in ys.iter().enumerate() {
             let dj = (dgam[y] + da[y].min(db[y])) as usize;
             let mut groups: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
@@ -303,7 +318,11 @@ pub(super) fn zippel_gcd(pa: &Poly, pb: &Poly, v: usize) -> Option<Poly> {
             let alphas: Vec<u64> = (0..j).map(|_| rng.next()).collect();
             let nodes: Vec<u64> = h
                 .iter()
-                .map(|(_, m, _)| m.iter().zip(&alphas).fold(1, |acc, (&e, &a)| mulm(acc, powm(a, u64::from(e)))))
+                .map(|(_, m, _)| {
+                    m.iter()
+                        .zip(&alphas)
+                        .fold(1, |acc, (&e, &a)| mulm(acc, powm(a, u64::from(e))))
+                })
                 .collect();
             for idx in groups.values() {
                 let mut xs: Vec<u64> = idx.iter().map(|&i| nodes[i]).collect();
@@ -330,7 +349,9 @@ pub(super) fn zippel_gcd(pa: &Poly, pb: &Poly, v: usize) -> Option<Poly> {
                 for (&k, idx) in &groups {
                     let xs: Vec<u64> = idx.iter().map(|&i| nodes[i]).collect();
                     let ws: Vec<u64> = imgs[..idx.len()].iter().map(|u| u[k]).collect();
-                    let Some(cs) = solve_vandermonde(&xs, &ws) else { continue 'attempt };
+                    let Some(cs) = solve_vandermonde(&xs, &ws) else {
+                        continue 'attempt;
+                    };
                     for (&i, c) in idx.iter().zip(cs) {
                         vals[i].push(c);
                     }
@@ -338,7 +359,9 @@ pub(super) fn zippel_gcd(pa: &Poly, pb: &Poly, v: usize) -> Option<Poly> {
             }
             let mut next = Vec::new();
             for (i, (k, m, _)) in h.iter().enumerate() {
-                let Some(coeffs) = interp_mod(&ts, &vals[i]) else { continue 'attempt };
+                let Some(coeffs) = interp_mod(&ts, &vals[i]) else {
+                    continue 'attempt;
+                };
                 for (e, &c) in coeffs.iter().enumerate() {
                     if c != 0 {
                         let mut mm = m.clone();
@@ -358,7 +381,11 @@ pub(super) fn zippel_gcd(pa: &Poly, pb: &Poly, v: usize) -> Option<Poly> {
                     mono[ys[l]] = e;
                 }
                 // Symmetric representative.
-                let c = if *c > PRIME / 2 { i128::from(*c) - i128::from(PRIME) } else { i128::from(*c) };
+                let c = if *c > PRIME / 2 {
+                    i128::from(*c) - i128::from(PRIME)
+                } else {
+                    i128::from(*c)
+                };
                 (mono, Q::from_bigint(BigInt::from(c)))
             })
             .collect();
@@ -373,4 +400,3 @@ pub(super) fn zippel_gcd(pa: &Poly, pb: &Poly, v: usize) -> Option<Poly> {
     }
     None
 }
-

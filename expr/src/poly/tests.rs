@@ -288,12 +288,19 @@ fn gcd_methods_agree() {
         let (ga, gb) = (g.mul(&a).primitive(), g.mul(&b).primitive());
         let (ga, gb) = (ga.split_monomial().1, gb.split_monomial().1);
         let (da, db) = (ga.degrees(), gb.degrees());
-        let Some(v) = (0..nv).filter(|&v| da[v] > 0 && db[v] > 0).min_by_key(|&v| da[v].max(db[v])) else {
+        let Some(v) = (0..nv)
+            .filter(|&v| da[v] > 0 && db[v] > 0)
+            .min_by_key(|&v| da[v].max(db[v]))
+        else {
             continue;
         };
         let expected = ga.gcd(&gb);
         let (c, pa, pb) = split_content(&ga, &gb, v);
-        let (f, h) = if pa.degree(v) >= pb.degree(v) { (pa.clone(), pb.clone()) } else { (pb.clone(), pa.clone()) };
+        let (f, h) = if pa.degree(v) >= pb.degree(v) {
+            (pa.clone(), pb.clone())
+        } else {
+            (pb.clone(), pa.clone())
+        };
         assert_eq!(c.mul(&gcd::prs_gcd(pa.clone(), pb.clone(), v)), expected, "prs");
         if let Some(z) = modular::zippel_gcd(&f, &h, v) {
             assert_eq!(c.mul(&z), expected, "zippel");
@@ -306,10 +313,18 @@ fn gcd_methods_agree() {
         }
         // Both PRS variants on their own.
         let last = gcd::subresultant_prs(f.clone(), h.clone(), v).unwrap();
-        let last = if last.degree(v) == 0 { Poly::one(nv) } else { last.primitive_in(v) };
+        let last = if last.degree(v) == 0 {
+            Poly::one(nv)
+        } else {
+            last.primitive_in(v)
+        };
         assert_eq!(c.mul(&last), expected, "subresultant");
         let last = gcd::primitive_prs(f, h, v);
-        let last = if last.degree(v) == 0 { Poly::one(nv) } else { last.primitive_in(v) };
+        let last = if last.degree(v) == 0 {
+            Poly::one(nv)
+        } else {
+            last.primitive_in(v)
+        };
         assert_eq!(c.mul(&last), expected, "primitive");
         checked += 1;
     }
@@ -350,7 +365,9 @@ fn gcd_dense_ten_variables() {
     let sparse = |rng: &mut Rng, k: usize| {
         let terms = (0..k)
             .map(|_| {
-                let m = (0..nv).map(|_| if rng.below(3) == 0 { rng.below(3) as u32 } else { 0 }).collect();
+                let m = (0..nv)
+                    .map(|_| if rng.below(3) == 0 { rng.below(3) as u32 } else { 0 })
+                    .collect();
                 (m, Q::int(rng.below(19) as i64 - 9))
             })
             .collect();

@@ -14,7 +14,13 @@ fn assert_cancel(src: &str, expected: &str) {
     let e = parse(&mut p, src);
     let want = parse(&mut p, expected);
     let got = p.cancel(e);
-    assert_eq!(got, want, "cancel({src}) = {} but expected {}", p.text(got), p.text(want));
+    assert_eq!(
+        got,
+        want,
+        "cancel({src}) = {} but expected {}",
+        p.text(got),
+        p.text(want)
+    );
 }
 
 #[test]
@@ -54,14 +60,8 @@ fn cancel_mechanics() {
         "(I_x*m*R^2 + I_x*I)/(m*R^2*I_x + I*I_x + I_x*I_y)",
         "(m*R^2 + I)/(m*R^2 + I + I_y)",
     );
-    assert_cancel(
-        "(M + m)*g/(l*(M + m)) - g/l",
-        "0",
-    );
-    assert_cancel(
-        "sin(a)*cos(a)/(sin(a)*(m*R^2 + I))",
-        "cos(a)/(m*R^2 + I)",
-    );
+    assert_cancel("(M + m)*g/(l*(M + m)) - g/l", "0");
+    assert_cancel("sin(a)*cos(a)/(sin(a)*(m*R^2 + I))", "cos(a)/(m*R^2 + I)");
 }
 
 #[test]
@@ -126,10 +126,15 @@ fn pythagoras_normal_form() {
         .add(&mono([0, 0, 1], 1))
         .sub(&mono([0, 2, 1], 1));
     assert_eq!(reduce_pythagoras(&p, &[(0, 1)]), want);
-    let circle = mono([2, 0, 0], 1).add(&mono([0, 2, 0], 1)).sub(&mono([0, 0, 0], 1));
+    let circle = mono([2, 0, 0], 1)
+        .add(&mono([0, 2, 0], 1))
+        .sub(&mono([0, 0, 0], 1));
     assert!(reduce_pythagoras(&circle, &[(0, 1)]).is_zero());
     assert!(reduce_pythagoras(&circle.mul(&p), &[(0, 1)]).is_zero());
-    assert_eq!(reduce_pythagoras(&mono([1, 5, 2], 3), &[(0, 1)]), mono([1, 5, 2], 3));
+    assert_eq!(
+        reduce_pythagoras(&mono([1, 5, 2], 3), &[(0, 1)]),
+        mono([1, 5, 2], 3)
+    );
 }
 
 #[test]
