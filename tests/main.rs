@@ -3,5 +3,6 @@
 mod common;
 mod derive_snapshots;
 mod fail_corpus;
+mod nonholonomic;
 mod numeric_checks;
 mod published_errata;

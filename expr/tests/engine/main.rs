@@ -3,6 +3,6 @@
 mod calculus;
 mod canonical;
 mod common;
-mod rewriting;
-// mod linear_algebra;
+mod linear_algebra;
 mod properties;
+mod rewriting;

@@ -57,3 +57,20 @@ fn cse_shares_repeated_subexpressions() {
     let without = p.op_count_tree(&[e1, e2]);
     assert!(with.total() < without.total(), "{with} vs {without}");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// The text printer round-trips through the parser: parse(print(e)) = e.
+    #[test]
+    fn parse_print_round_trips(t in tree()) {
+        let mut p = Pool::new();
+        let e = t.build(&mut p);
+        let text = p.to_text(e);
+        let back = p.parse(&text).unwrap();
+        prop_assert_eq!(back, e, "{}", text);
+        let n = p.trig_normal(e);
+        let text = p.to_text(n);
+        prop_assert_eq!(p.parse(&text).unwrap(), n, "{}", text);
+    }
+}
