@@ -186,13 +186,38 @@ impl Pool {
         if self.as_num(e).is_some() {
             return false;
         }
-        let e = self.trig_normal(e);
-        let r = self.to_ratfun(e);
+        let mut canon = FxHashMap::default();
+        let r = if self.has_trig(e) {
+            // Arguments in lowest terms first, so that equal arguments written differently
+            // (`(x² + 1)^(3/2)` and `x² √(x² + 1) + √(x² + 1)`) expand alike.
+            let e = self.canon_args(e, &mut canon, &mut FxHashMap::default());
+            let e = self.trig_normal(e);
+            self.ratfun_with(e, &mut canon)
+        } else {
+            // Without sines, cosines and tangents the rational function is already the answer.
+            self.ratfun_with(e, &mut canon)
+        };
         if r.num.is_zero() {
             return true;
         }
         let pairs = self.sin_cos_pairs(&r.vars);
         !pairs.is_empty() && reduce_pythagoras(&r.num, &pairs).is_zero()
+    }
+
+    /// Does `e` contain a sine, cosine or tangent?
+    fn has_trig(&self, e: ExprId) -> bool {
+        let mut seen: FxHashSet<ExprId> = FxHashSet::default();
+        let mut stack = vec![e];
+        while let Some(x) = stack.pop() {
+            if !seen.insert(x) {
+                continue;
+            }
+            if let Node::Func(Func::Sin | Func::Cos | Func::Tan, _) = self.node(x) {
+                return true;
+            }
+            stack.extend(self.args(x));
+        }
+        false
     }
 
     /// Indices `(i, j)` with `vars[i] = sin u` and `vars[j] = cos u` for the same `u`.
@@ -290,7 +315,12 @@ impl Pool {
                         }
                     })
                     .collect();
-                if new.iter().zip(factors.iter()).all(|(n, f)| *n == f.0) {
+                // `pow` keeps the content of a sum under a fractional power (`√(x²/4 + 1)`)
+                // where `mul` would pull it out (`√(x² + 4)/2`): rebuild such products by `mul`.
+                let sum_root = factors
+                    .iter()
+                    .any(|(b, k)| !k.is_integer() && matches!(self.node(*b), Node::Add { .. }));
+                if !sum_root && new.iter().zip(factors.iter()).all(|(n, f)| *n == f.0) {
                     e
                 } else {
                     let mut parts = vec![self.num(coeff)];

@@ -1,0 +1,37 @@
+//! Derivation time of every spec in `model-specs/` (load, kinematics, Lagrange, elimination),
+//! and of the whole directory.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::path::PathBuf;
+
+fn specs() -> Vec<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../model-specs");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn benches(c: &mut Criterion) {
+    let mut g = c.benchmark_group("derive");
+    g.sample_size(10);
+    for path in specs() {
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        g.bench_function(&name, |b| b.iter(|| rollgen_derive::derive_file(&path).unwrap()));
+    }
+    let all = specs();
+    g.bench_function("all_specs", |b| {
+        b.iter(|| {
+            for p in &all {
+                rollgen_derive::derive_file(p).unwrap();
+            }
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(derive, benches);
+criterion_main!(derive);
