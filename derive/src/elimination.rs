@@ -54,15 +54,25 @@ pub fn reduce(
     let all: Vec<CoordId> = sys.coord_ids().collect();
     let ind = sys.independent();
     let dep = sys.dependent();
-    let a = cons.matrix(&mut sys.pool, n);
+    let mut a = cons.matrix(&mut sys.pool, n);
+    let mut origins: Vec<String> = cons.rows.iter().map(|r| r.origin.clone()).collect();
     let at = sys.independent_at.clone();
     let err_at = |msg: String| match &at {
         Some((f, s)) => Diagnostic::at(*f, s.clone(), msg).label("independent coordinates"),
         None => Diagnostic::global(msg),
     };
+    // More rows than dependent coordinates: drop rows that the others imply (the rolling
+    // contact's vertical velocity and a holonomic Z = R sin β say the same thing), if the
+    // rank allows.
+    if a.rows > dep.len() {
+        if let Some(keep) = independent_rows(&mut sys.pool, &a, &dep) {
+            let cols: Vec<usize> = (0..n).collect();
+            a = a.select(&keep, &cols);
+            origins = keep.iter().map(|&r| origins[r].clone()).collect();
+        }
+    }
     if a.rows != dep.len() {
         let names: Vec<_> = dep.iter().map(|c| sys.coord(*c).name.clone()).collect();
-        let origins: Vec<_> = cons.rows.iter().map(|r| r.origin.clone()).collect();
         return Err(vec![err_at(format!(
             "{} constraint equations for {} dependent coordinates [{}]",
             a.rows,
@@ -249,7 +259,7 @@ pub fn reduce(
         kinetic: en.kinetic,
         potential: en.potential,
         constraint_matrix: a,
-        constraint_origins: cons.rows.iter().map(|r| r.origin.clone()).collect(),
+        constraint_origins: origins,
         null_space: cmat,
         known_rates,
         velocity_map: vmap,
@@ -263,4 +273,30 @@ pub fn reduce(
         input_names,
         energy,
     })
+}
+
+/// Rows of `a` (as many as dependent coordinates) whose dependent block is invertible, when
+/// the whole of `a` has no larger rank, so that the other rows are implied by them.
+fn independent_rows(p: &mut Pool, a: &Matrix, dep: &[CoordId]) -> Option<Vec<usize>> {
+    let k = dep.len();
+    if p.rank(a) != k {
+        return None;
+    }
+    let di: Vec<usize> = dep.iter().map(|c| c.index()).collect();
+    let mut rows: Vec<usize> = Vec::with_capacity(k);
+    fn choose(p: &mut Pool, a: &Matrix, di: &[usize], start: usize, rows: &mut Vec<usize>) -> bool {
+        if rows.len() == di.len() {
+            let d = p.det(&a.select(rows, di));
+            return !p.is_zero_exact(d);
+        }
+        for r in start..a.rows {
+            rows.push(r);
+            if choose(p, a, di, r + 1, rows) {
+                return true;
+            }
+            rows.pop();
+        }
+        false
+    }
+    choose(p, a, &di, 0, &mut rows).then_some(rows)
 }

@@ -173,6 +173,10 @@ impl Poly {
     pub fn is_zero(&self) -> bool {
         self.terms.is_empty()
     }
+    /// No terms: the zero polynomial (same as [`Poly::is_zero`]).
+    pub fn is_empty(&self) -> bool {
+        self.terms.is_empty()
+    }
     /// True for constants, zero included.
     pub fn is_constant(&self) -> bool {
         self.terms.is_empty() || (self.terms.len() == 1 && self.terms[0].0.iter().all(|&e| e == 0))

@@ -22,10 +22,15 @@
 //! Normal form: `num / den` with `gcd(num, den) = 1` and `den` normalised (integer coefficients
 //! with gcd one, positive leading coefficient, see `poly`); `num` carries the rational factor;
 //! zero is `0 / 1`. The variables are the atoms that occur, in the structural order of
-//! [`Pool::cmp_structural`], so the form does not depend on the order in which nodes were made. Atoms are independent variables here: `sin u` and `cos u`
-//! are related only by [`reduce_pythagoras`], which the exact zero test applies. With roots
-//! the result is in lowest terms over the polynomials in the atoms, not over the algebraic
-//! extension (`1/(1 + sqrt 2)` is not rationalised).
+//! [`Pool::cmp_structural`], so the form does not depend on the order in which nodes were made.
+//! Atoms are independent variables here: `sin u` and `cos u` are related only by
+//! [`reduce_pythagoras`], which the exact zero test applies. With roots the result is in lowest
+//! terms over the polynomials in the atoms, not over the algebraic extension (`1/(1 + √2)` is
+//! not rationalised).
+//!
+//! Cost: one pass over the DAG, each node converted once; a sum costs one polynomial gcd per
+//! distinct denominator, a product one or two per factor with a denominator. The gcds are those
+//! of `poly` (fast when the inputs are coprime or one divides the other, the usual cases).
 
 use crate::num::Q;
 use crate::poly::{Mono, Poly};
@@ -100,11 +105,11 @@ pub fn reduce_pythagoras(p: &Poly, pairs: &[(usize, usize)]) -> Poly {
 
 type Frac = (Poly, Poly);
 
-/// What a base raised to fractional powers becomes.
+/// The root atom of a base raised to fractional powers: variable `var` is `base^(1/q)`.
 #[derive(Clone, Copy)]
-enum Root {
-    /// Variable `var` is `base^(1/q)`.
-    Atom { var: usize, q: u32 },
+struct Root {
+    var: usize,
+    q: u32,
 }
 
 /// The atoms of one conversion.
@@ -422,7 +427,7 @@ impl Pool {
         let mut root_list = Vec::new();
         for &(r, b, q) in &made {
             let var = index[&r];
-            roots.insert(b, Root::Atom { var, q });
+            roots.insert(b, Root { var, q });
             root_list.push((var, b, q));
         }
         let inverses = inverses.into_iter().map(|(r, b)| (b, index[&r])).collect();
@@ -507,19 +512,19 @@ impl<'a> Conv<'a> {
                     poly_terms.push((vec![0; self.n], constant.clone()));
                 }
                 // Numerators over equal denominators are summed before any gcd is taken.
-                let mut buckets: BTreeMap<Poly, Poly> = BTreeMap::new();
+                let mut buckets: BTreeMap<Poly, Vec<(Mono, Q)>> = BTreeMap::new();
                 for (t, k) in terms.iter() {
                     let (num, den) = self.convert(*t)?;
+                    let scaled = num.terms().iter().map(|(m, c)| (m.clone(), c * k));
                     if den.is_one() {
-                        poly_terms.extend(num.terms().iter().map(|(m, c)| (m.clone(), c * k)));
+                        poly_terms.extend(scaled);
                     } else {
-                        let slot = buckets.entry(den).or_insert_with(|| Poly::zero(self.n));
-                        *slot = slot.add(&num.scale(k));
+                        buckets.entry(den).or_default().extend(scaled);
                     }
                 }
                 let mut acc = (self.reduce(Poly::from_terms(self.n, poly_terms)), self.one());
                 for (den, num) in buckets {
-                    let f = self.normalize(num, den);
+                    let f = self.normalize(Poly::from_terms(self.n, num), den);
                     acc = self.add_frac(acc, f);
                 }
                 acc
@@ -534,9 +539,10 @@ impl<'a> Conv<'a> {
                         let k = k.to_i64().expect("integer exponent out of range");
                         let mag = u32::try_from(k.unsigned_abs()).expect("exponent out of range");
                         let slot = if k > 0 { &mut up } else { &mut down };
+                        let inverse = if k < 0 { self.atoms.inverses.get(b) } else { None };
                         if let Some(&i) = self.atoms.index.get(b) {
                             slot[i] += mag;
-                        } else if let Some(&i) = self.atoms.inverses.get(b) {
+                        } else if let Some(&i) = inverse {
                             // b^k with b zero and k < 0 is (b^-1)^|k|.
                             up[i] += mag;
                         } else if let Node::Num(q) = pool.node(*b) {
@@ -549,9 +555,7 @@ impl<'a> Conv<'a> {
                             fracs.push(self.pow_frac(num, den, k));
                         }
                     } else {
-                        let Some(&Root::Atom { var, q }) = self.atoms.roots.get(b) else {
-                            unreachable!("every fractional power has a root atom");
-                        };
+                        let Root { var, q } = self.atoms.roots[b];
                         let e = k * &Q::int(i64::from(q));
                         let e = e.to_i64().expect("root exponent out of range");
                         let mag = u32::try_from(e.unsigned_abs()).expect("exponent out of range");
@@ -629,7 +633,8 @@ impl<'a> Conv<'a> {
         }
     }
 
-    /// After a product, reduce by the relations and, if that changed anything, cancel again.
+    /// After a product: with root relations, reduce by them and cancel again (reduction can
+    /// create common factors); without, the caller's fraction is already in lowest terms.
     fn settle(&self, num: Poly, den: Poly) -> Frac {
         if self.rels.is_empty() {
             (num, den)
