@@ -155,9 +155,9 @@ fn spec_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
 fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let files = spec_files(specs)?;
-    let mut summary = String::from(
-        "# rollgen reproduce\n\n| model | coordinates | independent | derive time |\n|---|---|---|---|\n",
-    );
+    let mut md = String::from("# rollgen reproduce\n\nEvery model spec derived, and the published forms checked against the derivation.\n\n");
+    md += "## Models\n\n| model | source | coordinates | independent | derive time | ops after CSE |\n|---|---|---|---|---|---|\n";
+    let mut sections = String::new();
     for (k, f) in files.iter().enumerate() {
         eprintln!("[{}/{}] deriving {}", k + 1, files.len(), f.display());
         let t0 = std::time::Instant::now();
@@ -166,16 +166,32 @@ fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
         let text = report::report(&mut sys, &eqs, Format::Text);
         let latex = report::report(&mut sys, &eqs, Format::Latex);
         std::fs::write(out.join(format!("{}.txt", sys.name)), text).map_err(|e| e.to_string())?;
-        std::fs::write(out.join(format!("{}.tex.txt", sys.name)), latex).map_err(|e| e.to_string())?;
-        summary += &format!(
-            "| {} | {} | {} | {:.1} ms |\n",
+        std::fs::write(out.join(format!("{}.tex.txt", sys.name)), &latex).map_err(|e| e.to_string())?;
+        let stats = report::stats(&sys, &eqs);
+        let ops = stats.split("after CSE: ").nth(1).and_then(|s| s.split(" ops").next()).unwrap_or("?").to_string();
+        md += &format!(
+            "| [{}]({}.txt) | {} | {} | {} | {:.1} ms | {} |\n",
             sys.name,
+            sys.name,
+            sys.source,
             eqs.coords.len(),
             eqs.independent.len(),
-            dt.as_secs_f64() * 1e3
+            dt.as_secs_f64() * 1e3,
+            ops
         );
+        sections += &format!("### {}\n\n{}\n\n```text\n{}```\n\n", sys.name, sys.title, latex);
     }
-    std::fs::write(out.join("report.md"), &summary).map_err(|e| e.to_string())?;
+    eprintln!("checking published forms");
+    let outcomes = check_all(specs)?;
+    md += &format!("\n## Published versus derived\n\n`{}`\n\n```text\n{}```\n\n", rollgen_derive::check::summary(&outcomes), check_table(&outcomes));
+    md += "The errata, with their evidence, are in `errata.md` (a copy of `docs/errata.md`).\n\n";
+    std::fs::write(out.join("errata.md"), rollgen::errata_markdown(&outcomes)).map_err(|e| e.to_string())?;
+    md += "## Derived equations (LaTeX)\n\n";
+    md += &sections;
+    std::fs::write(out.join("report.md"), &md).map_err(|e| e.to_string())?;
     eprintln!("wrote {}", out.join("report.md").display());
+    if outcomes.iter().any(|o| o.failure.is_some()) {
+        return Err("some published forms failed their check".into());
+    }
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! Integration tests of rollgen: one binary, a module per topic.
 
+mod cli;
 mod common;
 mod derive_snapshots;
 mod fail_corpus;

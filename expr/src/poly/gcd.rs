@@ -97,13 +97,15 @@ fn gcd_free(a: &Poly, v: usize, b: &Poly) -> Poly {
     g
 }
 
-/// GCD of two polynomials normalised and primitive in `x_v`, both of positive degree in it.
+/// GCD of two polynomials normalised and primitive in `x_v`, both of positive degree in it,
+/// without monomial content.
 ///
-/// Univariate inputs go through the primitive PRS, whose contents are integer gcds. Multivariate
-/// ones go through the subresultant PRS: its exact divisions keep the coefficients to the size
-/// of subresultants without any gcd of coefficients until the last remainder, where the
-/// primitive PRS would take a multivariate gcd of the coefficients at every step (and those
-/// gcds recursively do the same, which is what blows up on dense inputs).
+/// Univariate inputs go through the primitive PRS, whose contents are integer gcds.
+/// Multivariate ones go to the sparse modular gcd, and if that fails to the subresultant PRS:
+/// its exact divisions keep the coefficients to the size of subresultants without any gcd of
+/// coefficients until the last remainder, where the primitive PRS would take a multivariate gcd
+/// of the coefficients at every step (and those gcds recursively do the same, which is what
+/// blows up on dense inputs).
 pub(super) fn prs_gcd(pa: Poly, pb: Poly, v: usize) -> Poly {
     let n = pa.nvars;
     let (f, g) = if pa.degree(v) >= pb.degree(v) {

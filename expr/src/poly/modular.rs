@@ -36,27 +36,11 @@ fn invm(a: u64) -> u64 {
 fn q_mod(c: &Q) -> Option<u64> {
     let p = BigInt::from(PRIME);
     let n = c.numer().mod_floor(&p).to_u64()?;
+    if c.is_integer() {
+        return Some(n);
+    }
     let d = c.denom().mod_floor(&p).to_u64()?;
     (d != 0).then(|| mulm(n, invm(d)))
-}
-
-/// The image of `f` in `F_p[x_v]` at `point` (powers `pw[w][k] = point[w]^k`), dense by degree.
-fn image(f: &Poly, v: usize, pw: &[Vec<u64>]) -> Option<Vec<u64>> {
-    let mut out = vec![0u64; f.degree(v) as usize + 1];
-    for (m, c) in &f.terms {
-        let mut t = q_mod(c)?;
-        for (w, &e) in m.iter().enumerate() {
-            if w != v && e > 0 {
-                t = mulm(t, pw[w][e as usize]);
-            }
-        }
-        let k = m[v] as usize;
-        out[k] = addm(out[k], t);
-    }
-    while out.last() == Some(&0) {
-        out.pop();
-    }
-    Some(out)
 }
 
 fn addm(a: u64, b: u64) -> u64 {
@@ -112,25 +96,15 @@ fn gcd_mod(mut a: Vec<u64>, mut b: Vec<u64>) -> Vec<u64> {
 pub(super) fn degree_bounds(a: &Poly, b: &Poly, da: &[u32], db: &[u32], vars: &[usize]) -> Vec<u32> {
     let n = a.nvars;
     let mut bounds: Vec<u32> = (0..n).map(|v| da[v].min(db[v])).collect();
+    let (Some(am), Some(bm)) = (to_mod(a), to_mod(b)) else {
+        return bounds;
+    };
     // A fixed seed: the bounds only choose the path, never the result, but runs stay repeatable.
-    let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-    let pw: Vec<Vec<u64>> = (0..n)
-        .map(|w| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            let x = 2 + state % (PRIME - 3);
-            let mut row = vec![1u64];
-            for k in 0..da[w].max(db[w]) as usize {
-                row.push(mulm(row[k], x));
-            }
-            row
-        })
-        .collect();
+    let mut rng = ModRng(0x2545_f491_4f6c_dd1d);
+    let pt: Vec<u64> = (0..n).map(|_| rng.next()).collect();
     for &v in vars {
-        let (Some(ia), Some(ib)) = (image(a, v, &pw), image(b, v, &pw)) else {
-            continue;
-        };
+        let ia = image_mod(&am, v, &pt, da[v] as usize);
+        let ib = image_mod(&bm, v, &pt, db[v] as usize);
         if ia.len() == da[v] as usize + 1 && ib.len() == db[v] as usize + 1 {
             bounds[v] = (gcd_mod(ia, ib).len() - 1) as u32;
         }
