@@ -168,7 +168,12 @@ fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
         std::fs::write(out.join(format!("{}.txt", sys.name)), text).map_err(|e| e.to_string())?;
         std::fs::write(out.join(format!("{}.tex.txt", sys.name)), &latex).map_err(|e| e.to_string())?;
         let stats = report::stats(&sys, &eqs);
-        let ops = stats.split("after CSE: ").nth(1).and_then(|s| s.split(" ops").next()).unwrap_or("?").to_string();
+        let ops = stats
+            .split("after CSE: ")
+            .nth(1)
+            .and_then(|s| s.split(" ops").next())
+            .unwrap_or("?")
+            .to_string();
         md += &format!(
             "| [{}]({}.txt) | {} | {} | {} | {:.1} ms | {} |\n",
             sys.name,
@@ -183,7 +188,11 @@ fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
     }
     eprintln!("checking published forms");
     let outcomes = check_all(specs)?;
-    md += &format!("\n## Published versus derived\n\n`{}`\n\n```text\n{}```\n\n", rollgen_derive::check::summary(&outcomes), check_table(&outcomes));
+    md += &format!(
+        "\n## Published versus derived\n\n`{}`\n\n```text\n{}```\n\n",
+        rollgen_derive::check::summary(&outcomes),
+        check_table(&outcomes)
+    );
     md += "The errata, with their evidence, are in `errata.md` (a copy of `docs/errata.md`).\n\n";
     std::fs::write(out.join("errata.md"), rollgen::errata_markdown(&outcomes)).map_err(|e| e.to_string())?;
     md += "## Derived equations (LaTeX)\n\n";

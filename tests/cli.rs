@@ -4,8 +4,16 @@ use crate::common::root;
 use std::process::Command;
 
 fn rollgen(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rollgen")).args(args).current_dir(root()).output().unwrap();
-    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+    let out = Command::new(env!("CARGO_BIN_EXE_rollgen"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
 }
 
 #[test]
@@ -27,7 +35,10 @@ fn derive_prints_the_report_in_three_formats() {
 fn a_bad_spec_fails_with_file_line_and_column() {
     let (ok, _, err) = rollgen(&["derive", "tests/fail-specs/unknown_symbol.toml"]);
     assert!(!ok);
-    assert!(err.starts_with("tests/fail-specs/unknown_symbol.toml:28:28: error: unknown symbol `bta`"), "{err}");
+    assert!(
+        err.starts_with("tests/fail-specs/unknown_symbol.toml:28:28: error: unknown symbol `bta`"),
+        "{err}"
+    );
     assert!(err.contains("did you mean `beta`?"), "{err}");
     let (ok, _, err) = rollgen(&["derive", "no/such/file.toml"]);
     assert!(!ok && err.contains("cannot read spec"), "{err}");
@@ -38,7 +49,10 @@ fn check_prints_the_summary_line() {
     let (ok, out, _) = rollgen(&["check"]);
     assert!(ok);
     let last = out.lines().last().unwrap();
-    assert!(last.starts_with("published: ") && last.ends_with(" 0 failed"), "{last}");
+    assert!(
+        last.starts_with("published: ") && last.ends_with(" 0 failed"),
+        "{last}"
+    );
 }
 
 #[test]

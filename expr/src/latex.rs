@@ -218,6 +218,9 @@ impl Latex<'_, '_> {
     }
 
     fn sym(&self, s: SymId) -> String {
+        if let Some(l) = self.pool.latex_override(s) {
+            return l.to_string();
+        }
         let sym = self.pool.symbol(s);
         let SymKind::Time { base, order } = sym.kind else {
             return symbol_latex(&sym.name);

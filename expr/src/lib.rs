@@ -10,6 +10,7 @@ pub use matrix::Matrix;
 pub use num::Q;
 pub use poly::Poly;
 pub use pool::{ExprId, Func, Node, Pool, SymId, SymKind};
+pub use ratfun::{reduce_pythagoras, RatFun};
 pub mod eval;
 pub mod expand;
 pub mod subs;

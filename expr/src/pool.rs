@@ -120,6 +120,8 @@ pub struct Pool {
     deriv: Vec<Option<SymId>>,
     /// `primitive` of each sum seen so far (content and primitive part).
     primitive_cache: FxHashMap<ExprId, (Q, ExprId)>,
+    /// LaTeX for symbols whose name does not say how to typeset them.
+    latex: FxHashMap<SymId, String>,
 }
 
 impl Default for Pool {
@@ -143,6 +145,7 @@ impl Pool {
             sym_by_name: FxHashMap::default(),
             deriv: Vec::new(),
             primitive_cache: FxHashMap::default(),
+            latex: FxHashMap::default(),
         }
     }
 
@@ -305,6 +308,15 @@ impl Pool {
         };
         self.deriv[s.index()] = Some(d);
         d
+    }
+
+    /// Typeset `s` as `latex` in the LaTeX printer (`Omega0` as `\Omega_0`, say, when its
+    /// name alone would not say it).
+    pub fn set_latex(&mut self, s: SymId, latex: &str) {
+        self.latex.insert(s, latex.to_string());
+    }
+    pub fn latex_override(&self, s: SymId) -> Option<&str> {
+        self.latex.get(&s).map(|x| x.as_str())
     }
 
     pub fn symbol(&self, s: SymId) -> &Symbol {

@@ -209,3 +209,16 @@ fn canonical_signs_do_not_depend_on_creation_order() {
     };
     assert_eq!(build("a", "b"), build("b", "a"));
 }
+
+#[test]
+fn latex_names_can_be_overridden() {
+    let mut p = Pool::new();
+    let w = p.sym("Omega0");
+    let s = p.as_sym(w).unwrap();
+    let opts = expr::latex::LatexOptions::default();
+    assert_eq!(p.to_latex(w, &opts), "\\Omega_{0}");
+    p.set_latex(s, "\\Omega_{\\mathrm{ref}}");
+    assert_eq!(p.to_latex(w, &opts), "\\Omega_{\\mathrm{ref}}");
+    let (_, bd, _) = p.coord("beta_a").unwrap();
+    assert_eq!(p.to_latex(bd, &opts), "\\dot{\\beta}_{a}");
+}
