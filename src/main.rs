@@ -143,13 +143,7 @@ fn check_table(outcomes: &[rollgen_derive::check::Outcome]) -> String {
 
 /// The spec files of a directory, sorted by name (deterministic order).
 fn spec_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
-    let rd = std::fs::read_dir(dir).map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
-    let mut v: Vec<PathBuf> = rd
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    v.sort();
-    Ok(v)
+    rollgen::toml_files(dir)
 }
 
 fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {

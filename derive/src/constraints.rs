@@ -37,6 +37,28 @@ impl Constraints {
     }
 }
 
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// Velocity in O of the material point of the body on frame `f` at offset `r_o` (in O) from the
+/// frame origin: `v_c + ω × r`.
+fn contact_velocity(
+    p: &mut Pool,
+    kin: &Kinematics,
+    f: crate::system::FrameId,
+    r_o: &[ExprId; 3],
+) -> [ExprId; 3] {
+    let w = kin.omega_in_o(p, f);
+    let wxr = cross(p, &w, r_o);
+    let c = kin.origin[f.index()];
+    let mut out = [c[0]; 3];
+    for i in 0..3 {
+        let vc = p.dt(c[i]);
+        let v = p.add2(vc, wxr[i]);
+        out[i] = p.trig_normal(v);
+    }
+    out
+}
+
 /// `sqrt(e)`, taken exactly when `e` is the square of an expression assumed positive.
 fn sqrt_assuming(p: &mut Pool, e: ExprId, positive: &[ExprId]) -> ExprId {
     let n = p.trig_normal(e);
@@ -94,17 +116,10 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
                     })
                     .collect();
                 let r_o = [r_o[0], r_o[1], r_o[2]];
-                let w = kin.omega_in_o(p, bframe);
-                let wxr = cross(p, &w, &r_o);
-                let c = kin.origin[bframe.index()];
-                for i in 0..3 {
-                    let vc = p.dt(c[i]);
-                    let v = p.add2(vc, wxr[i]);
-                    let v = p.trig_normal(v);
-                    let axis = ["x", "y", "z"][i];
+                for (k, v) in contact_velocity(p, kin, bframe, &r_o).into_iter().enumerate() {
                     raw.push((
                         v,
-                        format!("rolling contact of `{bname}`, {axis} velocity"),
+                        format!("rolling contact of `{bname}`, {} velocity", AXES[k]),
                         at.clone(),
                     ));
                 }
@@ -117,17 +132,10 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
                 let z = p.zero();
                 let nr = p.neg(*radius);
                 let r_o = [z, z, nr];
-                let w = kin.omega_in_o(p, bframe);
-                let wxr = cross(p, &w, &r_o);
-                let c = kin.origin[bframe.index()];
-                for i in 0..3 {
-                    let vc = p.dt(c[i]);
-                    let v = p.add2(vc, wxr[i]);
-                    let v = p.trig_normal(v);
-                    let axis = ["x", "y", "z"][i];
+                for (k, v) in contact_velocity(p, kin, bframe, &r_o).into_iter().enumerate() {
                     raw.push((
                         v,
-                        format!("rolling contact of sphere `{bname}`, {axis} velocity"),
+                        format!("rolling contact of sphere `{bname}`, {} velocity", AXES[k]),
                         at.clone(),
                     ));
                 }

@@ -112,6 +112,13 @@ fn read_layers(
     layers.push((id, spec));
 }
 
+/// Where a parse error is shown: at an offset into the file (the expression's own span is
+/// known), or at the enclosing item.
+enum Where {
+    Offset(usize),
+    Item(std::ops::Range<usize>),
+}
+
 /// What a name stands for while parsing expressions.
 #[derive(Clone, Copy)]
 enum Binding {
@@ -173,60 +180,47 @@ impl Resolver {
     fn expr(&mut self, file: FileId, e: &spec::Expr) -> Option<ExprId> {
         let (src, quoted) = e.get_ref().source();
         let base = e.span().start + usize::from(quoted);
-        let names = &self.names;
-        let mut unknown = None;
-        let r = expr::parse(&mut self.pool, &src, &mut |n| match names.get(n) {
-            Some(Binding::Expr(x)) => Some(*x),
-            None => {
-                unknown = Some(n.to_string());
-                None
-            }
-        });
-        match r {
-            Ok(x) => Some(x),
-            Err(pe) => {
-                let span = base + pe.span.start..base + pe.span.end;
-                let mut d = Diagnostic::at(file, span, pe.message.clone()).label("here");
-                if let Some(n) = unknown {
-                    let near = self.nearest(&n);
-                    d = match near {
-                        Some(s) => d.help(format!("did you mean `{s}`?")),
-                        None => d.help("declare it under [parameters], or as a coordinate"),
-                    };
-                }
-                self.errors.push(d);
-                None
-            }
-        }
+        self.parse_at(file, &src, Where::Offset(base))
     }
 
     /// Parse an expression whose own span is unknown; errors point at `span` (the enclosing
     /// item).
     fn expr_in(&mut self, file: FileId, e: &Scalar, span: std::ops::Range<usize>) -> Option<ExprId> {
         let (src, _) = e.source();
+        self.parse_at(file, &src, Where::Item(span))
+    }
+
+    fn parse_at(&mut self, file: FileId, src: &str, at: Where) -> Option<ExprId> {
         let names = &self.names;
         let mut unknown = None;
-        let r = expr::parse(&mut self.pool, &src, &mut |n| match names.get(n) {
+        let r = expr::parse(&mut self.pool, src, &mut |n| match names.get(n) {
             Some(Binding::Expr(x)) => Some(*x),
             None => {
                 unknown = Some(n.to_string());
                 None
             }
         });
-        match r {
-            Ok(x) => Some(x),
-            Err(pe) => {
-                let mut d =
-                    Diagnostic::at(file, span, format!("in `{src}`: {}", pe.message)).label("in this item");
-                if let Some(n) = unknown {
-                    if let Some(s) = self.nearest(&n) {
-                        d = d.help(format!("did you mean `{s}`?"));
-                    }
-                }
-                self.errors.push(d);
-                None
+        let pe = match r {
+            Ok(x) => return Some(x),
+            Err(pe) => pe,
+        };
+        let mut d = match at {
+            Where::Offset(base) => {
+                Diagnostic::at(file, base + pe.span.start..base + pe.span.end, pe.message.clone())
+                    .label("here")
             }
+            Where::Item(span) => {
+                Diagnostic::at(file, span, format!("in `{src}`: {}", pe.message)).label("in this item")
+            }
+        };
+        if let Some(n) = unknown {
+            d = match self.nearest(&n) {
+                Some(s) => d.help(format!("did you mean `{s}`?")),
+                None => d.help("declare it under [parameters], or as a coordinate"),
+            };
         }
+        self.errors.push(d);
+        None
     }
 
     fn nearest(&self, n: &str) -> Option<String> {

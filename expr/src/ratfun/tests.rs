@@ -283,29 +283,3 @@ proptest! {
         }
     }
 }
-#[test]
-fn tmp_pool_repro() {
-    let mut p = Pool::new();
-    let x = p.sym("x");
-    let x2 = p.powi(x, 2);
-    let q = p.scale(x2, &Q::frac(1, 4));
-    let one = p.one();
-    let s = p.add2(q, one);
-    let r = p.sqrt(s);
-    eprintln!("sqrt node: {:?}", p.node(r));
-    let h = p.frac(1, 2);
-    let four = p.int(4);
-    let s4 = p.add2(x2, four);
-    let r4 = p.sqrt(s4);
-    let r4h = p.mul2(h, r4);
-    eprintln!(
-        "same value built by mul: {:?} equal ids: {}",
-        p.node(r4h),
-        r4h == r
-    );
-    let two = p.int(2);
-    let r2 = p.mul2(two, r);
-    eprintln!("2*sqrt(...): {:?}", p.node(r2));
-    let d = p.sub(x, r2);
-    eprintln!("ok {:?}", d);
-}
