@@ -157,6 +157,11 @@ impl Pool {
                 let p = self.mul2(*x, *y);
                 match self.node(p) {
                     Node::Num(q) => constant += &(q * &c),
+                    // √s · √s = s: a product of two monomials may be a sum.
+                    Node::Add { constant: k, terms } => {
+                        constant += &(k * &c);
+                        out.extend(terms.iter().map(|(t, tc)| (*t, tc * &c)));
+                    }
                     Node::Mul { coeff, .. } if !coeff.is_one() => {
                         let (t, k) = self.split_coeff(p);
                         out.push((t, &k * &c));

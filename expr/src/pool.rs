@@ -420,20 +420,28 @@ impl Pool {
         self.add_terms(constant, terms)
     }
 
-    /// A term and its numeric coefficient: `3 x y` → `(x y, 3)`, `x` → `(x, 1)`.
+    /// A term and its numeric coefficient: `3 x y` → `(x y, 3)`, `x` → `(x, 1)`. The term is
+    /// never a number or a product with a coefficient (rebuilding the factors may pull a
+    /// content out of a root, `sqrt(x^2/4 + 1)` → `1/2 sqrt(x^2 + 4)`, so this loops).
     pub fn split_coeff(&mut self, a: ExprId) -> (ExprId, Q) {
-        match self.node(a) {
-            Node::Mul { coeff, factors } if !coeff.is_one() => {
-                let coeff = coeff.clone();
-                let factors = factors.clone();
-                let t = self.mul_from_factors(Q::one(), factors.into_vec());
-                (t, coeff)
+        let mut t = a;
+        let mut c = Q::one();
+        loop {
+            match self.node(t).clone() {
+                Node::Mul { coeff, factors } if !coeff.is_one() => {
+                    c *= &coeff;
+                    t = if factors.len() == 1 && factors[0].1.is_one() {
+                        factors[0].0
+                    } else {
+                        self.intern(Node::Mul {
+                            coeff: Q::one(),
+                            factors,
+                        })
+                    };
+                }
+                Node::Num(q) => return (self.one(), &c * &q),
+                _ => return (t, c),
             }
-            Node::Num(q) => {
-                let q = q.clone();
-                (self.one(), q)
-            }
-            _ => (a, Q::one()),
         }
     }
 
@@ -639,7 +647,7 @@ impl Pool {
                 let (b, a) = factors[0].clone();
                 self.mul_from_factors(Q::one(), vec![(b, &a * &e)])
             }
-            Node::Mul { .. } | Node::Add { .. } if !e.is_integer() => self.intern(Node::Mul {
+            Node::Mul { .. } if !e.is_integer() => self.intern(Node::Mul {
                 coeff: Q::one(),
                 factors: Box::new([(base, e)]),
             }),

@@ -222,3 +222,16 @@ fn latex_names_can_be_overridden() {
     let (_, bd, _) = p.coord("beta_a").unwrap();
     assert_eq!(p.to_latex(bd, &opts), "\\dot{\\beta}_{a}");
 }
+
+#[test]
+fn roots_of_sums_stay_canonical_in_sums_and_expansions() {
+    let mut p = Pool::new();
+    // Reported by review: both used to build non-canonical sums.
+    let a = p.parse("x - sqrt((x/2)^2 + 1)").unwrap();
+    let b = p.parse("x - sqrt(x^2 + 4)/2").unwrap();
+    assert_eq!(a, b);
+    let e = p.parse("(x - sqrt(x^2 + 1))^2").unwrap();
+    let ex = p.expand(e);
+    let want = p.parse("2*x^2 + 1 - 2*x*sqrt(x^2 + 1)").unwrap();
+    assert_eq!(ex, want);
+}
