@@ -1,5 +1,7 @@
 //! Integration tests of rollgen: one binary, a module per topic.
 
+#![allow(clippy::needless_range_loop)] // index loops over small matrices read like the math
+
 mod cli;
 mod common;
 mod derive_snapshots;

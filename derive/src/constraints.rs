@@ -7,6 +7,7 @@
 //! - Rolling sphere: `P − c = −ρ ê`, and `v_c + ω × (P − c) = 0`.
 //! - Holonomic `f(q) = 0` contributes `ḟ = 0`; explicit velocity constraints are taken as
 //!   written.
+//!
 //! Each component that is not identically zero is a row. Rows must be linear and homogeneous in
 //! the velocities.
 

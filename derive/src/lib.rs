@@ -31,6 +31,8 @@
 //! assert_eq!(sys.pool.to_text(eqs.forcing[0]), "g*m");
 //! ```
 
+#![allow(clippy::needless_range_loop)] // index loops over small matrices read like the math
+
 pub mod check;
 pub mod constraints;
 pub mod diag;

@@ -178,7 +178,7 @@ impl Pool {
         match n {
             Node::Add { constant, terms } => {
                 !terms.is_empty()
-                    && !(terms.len() == 1 && constant.is_zero())
+                    && (terms.len() > 1 || !constant.is_zero())
                     && terms.windows(2).all(|w| w[0].0 < w[1].0)
                     && terms.iter().all(|(t, c)| {
                         !c.is_zero()
@@ -192,7 +192,7 @@ impl Pool {
             Node::Mul { coeff, factors } => {
                 !coeff.is_zero()
                     && !factors.is_empty()
-                    && !(coeff.is_one() && factors.len() == 1 && factors[0].1.is_one())
+                    && (!coeff.is_one() || factors.len() > 1 || !factors[0].1.is_one())
                     && factors.windows(2).all(|w| w[0].0 < w[1].0)
                     && factors.iter().all(|(b, e)| {
                         !e.is_zero()

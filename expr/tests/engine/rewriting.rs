@@ -97,7 +97,6 @@ fn expand_applies_angle_sums_and_multiples() {
     let three_a = p.scale(a, &Q::int(3));
     let s3 = p.sin(three_a);
     let e3 = p.expand(s3);
-    assert!(!p.contains_sym(e3, p.as_sym(three_a).unwrap_or(p.as_sym(a).unwrap())) || true);
     let n = p.trig_normal(e3);
     // sin 3a = 3 sin a − 4 sin³ a = sin a (4 cos² a − 1) in normal form
     let four_c2 = p.scale(ca2, &Q::int(4));
