@@ -137,15 +137,22 @@ pub fn quantity(sys: &mut System, eqs: &Equations, q: &str) -> Result<ExprId, St
         None => Ok(e),
         Some(m) => {
             let vars = velocity_symbols(sys);
-            let target = sys
-                .pool
-                .parse(m)
-                .map_err(|e| format!("bad monomial `{m}`: {e}"))?;
-            let target = if target == sys.pool.one() {
-                sys.pool.one()
-            } else {
-                target
-            };
+            // The monomial may name only the symbols N̄ is collected by.
+            let allowed: Vec<(String, ExprId)> = vars
+                .iter()
+                .map(|v| (sys.pool.symbol_name(*v).to_string(), sys.pool.sym_expr(*v)))
+                .collect();
+            let target = expr::parse(&mut sys.pool, m, &mut |n| {
+                allowed.iter().find(|(k, _)| k == n).map(|(_, e)| *e)
+            })
+            .map_err(|e| {
+                let names: Vec<&str> = allowed.iter().map(|(k, _)| k.as_str()).collect();
+                format!(
+                    "bad monomial `{m}`: {} (velocity symbols: {})",
+                    e.message,
+                    names.join(", ")
+                )
+            })?;
             let terms = sys.pool.collect(e, &vars);
             Ok(terms
                 .into_iter()

@@ -6,7 +6,7 @@
 //! coordinates is `ω = Rᵀ ω_parent + Σᵢ (Rᵢ₊₁ … Rₙ)ᵀ ȧᵢ e_{kᵢ}`. Every entry is kept in the trig
 //! normal form, so later stages see small canonical expressions.
 
-use crate::system::{Axis, BodyId, FrameId, System};
+use crate::system::{Axis, FrameId, System};
 use expr::{ExprId, Matrix, Pool};
 
 /// Derived kinematics of every frame and body.
@@ -146,12 +146,4 @@ pub fn cross(p: &mut Pool, a: &[ExprId; 3], b: &[ExprId; 3]) -> [ExprId; 3] {
 pub fn dot(p: &mut Pool, a: &[ExprId; 3], b: &[ExprId; 3]) -> ExprId {
     let t: Vec<ExprId> = (0..3).map(|i| p.mul2(a[i], b[i])).collect();
     p.add(&t)
-}
-
-/// The body whose frame is `f`, if any (used in messages).
-pub fn body_on_frame(sys: &System, f: FrameId) -> Option<BodyId> {
-    sys.bodies
-        .iter()
-        .position(|b| b.frame == f)
-        .map(|i| BodyId(i as u32))
 }
