@@ -80,7 +80,7 @@ impl Pool {
                     let x = self.eval_rec(*base, b, memo)?;
                     acc *= match k.to_i64() {
                         Some(n) if n.abs() <= i32::MAX as i64 => x.powi(n as i32),
-                        _ if *k.denom() == 2u32.into() && k.numer() == &1.into() => x.sqrt(),
+                        _ if *k == crate::Q::frac(1, 2) => x.sqrt(),
                         _ => x.powf(k.to_f64()),
                     };
                 }

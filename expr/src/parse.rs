@@ -451,7 +451,7 @@ impl<'s, 'p, 'r> Parser<'s, 'p, 'r> {
         espan: Range<usize>,
     ) -> Result<Parsed, ParseError> {
         let limit = BigInt::from(MAX_EXPONENT);
-        if k.numer() > &limit || k.numer() < &-&limit || k.denom() > &limit {
+        if k.numer() > limit || k.numer() < -&limit || k.denom() > limit {
             let msg = format!("exponent too large: numerator and denominator may be at most {MAX_EXPONENT}");
             return Err(ParseError::new(msg, espan));
         }

@@ -32,7 +32,7 @@ fn max_abs(p: &Poly) -> BigInt {
 pub(super) fn int_content(p: &Poly) -> BigInt {
     let mut g = BigInt::zero();
     for (_, c) in &p.terms {
-        g = g.gcd(c.numer());
+        g = g.gcd(&c.numer());
         if g.is_one() {
             break;
         }
