@@ -47,6 +47,9 @@ pub mod series;
 pub mod subs;
 pub mod trig;
 
+#[cfg(test)]
+mod testutil;
+
 pub use cse::{Cse, OpCount};
 pub use eval::{Bindings, EvalError};
 pub use latex::{symbol_latex, LatexOptions};

@@ -907,21 +907,7 @@ mod tests {
         assert_err("x/0 + $", "division by zero", 2..3);
     }
 
-    /// A small deterministic generator (Knuth's MMIX LCG), so the fuzz tests need no crate.
-    struct Lcg(u64);
-
-    impl Lcg {
-        fn next(&mut self) -> u64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            self.0 >> 33
-        }
-        fn below(&mut self, n: usize) -> usize {
-            (self.next() % n as u64) as usize
-        }
-    }
+    use crate::testutil::Lcg;
 
     fn check_no_panic(pool: &mut Pool, src: &str) {
         let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| pool.parse(src)));

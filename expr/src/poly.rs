@@ -522,7 +522,7 @@ impl Poly {
     }
     /// The content in `x_var`: the normalised gcd of the coefficients in `x_var`.
     pub fn content_in(&self, var: usize) -> Poly {
-        let mut coeffs: Vec<Poly> = self.coeffs_in(var).into_iter().filter(|c| !c.is_zero()).collect();
+        let coeffs: Vec<Poly> = self.coeffs_in(var).into_iter().filter(|c| !c.is_zero()).collect();
         match coeffs.len() {
             0 => return Poly::zero(self.nvars),
             1 => return coeffs[0].primitive(),
@@ -534,15 +534,7 @@ impl Poly {
             m[var] = 0;
             return Poly::monomial(self.nvars, m, Q::one());
         }
-        coeffs.sort_by_key(|c| c.len());
-        let mut g = coeffs[0].primitive();
-        for c in &coeffs[1..] {
-            if g.is_one() {
-                break;
-            }
-            g = g.gcd(c);
-        }
-        g
+        gcd_of(coeffs)
     }
     /// `self / content_in(var)`, normalised.
     pub fn primitive_in(&self, var: usize) -> Poly {
@@ -672,4 +664,18 @@ impl std::ops::Neg for &Poly {
     fn neg(self) -> Poly {
         Poly::neg(self)
     }
+}
+
+/// The normalised gcd of non-zero polynomials (at least one), smallest first so that it
+/// reaches one early.
+pub(crate) fn gcd_of(mut ps: Vec<Poly>) -> Poly {
+    ps.sort_by_key(|c| c.len());
+    let mut g = ps[0].primitive();
+    for c in &ps[1..] {
+        if g.is_one() {
+            break;
+        }
+        g = g.gcd(c);
+    }
+    g
 }

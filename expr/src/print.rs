@@ -631,20 +631,7 @@ mod tests {
         }
     }
 
-    struct Lcg(u64);
-
-    impl Lcg {
-        fn next(&mut self) -> u64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            self.0 >> 33
-        }
-        fn below(&mut self, n: usize) -> usize {
-            (self.next() % n as u64) as usize
-        }
-    }
+    use crate::testutil::Lcg;
 
     /// A random expression built with the pool's constructors from `leaves`.
     fn random_expr(pool: &mut Pool, rng: &mut Lcg, leaves: &[ExprId], depth: usize) -> ExprId {

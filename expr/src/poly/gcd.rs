@@ -40,21 +40,13 @@ pub(super) fn gcd_prim(a: &Poly, b: &Poly) -> Poly {
         .filter(|&v| bounds[v] == 0)
         .max_by_key(|&v| (da[v] + db[v], Reverse(v)))
     {
-        let mut coeffs: Vec<Poly> = a
+        let coeffs: Vec<Poly> = a
             .coeffs_in(v)
             .into_iter()
             .chain(b.coeffs_in(v))
             .filter(|c| !c.is_zero())
             .collect();
-        coeffs.sort_by_key(|c| c.len());
-        let mut g = coeffs[0].primitive();
-        for c in &coeffs[1..] {
-            if g.is_one() {
-                break;
-            }
-            g = g.gcd(c);
-        }
-        return g;
+        return super::gcd_of(coeffs);
     }
     if heu_affordable(a, b, &da, &db, &vars) {
         if let Some((h, _, _)) = heu_gcd(a, b, &vars) {
