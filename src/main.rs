@@ -98,7 +98,7 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Cmd::Reproduce { out, specs } => reproduce(&out, &specs),
         Cmd::Check { specs, errata } => {
-            let outcomes = check_all(&specs)?;
+            let outcomes = rollgen::check_all(&specs)?;
             print!("{}", check_table(&outcomes));
             let line = rollgen_derive::check::summary(&outcomes);
             println!("{line}");
@@ -112,10 +112,6 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
     }
-}
-
-fn check_all(specs: &Path) -> Result<Vec<rollgen_derive::check::Outcome>, String> {
-    rollgen::check_all(specs)
 }
 
 fn check_table(outcomes: &[rollgen_derive::check::Outcome]) -> String {
@@ -141,14 +137,9 @@ fn check_table(outcomes: &[rollgen_derive::check::Outcome]) -> String {
     s
 }
 
-/// The spec files of a directory, sorted by name (deterministic order).
-fn spec_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
-    rollgen::toml_files(dir)
-}
-
 fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    let files = spec_files(specs)?;
+    let files = rollgen::toml_files(specs)?;
     let mut md = String::from("# rollgen reproduce\n\nEvery model spec derived, and the published forms checked against the derivation.\n\n");
     md += "## Models\n\n| model | source | coordinates | independent | derive time | ops after CSE |\n|---|---|---|---|---|---|\n";
     let mut sections = String::new();
@@ -161,13 +152,7 @@ fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
         let latex = report::report(&mut sys, &eqs, Format::Latex);
         std::fs::write(out.join(format!("{}.txt", sys.name)), text).map_err(|e| e.to_string())?;
         std::fs::write(out.join(format!("{}.tex.txt", sys.name)), &latex).map_err(|e| e.to_string())?;
-        let stats = report::stats(&sys, &eqs);
-        let ops = stats
-            .split("after CSE: ")
-            .nth(1)
-            .and_then(|s| s.split(" ops").next())
-            .unwrap_or("?")
-            .to_string();
+        let ops = report::stats_of(&sys, &eqs).cse.total();
         md += &format!(
             "| [{}]({}.txt) | {} | {} | {} | {:.1} ms | {} |\n",
             sys.name,
@@ -181,7 +166,7 @@ fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
         sections += &format!("### {}\n\n{}\n\n```text\n{}```\n\n", sys.name, sys.title, latex);
     }
     eprintln!("checking published forms");
-    let outcomes = check_all(specs)?;
+    let outcomes = rollgen::check_all(specs)?;
     md += &format!(
         "\n## Published versus derived\n\n`{}`\n\n```text\n{}```\n\n",
         rollgen_derive::check::summary(&outcomes),

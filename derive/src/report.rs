@@ -172,19 +172,35 @@ pub fn report(sys: &mut System, eqs: &Equations, fmt: Format) -> String {
     out
 }
 
-/// Operation counts of the reduced equations before and after CSE (`--stats`).
-pub fn stats(sys: &System, eqs: &Equations) -> String {
+/// Operation counts of the reduced equations (M̄, N̄, B̄, R) as trees and after CSE.
+#[derive(Clone, Copy, Debug)]
+pub struct Stats {
+    pub outputs: usize,
+    pub tree: expr::OpCount,
+    pub cse: expr::OpCount,
+    pub temporaries: usize,
+}
+
+pub fn stats_of(sys: &System, eqs: &Equations) -> Stats {
     let mut outs: Vec<ExprId> = eqs.mass.data.clone();
     outs.extend(&eqs.forcing);
     outs.extend(&eqs.input.data);
     outs.extend(&eqs.remainder);
     let cse = sys.pool.cse(&outs);
-    let with = sys.pool.op_count(&cse);
-    let tree = sys.pool.op_count_tree(&outs);
+    Stats {
+        outputs: outs.len(),
+        tree: sys.pool.op_count_tree(&outs),
+        cse: sys.pool.op_count(&cse),
+        temporaries: cse.temps.len(),
+    }
+}
+
+/// The `--stats` line.
+pub fn stats(sys: &System, eqs: &Equations) -> String {
+    let s = stats_of(sys, eqs);
     format!(
-        "stats: {} outputs (M, N, B, R); as trees: {tree}; after CSE: {with} with {} temporaries\n",
-        outs.len(),
-        cse.temps.len()
+        "stats: {} outputs (M, N, B, R); as trees: {}; after CSE: {} with {} temporaries\n",
+        s.outputs, s.tree, s.cse, s.temporaries
     )
 }
 
