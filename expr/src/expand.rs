@@ -44,24 +44,7 @@ impl Pool {
                 let mut acc = self.num(coeff);
                 for (b, k) in factors.iter() {
                     let eb = self.expand_with(*b, memo);
-                    let f = match k.to_i64() {
-                        Some(n) if n > 1 && matches!(self.node(eb), Node::Add { .. }) => {
-                            self.expand_power(eb, n as u32)
-                        }
-                        _ => {
-                            let p = self.pow(eb, k.clone());
-                            // pow may distribute an integer power over a product of sums.
-                            if p != eb
-                                && matches!(self.node(p), Node::Mul { .. })
-                                && k.is_integer()
-                                && k.is_positive()
-                            {
-                                self.expand_products(p)
-                            } else {
-                                p
-                            }
-                        }
-                    };
+                    let f = self.expand_factor(eb, k);
                     acc = self.distribute(acc, f);
                 }
                 acc
@@ -84,19 +67,30 @@ impl Pool {
         r
     }
 
-    /// Distribute a product whose factors are already expanded.
+    /// `b^k` multiplied out, for an expanded `b`: positive integer powers of sums are
+    /// multiplied out, and of products (`(x (y + z))^2`) distributed over their factors.
+    fn expand_factor(&mut self, b: ExprId, k: &Q) -> ExprId {
+        let n = k.to_i64().filter(|n| *n > 1);
+        match (n, self.node(b)) {
+            (Some(n), Node::Add { .. }) => self.expand_power(b, n as u32),
+            (Some(_), Node::Mul { .. }) => {
+                let p = self.pow(b, k.clone());
+                self.expand_products(p)
+            }
+            _ => self.pow(b, k.clone()),
+        }
+    }
+
+    /// Distribute a product whose factors are already expanded. Its bases are never products
+    /// raised to an integer (the canonical form), so `expand_factor` does not come back here
+    /// with the same product.
     fn expand_products(&mut self, p: ExprId) -> ExprId {
         let Node::Mul { coeff, factors } = self.node(p).clone() else {
             return p;
         };
         let mut acc = self.num(coeff);
         for (b, k) in factors.iter() {
-            let f = match k.to_i64() {
-                Some(n) if n > 1 && matches!(self.node(*b), Node::Add { .. }) => {
-                    self.expand_power(*b, n as u32)
-                }
-                _ => self.pow(*b, k.clone()),
-            };
+            let f = self.expand_factor(*b, k);
             acc = self.distribute(acc, f);
         }
         acc

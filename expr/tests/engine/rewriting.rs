@@ -212,3 +212,11 @@ fn subs_is_simultaneous() {
     let x2 = p.powi(x, 2);
     assert_eq!(s, p.sub(y, x2));
 }
+
+#[test]
+fn expand_distributes_powers_of_products_of_sums() {
+    let mut p = Pool::new();
+    let e = p.parse("(x*(y + z))^2").unwrap();
+    let want = p.parse("x^2*y^2 + 2*x^2*y*z + x^2*z^2").unwrap();
+    assert_eq!(p.expand(e), want);
+}
