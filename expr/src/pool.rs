@@ -122,6 +122,8 @@ pub struct Pool {
     primitive_cache: FxHashMap<ExprId, (Q, ExprId)>,
     /// LaTeX for symbols whose name does not say how to typeset them.
     latex: FxHashMap<SymId, String>,
+    /// Trig normal forms computed so far.
+    trig_cache: FxHashMap<ExprId, ExprId>,
 }
 
 impl Default for Pool {
@@ -146,6 +148,7 @@ impl Pool {
             deriv: Vec::new(),
             primitive_cache: FxHashMap::default(),
             latex: FxHashMap::default(),
+            trig_cache: FxHashMap::default(),
         }
     }
 
@@ -314,6 +317,12 @@ impl Pool {
     /// name alone would not say it).
     pub fn set_latex(&mut self, s: SymId, latex: &str) {
         self.latex.insert(s, latex.to_string());
+    }
+    pub(crate) fn trig_cache_get(&self, e: ExprId) -> Option<ExprId> {
+        self.trig_cache.get(&e).copied()
+    }
+    pub(crate) fn trig_cache_put(&mut self, e: ExprId, r: ExprId) {
+        self.trig_cache.insert(e, r);
     }
     pub fn latex_override(&self, s: SymId) -> Option<&str> {
         self.latex.get(&s).map(|x| x.as_str())

@@ -17,9 +17,18 @@ use rustc_hash::FxHashMap;
 
 impl Pool {
     /// The trigonometric normal form of `e` (see the module docs).
+    ///
+    /// Results are remembered in the pool (nodes never change), so normalising an expression
+    /// that is already normal, or was normalised before, is a lookup.
     pub fn trig_normal(&mut self, e: ExprId) -> ExprId {
+        if let Some(r) = self.trig_cache_get(e) {
+            return r;
+        }
         let mut memo = FxHashMap::default();
-        self.trig_rec(e, &mut memo)
+        let r = self.trig_rec(e, &mut memo);
+        self.trig_cache_put(e, r);
+        self.trig_cache_put(r, r);
+        r
     }
 
     fn trig_rec(&mut self, e: ExprId, memo: &mut FxHashMap<ExprId, ExprId>) -> ExprId {
