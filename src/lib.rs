@@ -32,11 +32,12 @@ pub fn check_all(specs: &Path) -> Result<Vec<Outcome>, String> {
             .ok_or_else(|| format!("{}: no `model = \"...\"` line", f.display()))?;
         if !derived.contains_key(&model) {
             let spec = specs.join(format!("{model}.toml"));
-            let d = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
-            derived.insert(model.clone(), d);
+            let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
+            let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
+            derived.insert(model.clone(), (sys, eqs, la));
         }
-        let (sys, eqs) = derived.get_mut(&model).unwrap();
-        let outcomes = check::check_file(&f, &text, sys, eqs).map_err(|d| d.render())?;
+        let (sys, eqs, la) = derived.get_mut(&model).unwrap();
+        let outcomes = check::check_file(&f, &text, sys, eqs, la).map_err(|d| d.render())?;
         out.extend(outcomes);
     }
     Ok(out)
@@ -85,4 +86,204 @@ pub fn errata_markdown(outcomes: &[Outcome]) -> String {
         }
     }
     s
+}
+
+/// `NAME=VALUE,NAME=VALUE` (as given to `--params`).
+pub fn parse_assignments(s: Option<&str>) -> Result<Vec<(String, f64)>, String> {
+    let Some(s) = s else { return Ok(vec![]) };
+    s.split(',')
+        .filter(|p| !p.trim().is_empty())
+        .map(|p| {
+            let (k, v) = p
+                .split_once('=')
+                .ok_or_else(|| format!("`{p}`: expected NAME=VALUE"))?;
+            let x: f64 = v
+                .trim()
+                .parse()
+                .map_err(|_| format!("`{p}`: `{}` is not a number", v.trim()))?;
+            if !x.is_finite() {
+                return Err(format!("`{p}`: the value must be finite"));
+            }
+            Ok((k.trim().to_string(), x))
+        })
+        .collect()
+}
+
+/// `PARAM=LO..HI`.
+pub fn parse_sweep(s: &str) -> Result<(String, f64, f64), String> {
+    let (k, range) = s.split_once('=').ok_or_else(|| format!("`{s}`: expected PARAM=LO..HI"))?;
+    let (lo, hi) = range
+        .split_once("..")
+        .ok_or_else(|| format!("`{s}`: expected PARAM=LO..HI"))?;
+    let num = |t: &str| -> Result<f64, String> {
+        t.trim().parse::<f64>().map_err(|_| format!("`{s}`: `{}` is not a number", t.trim()))
+    };
+    let (lo, hi) = (num(lo)?, num(hi)?);
+    if !(lo < hi) {
+        return Err(format!("`{s}`: the range must have LO < HI"));
+    }
+    Ok((k.trim().to_string(), lo, hi))
+}
+
+pub fn parse_f64_list(s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
+        .map(|t| t.trim().parse::<f64>().map_err(|_| format!("`{}` is not a number", t.trim())))
+        .collect()
+}
+
+/// `-2,-1+2i,-1-2i`.
+pub fn parse_complex_list(s: &str) -> Result<Vec<nalgebra::Complex<f64>>, String> {
+    s.split(',')
+        .map(|t| {
+            let t = t.trim();
+            let bad = || format!("`{t}` is not a number or a complex number like -1+2i");
+            if let Some(body) = t.strip_suffix('i') {
+                // Split at the last sign that is not the leading one or an exponent's.
+                let bytes = body.as_bytes();
+                let cut = (1..bytes.len())
+                    .rev()
+                    .find(|&k| (bytes[k] == b'+' || bytes[k] == b'-') && !matches!(bytes[k - 1], b'e' | b'E'))
+                    .ok_or_else(bad)?;
+                let re: f64 = body[..cut].parse().map_err(|_| bad())?;
+                let im: f64 = match &body[cut..] {
+                    "+" => 1.0,
+                    "-" => -1.0,
+                    x => x.parse().map_err(|_| bad())?,
+                };
+                Ok(nalgebra::Complex::new(re, im))
+            } else {
+                Ok(nalgebra::Complex::new(t.parse().map_err(|_| bad())?, 0.0))
+            }
+        })
+        .collect()
+}
+
+pub struct AnalyzeOptions {
+    pub json: bool,
+    pub params: Vec<(String, f64)>,
+    pub sweep: Option<(String, f64, f64)>,
+    pub points: usize,
+    pub poles: Option<Vec<nalgebra::Complex<f64>>>,
+    pub lqr: bool,
+    pub q_diag: Option<Vec<f64>>,
+    pub r_diag: Option<Vec<f64>>,
+}
+
+/// `rollgen analyze`.
+pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
+    use rollgen_derive::{control, linear_report as lr};
+    use std::fmt::Write;
+    let (mut sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
+    let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
+    let b = control::bindings(&sys, &o.params)?;
+    let mut text = lr::analyze_text(&mut sys, &la.linearization, &la.analyses, &la.steady, &b);
+    let mut json = lr::analyze_json(&mut sys, &la.linearization, &la.analyses, &la.steady, &b);
+    if la.analyses.is_empty() && (o.sweep.is_some() || o.poles.is_some() || o.lqr) {
+        return Err(format!("{} has no [linear.NAME] sections to sweep or design for", spec.display()));
+    }
+    for (k, an) in la.analyses.iter().enumerate() {
+        let name = &an.model;
+        if let Some((p, lo, hi)) = &o.sweep {
+            let base = o.params.clone();
+            control::bindings(&sys, &[(p.clone(), *lo)])?; // the name is checked here
+            let a_of = |x: f64| -> Result<nalgebra::DMatrix<f64>, String> {
+                let mut ov = base.clone();
+                ov.push((p.clone(), x));
+                let bb = control::bindings(&sys, &ov)?;
+                control::numeric(&sys.pool, &an.a, &bb)
+            };
+            let sw = control::sweep(p, *lo, *hi, o.points, 1e-9, &a_of)?;
+            let _ = writeln!(text, "\n== sweep of {name} over {p} = {lo}..{hi} ({} points)", o.points);
+            let step = (sw.points.len() / 10).max(1);
+            let _ = writeln!(text, "  {:>14}  {:>14}  stability", p, "max Re λ");
+            for (i, (x, eig, st)) in sw.points.iter().enumerate() {
+                if i % step == 0 || i + 1 == sw.points.len() {
+                    let m = eig.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+                    let _ = writeln!(text, "  {:>14}  {:>14}  {}", lr::fmt_num(*x), lr::fmt_num(m), st.name());
+                }
+            }
+            if sw.crossings.is_empty() {
+                let _ = writeln!(text, "  no change of stability in the range");
+            }
+            for c in &sw.crossings {
+                let ev: Vec<String> = c.eigenvalues.iter().map(lr::fmt_complex).collect();
+                let _ = writeln!(
+                    text,
+                    "  critical {p} = {:.12}: {} -> {} (eigenvalues just past: {})",
+                    c.value,
+                    c.from.name(),
+                    c.to.name(),
+                    ev.join(", ")
+                );
+            }
+            json["models"][k]["sweep"] = serde_json::json!({
+                "parameter": p,
+                "points": sw.points.iter().map(|(x, eig, st)| serde_json::json!({
+                    "value": x,
+                    "eigenvalues": eig.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
+                    "stability": st.name(),
+                })).collect::<Vec<_>>(),
+                "crossings": sw.crossings.iter().map(|c| serde_json::json!({
+                    "value": c.value, "from": c.from.name(), "to": c.to.name(),
+                })).collect::<Vec<_>>(),
+            });
+        }
+        let a = control::numeric(&sys.pool, &an.a, &b)?;
+        let bm = control::numeric(&sys.pool, &an.b, &b)?;
+        if let Some(poles) = &o.poles {
+            let _ = writeln!(text, "\n== pole placement for {name}");
+            match control::place(&a, &bm, poles) {
+                Ok(kk) => {
+                    let ks: Vec<String> = kk.iter().map(|x| lr::fmt_num(*x)).collect();
+                    let got = control::eigenvalues(&(&a - &bm * &kk));
+                    let gs: Vec<String> = got.iter().map(lr::fmt_complex).collect();
+                    let _ = writeln!(text, "  K = [{}]\n  eigenvalues of A − B K: {}", ks.join(", "), gs.join(", "));
+                    json["models"][k]["place"] = serde_json::json!({
+                        "K": kk.iter().copied().collect::<Vec<f64>>(),
+                        "poles": got.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
+                    });
+                }
+                Err(e) => {
+                    let _ = writeln!(text, "  {e}");
+                }
+            }
+        }
+        if o.lqr {
+            let n = a.nrows();
+            let m = bm.ncols();
+            let diag = |v: &Option<Vec<f64>>, len: usize, what: &str| -> Result<nalgebra::DMatrix<f64>, String> {
+                match v {
+                    None => Ok(nalgebra::DMatrix::identity(len, len)),
+                    Some(d) if d.len() == len => Ok(nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_vec(d.clone()))),
+                    Some(d) => Err(format!("{what} has {} entries; `{name}` needs {len}", d.len())),
+                }
+            };
+            let q = diag(&o.q_diag, n, "--q-diag")?;
+            let r = diag(&o.r_diag, m, "--r-diag")?;
+            let _ = writeln!(text, "\n== LQR for {name} (Q = diag{:?}, R = diag{:?})", q.diagonal().as_slice(), r.diagonal().as_slice());
+            match control::lqr(&a, &bm, &q, &r) {
+                Ok(l) => {
+                    for i in 0..l.k.nrows() {
+                        let ks: Vec<String> = l.k.row(i).iter().map(|x| lr::fmt_num(*x)).collect();
+                        let _ = writeln!(text, "  K[{}] = [{}]", i + 1, ks.join(", "));
+                    }
+                    let ps: Vec<String> = l.poles.iter().map(lr::fmt_complex).collect();
+                    let _ = writeln!(text, "  closed-loop eigenvalues: {}\n  Riccati residual {:.3e}", ps.join(", "), l.residual);
+                    json["models"][k]["lqr"] = serde_json::json!({
+                        "K": (0..l.k.nrows()).map(|i| l.k.row(i).iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>(),
+                        "residual": l.residual,
+                        "poles": l.poles.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
+                    });
+                }
+                Err(e) => {
+                    let _ = writeln!(text, "  {e}");
+                }
+            }
+        }
+    }
+    Ok(if o.json {
+        serde_json::to_string_pretty(&json).unwrap() + "\n"
+    } else {
+        text
+    })
 }

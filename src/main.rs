@@ -56,6 +56,57 @@ enum Cmd {
         #[arg(long)]
         errata: Option<PathBuf>,
     },
+    /// Linearise a spec about its [operating_point]: symbolic A, B, E, C, D of every
+    /// [linear.NAME] (entries are rational functions of the parameters in lowest terms),
+    /// and their values at the spec's parameters.
+    ///
+    /// The state is the deviation from the steady motion; a kept state must not depend on
+    /// the dropped ones (checked exactly). Example:
+    ///   rollgen linearize model-specs/gyrover_system1.toml
+    Linearize {
+        /// The model spec file (TOML) with [operating_point] and [linear.NAME] sections.
+        spec: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+        /// Parameter values for the numeric part: NAME=VALUE,... (others: spec defaults).
+        #[arg(long, value_name = "NAME=VALUE,...")]
+        params: Option<String>,
+    },
+    /// Analyse the linear models of a spec: characteristic polynomial, controllability and
+    /// observability matrices and determinants, transfer functions, zeros (flagging
+    /// right-half-plane zeros), the closed-loop polynomial for gains k1..kn, the [steady.NAME]
+    /// relations; eigenvalues and stability at the parameter values.
+    ///
+    /// Examples:
+    ///   rollgen analyze model-specs/gyrover_system1.toml
+    ///   rollgen analyze model-specs/disk_ground.toml --sweep Omega0=0..10
+    ///   rollgen analyze model-specs/gyrover_system2.toml --poles=-2,-3,-4,-5 --lqr
+    Analyze {
+        spec: PathBuf,
+        #[arg(long)]
+        json: bool,
+        /// Parameter values: NAME=VALUE,... (others: spec defaults).
+        #[arg(long, value_name = "NAME=VALUE,...")]
+        params: Option<String>,
+        /// Stability versus a parameter: eigenvalues of A over LO..HI, and the values where
+        /// the stability changes, located to 1e-9.
+        #[arg(long, value_name = "PARAM=LO..HI")]
+        sweep: Option<String>,
+        /// Number of grid points of the sweep.
+        #[arg(long, default_value_t = 201)]
+        points: usize,
+        /// Pole placement (one-input models): desired poles, e.g. -2,-3,-1+2i,-1-2i.
+        #[arg(long, value_name = "P1,P2,...", allow_hyphen_values = true)]
+        poles: Option<String>,
+        /// LQR with Q = I and R = I (or --q-diag / --r-diag); prints K and the Riccati residual.
+        #[arg(long)]
+        lqr: bool,
+        #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
+        q_diag: Option<String>,
+        #[arg(long, value_name = "R1,...", allow_hyphen_values = true)]
+        r_diag: Option<String>,
+    },
     /// Derive every spec in model-specs/ and write a report per model to DIR.
     Reproduce {
         /// Output directory (created if missing).
@@ -97,6 +148,32 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Cmd::Reproduce { out, specs } => reproduce(&out, &specs),
+        Cmd::Linearize { spec, json, params } => {
+            let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
+            let lin = rollgen_derive::linear::linearize(&mut sys, &eqs).map_err(|d| d.render())?;
+            let b = rollgen_derive::control::bindings(&sys, &rollgen::parse_assignments(params.as_deref())?)?;
+            if json {
+                let v = rollgen_derive::linear_report::linearize_json(&sys, &lin, &b);
+                println!("{}", serde_json::to_string_pretty(&v).unwrap());
+            } else {
+                print!("{}", rollgen_derive::linear_report::linearize_text(&mut sys, &lin, &b));
+            }
+            Ok(())
+        }
+        Cmd::Analyze { spec, json, params, sweep, points, poles, lqr, q_diag, r_diag } => {
+            let opts = rollgen::AnalyzeOptions {
+                json,
+                params: rollgen::parse_assignments(params.as_deref())?,
+                sweep: sweep.as_deref().map(rollgen::parse_sweep).transpose()?,
+                points,
+                poles: poles.as_deref().map(rollgen::parse_complex_list).transpose()?,
+                lqr: lqr || q_diag.is_some() || r_diag.is_some(),
+                q_diag: q_diag.as_deref().map(rollgen::parse_f64_list).transpose()?,
+                r_diag: r_diag.as_deref().map(rollgen::parse_f64_list).transpose()?,
+            };
+            print!("{}", rollgen::analyze(&spec, &opts)?);
+            Ok(())
+        }
         Cmd::Check { specs, errata } => {
             let outcomes = rollgen::check_all(&specs)?;
             print!("{}", check_table(&outcomes));

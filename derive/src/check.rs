@@ -10,12 +10,18 @@
 //!
 //! A quantity names what is compared: `M[alpha, beta]`, `N[beta]`, `N[beta] @ alphad*gammad`
 //! (the coefficient of a velocity product in N̄ collected as the report prints it),
-//! `B[gamma, u1]`, `R[beta]`, `velocity[X]`, `T`, `V`, `energy`.
+//! `B[gamma, u1]`, `R[beta]`, `velocity[X]`, `T`, `V`, `energy`; for the linear models
+//! `linear.NAME.A[betad, beta]` and the rest listed at [`linear_quantity`]; `steady.NAME`.
+//! A published file may name derived quantities under `[abbreviations]` (the thesis's
+//! a21 … b) and write its forms in them.
 
 use crate::diag::{Diagnostic, Diagnostics, FileId, Sources};
 use crate::equations::Equations;
 use crate::report::velocity_symbols;
-use crate::system::System;
+use crate::analysis::poly_in;
+use crate::linear::LinearModel;
+use crate::system::{StateVar, System};
+use crate::LinearAnalysis;
 use expr::ExprId;
 use serde::Deserialize;
 use std::path::Path;
@@ -28,6 +34,10 @@ pub struct PublishedFile {
     pub model: String,
     #[serde(default)]
     pub source: String,
+    /// Names for derived quantities the published forms are written in (`a21 =
+    /// "linear.roll.A[betad, beta]"`): the thesis writes its matrices in its own coefficients.
+    #[serde(default)]
+    pub abbreviations: indexmap::IndexMap<String, Spanned<String>>,
     #[serde(default, rename = "item")]
     pub items: Vec<Spanned<Item>>,
 }
@@ -82,8 +92,19 @@ pub struct Outcome {
 }
 
 /// Look up a derived quantity by name.
-pub fn quantity(sys: &mut System, eqs: &Equations, q: &str) -> Result<ExprId, String> {
+pub fn quantity(sys: &mut System, eqs: &Equations, la: &LinearAnalysis, q: &str) -> Result<ExprId, String> {
     let q = q.trim();
+    if let Some(rest) = q.strip_prefix("linear.") {
+        return linear_quantity(sys, la, rest);
+    }
+    if let Some(name) = q.strip_prefix("steady.") {
+        return la
+            .steady
+            .iter()
+            .find(|s| s.name == name.trim())
+            .map(|s| s.solutions[0])
+            .ok_or_else(|| format!("`{}` has no [steady.{}]", sys.name, name.trim()));
+    }
     let coord_index = |name: &str| -> Result<usize, String> {
         let name = name.trim();
         eqs.independent
@@ -163,12 +184,104 @@ pub fn quantity(sys: &mut System, eqs: &Equations, q: &str) -> Result<ExprId, St
     }
 }
 
+/// Split `head[a, b]` into `("head", ["a", "b"])`.
+fn split_index(q: &str) -> Result<(&str, Vec<String>), String> {
+    match q.split_once('[') {
+        Some((h, rest)) => {
+            let inner = rest.strip_suffix(']').ok_or("missing `]`")?;
+            Ok((h.trim(), inner.split(',').map(|s| s.trim().to_string()).collect()))
+        }
+        None => Ok((q.trim(), vec![])),
+    }
+}
+
+/// `NAME.A[row, col]`, `NAME.B[row, input]`, `NAME.E[…]`, `NAME.C[output, col]`,
+/// `NAME.D[output, input]`, `NAME.dx[state]` (the row of A x + B u + E u̇ in the state, input
+/// and input-rate symbols), `NAME.ctrb[i, j]` and `NAME.obsv[i, j]` (1-based),
+/// `NAME.ctrb_det`, `NAME.obsv_det`, `NAME.charpoly` (in `s`), `NAME.H[output, input]` (in
+/// `s`), `NAME.closed_loop` (in `s` and `k1 … kn`).
+fn linear_quantity(sys: &mut System, la: &LinearAnalysis, q: &str) -> Result<ExprId, String> {
+    let (name, rest) = q.split_once('.').ok_or_else(|| format!("expected `linear.NAME.QUANTITY`, got `linear.{q}`"))?;
+    let k = la
+        .linearization
+        .models
+        .iter()
+        .position(|m| m.name == name)
+        .ok_or_else(|| format!("`{}` has no [linear.{name}]", sys.name))?;
+    let m = &la.linearization.models[k];
+    let an = &la.analyses[k];
+    let (head, args) = split_index(rest)?;
+    let pos = |names: &[String], n: &str, what: &str| -> Result<usize, String> {
+        names
+            .iter()
+            .position(|x| x == n)
+            .ok_or_else(|| format!("`{n}` is not {what} of linear model `{name}` ({})", names.join(", ")))
+    };
+    let idx = |n: &str, len: usize| -> Result<usize, String> {
+        let i: usize = n.parse().map_err(|_| format!("`{n}` is not a 1-based index"))?;
+        if i == 0 || i > len {
+            return Err(format!("index {i} is out of range 1..{len}"));
+        }
+        Ok(i - 1)
+    };
+    Ok(match (head, args.len()) {
+        ("A", 2) => m.a.get(pos(&m.state, &args[0], "a state")?, pos(&m.state, &args[1], "a state")?),
+        ("B", 2) => m.b.get(pos(&m.state, &args[0], "a state")?, pos(&m.inputs, &args[1], "an input")?),
+        ("E", 2) => m.e.get(pos(&m.state, &args[0], "a state")?, pos(&m.inputs, &args[1], "an input")?),
+        ("C", 2) => m.c.get(pos(&m.outputs, &args[0], "an output")?, pos(&m.state, &args[1], "a state")?),
+        ("D", 2) => m.d.get(pos(&m.outputs, &args[0], "an output")?, pos(&m.inputs, &args[1], "an input")?),
+        ("dx", 1) => {
+            let i = pos(&m.state, &args[0], "a state")?;
+            dx_row(sys, m, i)
+        }
+        ("ctrb", 2) => an.ctrb.get(idx(&args[0], an.ctrb.rows)?, idx(&args[1], an.ctrb.cols)?),
+        ("obsv", 2) => an.obsv.get(idx(&args[0], an.obsv.rows)?, idx(&args[1], an.obsv.cols)?),
+        ("ctrb_det", 0) => an.ctrb_det.ok_or("the controllability matrix is not square")?,
+        ("obsv_det", 0) => an.obsv_det.ok_or("the observability matrix is not square")?,
+        ("charpoly", 0) => poly_in(&mut sys.pool, &an.charpoly, an.s),
+        ("closed_loop", 0) => {
+            let c = an.closed_loop.clone().ok_or("the closed loop polynomial needs one input")?;
+            poly_in(&mut sys.pool, &c, an.s)
+        }
+        ("H", 2) => {
+            an.transfer
+                .iter()
+                .find(|t| t.output == args[0] && t.input == args[1])
+                .ok_or_else(|| format!("no transfer function {} / {}", args[0], args[1]))?
+                .h
+        }
+        _ => return Err(format!("unknown linear quantity `{rest}`")),
+    })
+}
+
+/// Row `i` of `A x + B u + E u̇`, with the state named by its coordinate and rate symbols.
+fn dx_row(sys: &mut System, m: &LinearModel, i: usize) -> ExprId {
+    let mut terms = Vec::new();
+    for (j, v) in m.state_vars.iter().enumerate() {
+        let x = match *v {
+            StateVar::Position(c) => sys.coord(c).q,
+            StateVar::Rate(c) => sys.coord(c).qd,
+        };
+        terms.push(sys.pool.mul2(m.a.get(i, j), x));
+    }
+    for (j, u) in m.inputs.iter().enumerate() {
+        let us = sys.pool.sym(u);
+        terms.push(sys.pool.mul2(m.b.get(i, j), us));
+        if let Some(ud) = sys.pool.as_sym(us).and_then(|s| sys.pool.existing_dt(s)) {
+            let ude = sys.pool.sym_expr(ud);
+            terms.push(sys.pool.mul2(m.e.get(i, j), ude));
+        }
+    }
+    sys.pool.add(&terms)
+}
+
 /// Check one published file against its derived model.
 pub fn check_file(
     path: &Path,
     text: &str,
     sys: &mut System,
     eqs: &Equations,
+    la: &LinearAnalysis,
 ) -> Result<Vec<Outcome>, Diagnostics> {
     let mut sources = Sources::default();
     let fid: FileId = sources.add(path, text.to_string());
@@ -184,7 +297,22 @@ pub fn check_file(
     })?;
     let mut errors = Vec::new();
     let mut out = Vec::new();
-    let known = known_names(sys);
+    let mut known = known_names(sys);
+    // Analysis symbols (s, k1 … kn), and the abbreviations, bound to derived quantities.
+    for an in &la.analyses {
+        for s in std::iter::once(an.s).chain(an.gains.iter().copied()) {
+            let name = sys.pool.symbol_name(s).to_string();
+            if !known.iter().any(|(k, _)| *k == name) {
+                known.push((name, sys.pool.sym_expr(s)));
+            }
+        }
+    }
+    for (abbr, q) in &file.abbreviations {
+        match quantity(sys, eqs, la, q.get_ref()) {
+            Ok(e) => known.push((abbr.clone(), e)),
+            Err(msg) => errors.push(Diagnostic::at(fid, q.span(), msg)),
+        }
+    }
     for it in &file.items {
         let item = it.get_ref();
         let status = match item.status.get_ref().as_str() {
@@ -199,7 +327,7 @@ pub fn check_file(
                 continue;
             }
         };
-        let derived = match quantity(sys, eqs, item.quantity.get_ref()) {
+        let derived = match quantity(sys, eqs, la, item.quantity.get_ref()) {
             Ok(e) => e,
             Err(msg) => {
                 errors.push(Diagnostic::at(fid, item.quantity.span(), msg));

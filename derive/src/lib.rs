@@ -33,16 +33,21 @@
 
 #![allow(clippy::needless_range_loop)] // index loops over small matrices read like the math
 
+pub mod analysis;
 pub mod check;
 pub mod constraints;
+pub mod control;
 pub mod diag;
 pub mod elimination;
 pub mod equations;
 pub mod kinematics;
 pub mod lagrange;
+pub mod linear;
+pub mod linear_report;
 pub mod report;
 pub mod resolve;
 pub mod spec;
+pub mod steady;
 pub mod system;
 
 pub use diag::{Diagnostic, Diagnostics};
@@ -67,4 +72,28 @@ pub fn derive(mut sys: System) -> Result<(System, Equations), Diagnostics> {
 /// Load and derive a spec file.
 pub fn derive_file(path: &std::path::Path) -> Result<(System, Equations), Diagnostics> {
     derive(resolve::load(path)?)
+}
+
+/// The linear side of a derived model: every `[linear.NAME]` about the operating point, its
+/// exact analysis, and the `[steady.NAME]` relations.
+pub struct LinearAnalysis {
+    pub linearization: linear::Linearization,
+    pub analyses: Vec<analysis::Analysis>,
+    pub steady: Vec<steady::SteadyRelation>,
+}
+
+/// Linearise and analyse a derived model (empty for specs without linear sections).
+pub fn analyze(sys: &mut System, eqs: &Equations) -> Result<LinearAnalysis, Diagnostics> {
+    let linearization = linear::linearize(sys, eqs)?;
+    let analyses = linearization
+        .models
+        .iter()
+        .map(|m| analysis::analyze(sys, m))
+        .collect();
+    let steady = steady::steady_relations(sys, eqs);
+    Ok(LinearAnalysis {
+        linearization,
+        analyses,
+        steady,
+    })
 }

@@ -12,6 +12,8 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
+mod linear;
+
 /// Read the spec at `path` (and the specs it extends) and resolve it.
 pub fn load(path: &Path) -> Result<System, Diagnostics> {
     let mut sources = Sources::default();
@@ -820,6 +822,20 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
         }
     }
 
+    // Operating point, linear models, steady relations.
+    let mut all_inputs: Vec<(String, ExprId)> =
+        inputs.iter().map(|i: &Input| (i.name.clone(), r.pool.sym_expr(i.sym))).collect();
+    for c in &coords {
+        if let Role::KinematicInput(u) = c.role {
+            all_inputs.push((r.pool.to_text(u), u));
+        }
+    }
+    let scope = linear::Scope {
+        coords: &coords,
+        inputs: all_inputs,
+    };
+    let (operating_point, linear, steady) = linear::resolve(&mut r, &layers, &scope);
+
     let Resolver {
         sources,
         pool,
@@ -845,5 +861,8 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
         friction,
         assume_positive,
         independent_at,
+        operating_point,
+        linear,
+        steady,
     })
 }

@@ -32,6 +32,78 @@ pub struct SpecFile {
     /// Variant edits applied on top of an extended spec.
     #[serde(default)]
     pub variant: Option<VariantSection>,
+    /// The steady motion the linear models are taken about.
+    #[serde(default)]
+    pub operating_point: Option<Spanned<OperatingPointSpec>>,
+    /// Linear models about the operating point, by name (`[linear.roll]`).
+    #[serde(default)]
+    pub linear: IndexMap<String, Spanned<LinearSpec>>,
+    /// Steady-motion relations solved from one reduced equation (`[steady.turning_rate]`).
+    #[serde(default)]
+    pub steady: IndexMap<String, Spanned<SteadySpec>>,
+}
+
+/// `[operating_point]`: coordinate values, steady rates and steady inputs. Anything not
+/// listed is zero. Rates may name parameters (`gamma = "Omega0"`), which then stay symbolic in
+/// the linear model.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct OperatingPointSpec {
+    #[serde(default)]
+    pub description: String,
+    /// Coordinate values: `{ beta = "pi/2" }`.
+    #[serde(default)]
+    pub at: IndexMap<String, Expr>,
+    /// Steady rates of independent coordinates: `{ gamma = "Omega0" }`.
+    #[serde(default)]
+    pub rates: IndexMap<String, Expr>,
+    /// Steady inputs (trim): `{ u1 = "mu_g*Omega0" }`.
+    #[serde(default)]
+    pub inputs: IndexMap<String, Expr>,
+    /// Equations (by coordinate) allowed to be out of balance at the point: a stated
+    /// approximation, reported with its residual, never silent.
+    #[serde(default)]
+    pub unbalanced: Vec<Spanned<String>>,
+}
+
+/// `[linear.NAME]`: which deviations form the state, which inputs are kept, the outputs.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct LinearSpec {
+    #[serde(default)]
+    pub title: String,
+    #[serde(default)]
+    pub source: String,
+    /// State deviations in order: coordinate names (positions) and rate names (`betad`).
+    pub state: Spanned<Vec<Spanned<String>>>,
+    /// Inputs kept (the others are held at their steady values).
+    pub inputs: Spanned<Vec<Spanned<String>>>,
+    /// Outputs: expressions in the coordinates and rates (`"alphad"`), linearised.
+    #[serde(default)]
+    pub outputs: Vec<Expr>,
+    /// `"keep"` (default) or `"neglect"` the input-rate term E u̇ of kinematic inputs.
+    #[serde(default)]
+    pub input_rate: Option<Spanned<String>>,
+}
+
+/// `[steady.NAME]`: solve reduced equation `equation` for the rate `solve_for`, with every
+/// acceleration zero, the names in `zero` zero, and terms above degree `order` in the unknown
+/// dropped (the thesis's "low yaw rate", eq. 2.10).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct SteadySpec {
+    #[serde(default)]
+    pub source: String,
+    pub equation: Spanned<String>,
+    pub solve_for: Spanned<String>,
+    #[serde(default)]
+    pub zero: Vec<Spanned<String>>,
+    #[serde(default = "first_order")]
+    pub order: Spanned<u32>,
+}
+
+fn first_order() -> Spanned<u32> {
+    Spanned::new(0..0, 1)
 }
 
 #[derive(Debug, Deserialize, Clone)]

@@ -138,6 +138,62 @@ pub struct Friction {
     pub coefficient: ExprId,
 }
 
+/// The steady motion linear models are taken about (`[operating_point]`); every coordinate,
+/// independent rate and input not listed is zero there.
+#[derive(Clone, Debug)]
+pub struct OperatingPoint {
+    pub description: String,
+    pub values: Vec<(CoordId, ExprId)>,
+    pub rates: Vec<(CoordId, ExprId)>,
+    /// (input symbol, steady value).
+    pub inputs: Vec<(ExprId, ExprId)>,
+    /// Equations whose residual at the point is accepted (a stated approximation).
+    pub unbalanced: Vec<CoordId>,
+    pub at: Loc,
+}
+
+/// A component of a linear model's state: the deviation of a coordinate or of a rate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateVar {
+    Position(CoordId),
+    Rate(CoordId),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputRate {
+    /// E u̇ kept: the state-space realisation uses x − E u as its state.
+    Keep,
+    /// E u̇ dropped (as the thesis does), stated in the spec.
+    Neglect,
+}
+
+/// A `[linear.NAME]` request, resolved.
+#[derive(Clone, Debug)]
+pub struct LinearRequest {
+    pub name: String,
+    pub title: String,
+    pub source: String,
+    pub state: Vec<(StateVar, Loc)>,
+    /// (name, input symbol).
+    pub inputs: Vec<(String, ExprId)>,
+    /// (source text, expression).
+    pub outputs: Vec<(String, ExprId, Loc)>,
+    pub input_rate: InputRate,
+    pub at: Loc,
+}
+
+/// A `[steady.NAME]` request, resolved.
+#[derive(Clone, Debug)]
+pub struct SteadyRequest {
+    pub name: String,
+    pub source: String,
+    pub equation: CoordId,
+    pub unknown: ExprId,
+    pub zero: Vec<ExprId>,
+    pub order: u32,
+    pub at: Loc,
+}
+
 /// A resolved model.
 #[derive(Clone, Debug)]
 pub struct System {
@@ -159,6 +215,9 @@ pub struct System {
     pub assume_positive: Vec<ExprId>,
     /// Where `coordinates.independent` was written (for elimination errors).
     pub independent_at: Option<Loc>,
+    pub operating_point: Option<OperatingPoint>,
+    pub linear: Vec<LinearRequest>,
+    pub steady: Vec<SteadyRequest>,
 }
 
 impl System {

@@ -1,0 +1,270 @@
+//! Exact control-theoretic analysis of a linear model: characteristic polynomial,
+//! controllability and observability matrices with their determinants (or ranks), transfer
+//! functions as ratios of polynomials in `s` in lowest terms, symbolic zeros where the degree
+//! allows, and the closed-loop characteristic polynomial for symbolic gains `k1 … kn`.
+//!
+//! Every entry is a rational function of the parameters in lowest terms (`Pool::cancel`).
+//! Transfer-function numerators use the determinant lemma
+//! `c adj(sI − A) b = det(sI − A + b c) − det(sI − A)`, so no polynomial in `s` is inverted.
+
+use crate::linear::LinearModel;
+use crate::system::{Role, System};
+use expr::{ExprId, Matrix, Pool, SymId};
+
+/// One transfer function `H(s) = num(s) / den(s)`, den monic.
+#[derive(Clone, Debug)]
+pub struct Transfer {
+    pub output: String,
+    pub input: String,
+    /// Coefficients of `s⁰, s¹, …`.
+    pub num: Vec<ExprId>,
+    pub den: Vec<ExprId>,
+    /// `H(s)` as one expression in `s`.
+    pub h: ExprId,
+    /// Symbolic zeros when the numerator has degree ≤ 2.
+    pub zeros: Option<Vec<ExprId>>,
+    /// Poles cancelled against zeros (degree of the common factor).
+    pub cancelled: usize,
+}
+
+#[derive(Clone, Debug)]
+pub struct Analysis {
+    pub model: String,
+    /// The Laplace variable `s`.
+    pub s: SymId,
+    /// The realisation analysed (see `LinearModel::realization`).
+    pub a: Matrix,
+    pub b: Matrix,
+    pub c: Matrix,
+    pub d: Matrix,
+    /// `det(sI − A)`, coefficients of `s⁰ … sⁿ` (the last is 1).
+    pub charpoly: Vec<ExprId>,
+    pub ctrb: Matrix,
+    /// Determinant when there is one input.
+    pub ctrb_det: Option<ExprId>,
+    /// Generic rank (over the parameters).
+    pub ctrb_rank: usize,
+    pub obsv: Matrix,
+    pub obsv_det: Option<ExprId>,
+    pub obsv_rank: usize,
+    pub transfer: Vec<Transfer>,
+    /// Gain symbols `k1 … kn` of `u = −K x` (one input).
+    pub gains: Vec<SymId>,
+    /// `det(sI − A + B K)`, coefficients of `s⁰ … sⁿ`, for one input.
+    pub closed_loop: Option<Vec<ExprId>>,
+}
+
+/// A symbol for `s` or a gain that does not clash with the model's own names.
+fn fresh(sys: &mut System, base: &str) -> SymId {
+    let taken = |sys: &System, n: &str| {
+        sys.param(n).is_some()
+            || sys.inputs.iter().any(|i| i.name == n)
+            || sys.coords.iter().any(|c| {
+                [c.q, c.qd, c.qdd].iter().any(|e| sys.pool.to_text(*e) == n)
+                    || matches!(c.role, Role::KinematicInput(u) if sys.pool.to_text(u) == n)
+            })
+    };
+    let mut name = base.to_string();
+    while taken(sys, &name) {
+        name.push('_');
+    }
+    let e = sys.pool.sym(&name);
+    sys.pool.as_sym(e).unwrap()
+}
+
+/// `det(sI − M)` coefficients, low order first, each in lowest terms.
+fn charpoly_low_first(pool: &mut Pool, m: &Matrix) -> Vec<ExprId> {
+    let mut cp = pool.charpoly(m);
+    cp.reverse();
+    cp.into_iter().map(|c| pool.cancel(c)).collect()
+}
+
+/// `Σ cₖ sᵏ`.
+pub fn poly_in(pool: &mut Pool, coeffs: &[ExprId], s: SymId) -> ExprId {
+    let se = pool.sym_expr(s);
+    let terms: Vec<ExprId> = coeffs
+        .iter()
+        .enumerate()
+        .map(|(k, &c)| {
+            let p = pool.powi(se, k as i64);
+            pool.mul2(c, p)
+        })
+        .collect();
+    pool.add(&terms)
+}
+
+/// Coefficients of a polynomial in `s` (low order first), each in lowest terms.
+fn coeffs_in(pool: &mut Pool, e: ExprId, s: SymId) -> Vec<ExprId> {
+    let terms = pool.collect(e, &[s]);
+    let deg = terms.iter().map(|(m, _, _)| m[0]).max().unwrap_or(0) as usize;
+    let mut out = vec![pool.zero(); deg + 1];
+    for (m, _, c) in terms {
+        out[m[0] as usize] = pool.cancel(c);
+    }
+    while out.len() > 1 && pool.is_zero(*out.last().unwrap()) {
+        out.pop();
+    }
+    out
+}
+
+fn krylov(pool: &mut Pool, a: &Matrix, b: &Matrix) -> Matrix {
+    let n = a.rows;
+    let mut blocks = b.clone();
+    let mut cur = b.clone();
+    for _ in 1..n {
+        cur = pool.mat_mul(a, &cur);
+        cur = pool.mat_map(&cur, |p, x| p.cancel(x));
+        blocks = blocks.hcat(&cur);
+    }
+    blocks
+}
+
+fn det_or_rank(pool: &mut Pool, m: &Matrix) -> (Option<ExprId>, usize) {
+    if m.is_square() {
+        let d = pool.det(m);
+        let d = pool.cancel(d);
+        let r = if pool.is_zero_exact(d) { pool.rank(m) } else { m.rows };
+        (Some(d), r)
+    } else {
+        (None, pool.rank(m))
+    }
+}
+
+/// Roots of a polynomial of degree 1 or 2 (low order first).
+fn small_roots(pool: &mut Pool, c: &[ExprId]) -> Option<Vec<ExprId>> {
+    match c.len() {
+        1 => Some(vec![]),
+        2 => {
+            let r = pool.div(c[0], c[1]);
+            let r = pool.neg(r);
+            Some(vec![pool.cancel(r)])
+        }
+        3 => {
+            // (−b ± √(b² − 4ac)) / 2a
+            let (a2, b1, c0) = (c[2], c[1], c[0]);
+            let bb = pool.mul2(b1, b1);
+            let ac = pool.mul(&[a2, c0]);
+            let four = pool.int(4);
+            let ac4 = pool.mul2(four, ac);
+            let disc = pool.sub(bb, ac4);
+            let two = pool.int(2);
+            let den = pool.mul2(two, a2);
+            let disc_over = {
+                let d2 = pool.mul2(den, den);
+                let q = pool.div(disc, d2);
+                pool.cancel(q)
+            };
+            let root = pool.sqrt(disc_over);
+            let centre = {
+                let q = pool.div(b1, den);
+                let q = pool.neg(q);
+                pool.cancel(q)
+            };
+            let plus = pool.add2(centre, root);
+            let minus = pool.sub(centre, root);
+            Some(vec![minus, plus])
+        }
+        _ => None,
+    }
+}
+
+/// Analyse one linear model.
+pub fn analyze(sys: &mut System, model: &LinearModel) -> Analysis {
+    let s = fresh(sys, "s");
+    let gains: Vec<SymId> = if model.b.cols == 1 {
+        (1..=model.a.rows).map(|k| fresh(sys, &format!("k{k}"))).collect()
+    } else {
+        vec![]
+    };
+    let pool = &mut sys.pool;
+    let (a, b, c, d) = model.realization(pool);
+    let n = a.rows;
+    let charpoly = charpoly_low_first(pool, &a);
+    let ctrb = krylov(pool, &a, &b);
+    let (ctrb_det, ctrb_rank) = det_or_rank(pool, &ctrb);
+    let ot = krylov(pool, &a.transpose(), &c.transpose());
+    let obsv = ot.transpose();
+    let (obsv_det, obsv_rank) = if c.rows == 0 { (None, 0) } else { det_or_rank(pool, &obsv) };
+
+    let mut transfer = Vec::new();
+    for (o, oname) in model.outputs.iter().enumerate() {
+        for (i, iname) in model.inputs.iter().enumerate() {
+            let bcol = b.select(&(0..n).collect::<Vec<_>>(), &[i]);
+            let crow = c.select(&[o], &(0..n).collect::<Vec<_>>());
+            let bc = pool.mat_mul(&bcol, &crow);
+            let shifted = pool.mat_sub(&a, &bc);
+            let cp2 = charpoly_low_first(pool, &shifted);
+            let dk = d.get(o, i);
+            let num: Vec<ExprId> = (0..=n)
+                .map(|k| {
+                    let diff = pool.sub(cp2[k], charpoly[k]);
+                    let dd = pool.mul2(dk, charpoly[k]);
+                    let t = pool.add2(diff, dd);
+                    pool.cancel(t)
+                })
+                .collect();
+            let ne = poly_in(pool, &num, s);
+            let de = poly_in(pool, &charpoly, s);
+            let h = pool.div(ne, de);
+            let h = pool.cancel(h);
+            let (hn, hd) = pool.num_den(h);
+            let mut numc = coeffs_in(pool, hn, s);
+            let mut denc = coeffs_in(pool, hd, s);
+            // Monic denominator.
+            let lead = *denc.last().unwrap();
+            for x in numc.iter_mut().chain(denc.iter_mut()) {
+                let q = pool.div(*x, lead);
+                *x = pool.cancel(q);
+            }
+            if numc.iter().all(|x| pool.is_zero(*x)) {
+                numc = vec![pool.zero()];
+            }
+            let cancelled = n + 1 - denc.len();
+            let zeros = if numc.len() == 1 && pool.is_zero(numc[0]) {
+                Some(vec![])
+            } else {
+                small_roots(pool, &numc)
+            };
+            let ne = poly_in(pool, &numc, s);
+            let de = poly_in(pool, &denc, s);
+            let h = pool.div(ne, de);
+            transfer.push(Transfer {
+                output: oname.clone(),
+                input: iname.clone(),
+                num: numc,
+                den: denc,
+                h,
+                zeros,
+                cancelled,
+            });
+        }
+    }
+
+    let closed_loop = if b.cols == 1 {
+        let krow: Vec<ExprId> = gains.iter().map(|g| pool.sym_expr(*g)).collect();
+        let k = Matrix::new(1, n, krow);
+        let bk = pool.mat_mul(&b, &k);
+        let acl = pool.mat_sub(&a, &bk);
+        Some(charpoly_low_first(pool, &acl))
+    } else {
+        None
+    };
+    Analysis {
+        model: model.name.clone(),
+        s,
+        a,
+        b,
+        c,
+        d,
+        charpoly,
+        ctrb,
+        ctrb_det,
+        ctrb_rank,
+        obsv,
+        obsv_det,
+        obsv_rank,
+        transfer,
+        gains,
+        closed_loop,
+    }
+}

@@ -1,0 +1,410 @@
+//! First-order expansion of the reduced equations about a steady motion.
+//!
+//! With the standard form `M̄(q) ν̇ = F(q, ν, u, u̇)`, `F = B̄ u + R − N̄` (ν = q̇₂), and an
+//! operating point (q*, ν*, u*) at which `F = 0` exactly (checked, not assumed), the deviations
+//! `x = (δq, δν)` and `δu` obey
+//!
+//! ```text
+//!   δν̇ = M̄(q*)⁻¹ (∂F/∂x δx + ∂F/∂u δu + ∂F/∂u̇ δu̇)
+//! ```
+//!
+//! (the derivative of `M̄⁻¹` multiplies `F(q*, ν*, u*) = 0` and drops out), `δq̇ = δν` for
+//! independent coordinates and `δq̇ = δu` for coordinates driven by a kinematic input. So
+//!
+//! ```text
+//!   ẋ = A x + B u + E u̇,      y = C x + D u
+//! ```
+//!
+//! with every entry a rational function of the parameters in lowest terms. A linear model keeps
+//! a subset of the deviations as its state; the kept rows must not depend on the dropped
+//! deviations (checked exactly), which is how the thesis's decoupled subsystems are justified.
+//!
+//! An equation the spec lists under `unbalanced` may leave a residual F₀ ≠ 0 at the point (the
+//! thesis's upright point with rolling friction: the drive's reaction on the pendulum is not
+//! balanced there). Its rows are then M̄⁻¹ ∂F, without the ∂M̄⁻¹·F₀ term, and the residual is
+//! reported with the model: a stated approximation.
+//!
+//! `E u̇` comes from the kinematic inputs (β̈_a = u̇_βa in the β equation). With
+//! `input_rate = "keep"` the proper realisation uses the state `x − E u`:
+//! `(A, B + A E, C, D + C E)`; with `"neglect"` (stated in the spec, as the thesis does) it is
+//! `(A, B, C, D)`. E is reported either way.
+
+use crate::diag::{Diagnostic, Diagnostics};
+use crate::equations::Equations;
+use crate::system::{CoordId, InputRate, LinearRequest, Role, StateVar, System};
+use expr::{ExprId, Matrix, Pool, SymId};
+
+/// One linear model about the spec's operating point.
+#[derive(Clone, Debug)]
+pub struct LinearModel {
+    pub name: String,
+    pub title: String,
+    pub source: String,
+    /// State names as written in the spec (`beta` is δβ, `betad` is δβ̇).
+    pub state: Vec<String>,
+    pub state_vars: Vec<StateVar>,
+    pub inputs: Vec<String>,
+    pub outputs: Vec<String>,
+    pub a: Matrix,
+    pub b: Matrix,
+    /// Coefficient of u̇.
+    pub e: Matrix,
+    pub c: Matrix,
+    pub d: Matrix,
+    pub input_rate: InputRate,
+}
+
+impl LinearModel {
+    /// Is E exactly zero?
+    pub fn has_input_rate(&self, pool: &Pool) -> bool {
+        self.e.data.iter().any(|x| !pool.is_zero(*x))
+    }
+
+    /// The state-space realisation the analyses use (see the module docs).
+    pub fn realization(&self, pool: &mut Pool) -> (Matrix, Matrix, Matrix, Matrix) {
+        if self.input_rate == InputRate::Neglect || !self.has_input_rate(pool) {
+            return (self.a.clone(), self.b.clone(), self.c.clone(), self.d.clone());
+        }
+        let ae = pool.mat_mul(&self.a, &self.e);
+        let b = pool.mat_add(&self.b, &ae);
+        let ce = pool.mat_mul(&self.c, &self.e);
+        let d = pool.mat_add(&self.d, &ce);
+        let b = pool.mat_map(&b, |p, x| p.cancel(x));
+        let d = pool.mat_map(&d, |p, x| p.cancel(x));
+        (self.a.clone(), b, self.c.clone(), d)
+    }
+
+    pub fn state_index(&self, name: &str) -> Option<usize> {
+        self.state.iter().position(|s| s == name)
+    }
+}
+
+/// The operating point and every linear model of a spec.
+#[derive(Clone, Debug, Default)]
+pub struct Linearization {
+    /// `(name, value)`: every coordinate, independent rate and input at the operating point.
+    pub point: Vec<(String, ExprId)>,
+    pub description: String,
+    /// Residuals of the equations declared unbalanced: `(coordinate, F at the point)`.
+    pub residuals: Vec<(String, ExprId)>,
+    pub models: Vec<LinearModel>,
+}
+
+/// The substitution that puts every symbol of the reduced equations at the operating point.
+fn point_map(sys: &mut System, input_syms: &[ExprId]) -> Vec<(ExprId, ExprId)> {
+    let op = sys.operating_point.clone().expect("caller checked");
+    let mut map = Vec::new();
+    for (i, c) in sys.coords.clone().iter().enumerate() {
+        let id = CoordId(i as u32);
+        let zero = sys.pool.zero();
+        let v = op.values.iter().find(|(k, _)| *k == id).map_or(zero, |(_, v)| *v);
+        map.push((c.q, v));
+        if c.role == Role::Independent {
+            let r = op.rates.iter().find(|(k, _)| *k == id).map_or(zero, |(_, v)| *v);
+            map.push((c.qd, r));
+        }
+    }
+    for &u in input_syms {
+        let zero = sys.pool.zero();
+        let v = op.inputs.iter().find(|(k, _)| *k == u).map_or(zero, |(_, v)| *v);
+        map.push((u, v));
+        if let Some(s) = sys.pool.as_sym(u) {
+            if let Some(ud) = sys.pool.existing_dt(s) {
+                let ude = sys.pool.sym_expr(ud);
+                map.push((ude, zero));
+            }
+        }
+    }
+    map
+}
+
+/// The symbol of every column of B̄, in `eqs.input_names` order.
+pub fn input_symbols(sys: &mut System, eqs: &Equations) -> Vec<ExprId> {
+    eqs.input_names
+        .iter()
+        .map(|n| {
+            if let Some(i) = sys.inputs.iter().find(|i| &i.name == n) {
+                let s = i.sym;
+                return sys.pool.sym_expr(s);
+            }
+            sys.coords
+                .iter()
+                .find_map(|c| match c.role {
+                    Role::KinematicInput(u) if sys.pool.to_text(u) == *n => Some(u),
+                    _ => None,
+                })
+                .expect("every input column has a symbol")
+        })
+        .collect()
+}
+
+/// F = B̄ u + R − N̄, one entry per independent coordinate.
+pub fn generalized_force(sys: &mut System, eqs: &Equations, input_syms: &[ExprId]) -> Vec<ExprId> {
+    (0..eqs.independent.len())
+        .map(|i| {
+            let mut terms = vec![eqs.remainder[i]];
+            for (j, &u) in input_syms.iter().enumerate() {
+                terms.push(sys.pool.mul2(eqs.input.get(i, j), u));
+            }
+            let p = &mut sys.pool;
+            let sum = p.add(&terms);
+            p.sub(sum, eqs.forcing[i])
+        })
+        .collect()
+}
+
+/// Linearise every `[linear.NAME]` of the spec. A spec without an operating point gives an
+/// empty result.
+pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Diagnostics> {
+    let Some(op) = sys.operating_point.clone() else {
+        return Ok(Linearization::default());
+    };
+    let fail = |sys: &System, d: Diagnostic| Diagnostics::new(sys.sources.clone(), vec![d]);
+    let input_syms = input_symbols(sys, eqs);
+    let force = generalized_force(sys, eqs, &input_syms);
+    let map = point_map(sys, &input_syms);
+
+    // Coordinates that may not appear: dependent and prescribed ones (their values drift).
+    for c in sys.coords.clone() {
+        if matches!(c.role, Role::Dependent | Role::Prescribed(_)) {
+            let s = sys.sym_of(c.q);
+            if force.iter().chain(eqs.mass.data.iter()).any(|e| sys.pool.contains_sym(*e, s)) {
+                let d = Diagnostic::at(op.at.0, op.at.1.clone(), format!(
+                    "the reduced equations depend on `{}`, which is not a state: no steady motion keeps it fixed",
+                    c.name
+                ));
+                return Err(fail(sys, d));
+            }
+        }
+    }
+
+    // The operating point must be a steady motion: F = 0 there, except in the equations the
+    // spec declares unbalanced (their residuals are reported).
+    let mut residuals = Vec::new();
+    for (i, &f) in force.iter().enumerate() {
+        let r = sys.pool.subs(f, &map);
+        let r = sys.pool.cancel(r);
+        let zero = sys.pool.is_zero_exact(r);
+        if op.unbalanced.contains(&eqs.independent[i]) {
+            if zero {
+                let name = sys.coord(eqs.independent[i]).name.clone();
+                let d = Diagnostic::at(op.at.0, op.at.1.clone(), format!(
+                    "the `{name}` equation is declared unbalanced, but it is balanced at the operating point"
+                ))
+                .help(format!("remove `{name}` from `unbalanced`"));
+                return Err(fail(sys, d));
+            }
+            residuals.push((sys.coord(eqs.independent[i]).name.clone(), r));
+            continue;
+        }
+        if !zero {
+            let name = sys.coord(eqs.independent[i]).name.clone();
+            let d = Diagnostic::at(op.at.0, op.at.1.clone(), format!(
+                "the operating point is not a steady motion: the `{name}` equation leaves `{}` (M̄ q̈₂ would not be zero)",
+                sys.pool.to_text(r)
+            ))
+            .help("balance it with steady inputs under `inputs = { ... }`, change the rates, or, as a stated approximation, list the equation under `unbalanced`");
+            return Err(fail(sys, d));
+        }
+    }
+    let m0 = sys.pool.mat_map(&eqs.mass, |p, x| {
+        let y = p.subs(x, &map);
+        p.cancel(y)
+    });
+    let Some(minv) = sys.pool.inverse(&m0) else {
+        let d = Diagnostic::at(op.at.0, op.at.1.clone(), "M̄ is singular at the operating point")
+            .help("the configuration is singular (a frame axis aligned with another); choose a regular point");
+        return Err(fail(sys, d));
+    };
+
+    // The full deviation vector: positions (independent, then kinematic-input coordinates in
+    // spec order), then independent rates.
+    let mut full: Vec<StateVar> = Vec::new();
+    for (i, c) in sys.coords.iter().enumerate() {
+        if matches!(c.role, Role::Independent | Role::KinematicInput(_)) {
+            full.push(StateVar::Position(CoordId(i as u32)));
+        }
+    }
+    full.extend(eqs.independent.iter().map(|c| StateVar::Rate(*c)));
+    let var_sym = |sys: &System, v: StateVar| -> SymId {
+        match v {
+            StateVar::Position(c) => sys.sym_of(sys.coord(c).q),
+            StateVar::Rate(c) => sys.sym_of(sys.coord(c).qd),
+        }
+    };
+    let at_point = |p: &mut Pool, e: ExprId, s: SymId| -> ExprId {
+        let d = p.diff(e, s);
+        let d = p.subs(d, &map);
+        p.cancel(d)
+    };
+    let n = full.len();
+    let nu = input_syms.len();
+    let nq = eqs.independent.len();
+    // ∂F/∂x, ∂F/∂u, ∂F/∂u̇ at the point.
+    let mut jx = Matrix::zeros(&mut sys.pool, nq, n);
+    let mut ju = Matrix::zeros(&mut sys.pool, nq, nu);
+    let mut jud = Matrix::zeros(&mut sys.pool, nq, nu);
+    for i in 0..nq {
+        for (j, &v) in full.iter().enumerate() {
+            let s = var_sym(sys, v);
+            let x = at_point(&mut sys.pool, force[i], s);
+            jx.set(i, j, x);
+        }
+        for (j, &u) in input_syms.iter().enumerate() {
+            let s = sys.sym_of(u);
+            let x = at_point(&mut sys.pool, force[i], s);
+            ju.set(i, j, x);
+            if let Some(ud) = sys.pool.existing_dt(s) {
+                let x = at_point(&mut sys.pool, force[i], ud);
+                jud.set(i, j, x);
+            }
+        }
+    }
+    let solve = |p: &mut Pool, j: &Matrix| -> Matrix {
+        let x = p.mat_mul(&minv, j);
+        p.mat_map(&x, |p, e| p.cancel(e))
+    };
+    let ar = solve(&mut sys.pool, &jx);
+    let br = solve(&mut sys.pool, &ju);
+    let er = solve(&mut sys.pool, &jud);
+    let mut a = Matrix::zeros(&mut sys.pool, n, n);
+    let mut b = Matrix::zeros(&mut sys.pool, n, nu);
+    let mut e = Matrix::zeros(&mut sys.pool, n, nu);
+    let one = sys.pool.one();
+    for (i, &v) in full.iter().enumerate() {
+        match v {
+            StateVar::Position(c) => match sys.coord(c).role {
+                Role::KinematicInput(u) => {
+                    let j = input_syms.iter().position(|x| *x == u).expect("input column");
+                    b.set(i, j, one);
+                }
+                _ => {
+                    let j = full.iter().position(|w| *w == StateVar::Rate(c)).expect("rate state");
+                    a.set(i, j, one);
+                }
+            },
+            StateVar::Rate(c) => {
+                let r = eqs.independent.iter().position(|x| *x == c).expect("independent");
+                for j in 0..n {
+                    a.set(i, j, ar.get(r, j));
+                }
+                for j in 0..nu {
+                    b.set(i, j, br.get(r, j));
+                    e.set(i, j, er.get(r, j));
+                }
+            }
+        }
+    }
+
+    let mut models = Vec::new();
+    for req in sys.linear.clone() {
+        models.push(select(sys, &req, &full, &a, &b, &e, &input_syms, &map)?);
+    }
+    let mut point = Vec::new();
+    for (from, to) in &map {
+        point.push((sys.pool.to_text(*from), *to));
+    }
+    Ok(Linearization {
+        point,
+        description: op.description.clone(),
+        residuals,
+        models,
+    })
+}
+
+/// Keep the requested state and inputs; check that the kept rows do not depend on the rest.
+#[allow(clippy::too_many_arguments)]
+fn select(
+    sys: &mut System,
+    req: &LinearRequest,
+    full: &[StateVar],
+    a: &Matrix,
+    b: &Matrix,
+    e: &Matrix,
+    input_syms: &[ExprId],
+    map: &[(ExprId, ExprId)],
+) -> Result<LinearModel, Diagnostics> {
+    let name_of = |sys: &System, v: StateVar| match v {
+        StateVar::Position(c) => sys.coord(c).name.clone(),
+        StateVar::Rate(c) => sys.pool.to_text(sys.coord(c).qd),
+    };
+    let keep: Vec<usize> = req
+        .state
+        .iter()
+        .map(|(v, _)| full.iter().position(|w| w == v).expect("resolved state"))
+        .collect();
+    let cols: Vec<usize> = req
+        .inputs
+        .iter()
+        .map(|(_, u)| input_syms.iter().position(|x| x == u).expect("resolved input"))
+        .collect();
+    for (k, &i) in keep.iter().enumerate() {
+        for j in 0..full.len() {
+            if keep.contains(&j) || sys.pool.is_zero(a.get(i, j)) {
+                continue;
+            }
+            let at = &req.state[k].1;
+            let d = Diagnostic::at(at.0, at.1.clone(), format!(
+                "the state of `{}` is not closed: d/dt {} depends on {}, which is not in the state (coefficient {})",
+                req.name,
+                name_of(sys, full[i]),
+                name_of(sys, full[j]),
+                sys.pool.to_text(a.get(i, j))
+            ))
+            .help(format!("add `{}` to the state", name_of(sys, full[j])));
+            return Err(Diagnostics::new(sys.sources.clone(), vec![d]));
+        }
+    }
+    let a_k = a.select(&keep, &keep);
+    let b_k = b.select(&keep, &cols);
+    let e_k = e.select(&keep, &cols);
+    // Outputs: gradients at the point.
+    let nk = keep.len();
+    let mut c = Matrix::zeros(&mut sys.pool, req.outputs.len(), nk);
+    let mut d = Matrix::zeros(&mut sys.pool, req.outputs.len(), cols.len());
+    for (o, (src, y, at)) in req.outputs.iter().enumerate() {
+        for (j, &v) in full.iter().enumerate() {
+            let s = match v {
+                StateVar::Position(cid) => sys.sym_of(sys.coord(cid).q),
+                StateVar::Rate(cid) => sys.sym_of(sys.coord(cid).qd),
+            };
+            let g = sys.pool.diff(*y, s);
+            let g = sys.pool.subs(g, map);
+            let g = sys.pool.cancel(g);
+            match keep.iter().position(|k| *k == j) {
+                Some(col) => c.set(o, col, g),
+                None if !sys.pool.is_zero_exact(g) => {
+                    let dg = Diagnostic::at(at.0, at.1.clone(), format!(
+                        "output `{src}` depends on {}, which is not in the state of `{}`",
+                        name_of(sys, v),
+                        req.name
+                    ));
+                    return Err(Diagnostics::new(sys.sources.clone(), vec![dg]));
+                }
+                None => {}
+            }
+        }
+        for (col, &j) in cols.iter().enumerate() {
+            let s = sys.sym_of(input_syms[j]);
+            let g = sys.pool.diff(*y, s);
+            let g = sys.pool.subs(g, map);
+            let g = sys.pool.cancel(g);
+            d.set(o, col, g);
+        }
+    }
+    Ok(LinearModel {
+        name: req.name.clone(),
+        title: req.title.clone(),
+        source: req.source.clone(),
+        state: keep.iter().map(|&i| name_of(sys, full[i])).collect(),
+        state_vars: keep.iter().map(|&i| full[i]).collect(),
+        inputs: req.inputs.iter().map(|(n, _)| n.clone()).collect(),
+        outputs: req.outputs.iter().map(|(s, _, _)| s.clone()).collect(),
+        a: a_k,
+        b: b_k,
+        e: e_k,
+        c,
+        d,
+        input_rate: req.input_rate,
+    })
+}

@@ -1,0 +1,290 @@
+//! Resolution of `[operating_point]`, `[linear.NAME]` and `[steady.NAME]`: names bound to
+//! coordinates, rates and inputs, with a diagnostic at the offending item.
+
+use super::{merge, Resolver};
+use crate::diag::FileId;
+use crate::spec::{self, SpecFile};
+use crate::system::*;
+use expr::ExprId;
+use toml::Spanned;
+
+/// What the linear sections may name.
+pub(super) struct Scope<'a> {
+    pub coords: &'a [Coord],
+    /// (name, input symbol) of every input, generalized then kinematic.
+    pub inputs: Vec<(String, ExprId)>,
+}
+
+impl Scope<'_> {
+    fn coord(&self, name: &str) -> Option<usize> {
+        self.coords.iter().position(|c| c.name == name)
+    }
+    fn rate_of(&self, r: &Resolver, name: &str) -> Option<usize> {
+        self.coords.iter().position(|c| r.pool.to_text(c.qd) == name)
+    }
+    fn input(&self, name: &str) -> Option<ExprId> {
+        self.inputs.iter().find(|(n, _)| n == name).map(|(_, e)| *e)
+    }
+    fn input_names(&self) -> String {
+        self.inputs.iter().map(|(n, _)| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+    }
+}
+
+type Resolved = (Option<OperatingPoint>, Vec<LinearRequest>, Vec<SteadyRequest>);
+
+pub(super) fn resolve(r: &mut Resolver, layers: &[(FileId, SpecFile)], scope: &Scope) -> Resolved {
+    let op = layers
+        .iter()
+        .rev()
+        .find_map(|(f, s)| s.operating_point.as_ref().map(|o| (*f, o.clone())))
+        .map(|(f, o)| operating_point(r, f, &o, scope));
+    let mut linear = Vec::new();
+    for (name, (f, l)) in merge(layers, |s| &s.linear) {
+        if op.is_none() {
+            let d = r.err(f, l.span(), format!("linear model `{name}` needs an [operating_point]"));
+            r.errors.push(d.help(
+                "state the steady motion: [operating_point] at = { beta = \"pi/2\" }, rates = { gamma = \"Omega0\" }",
+            ));
+            continue;
+        }
+        if let Some(req) = linear_request(r, f, &name, &l, scope) {
+            linear.push(req);
+        }
+    }
+    let mut steady = Vec::new();
+    for (name, (f, s)) in merge(layers, |s| &s.steady) {
+        if let Some(req) = steady_request(r, f, &name, &s, scope) {
+            steady.push(req);
+        }
+    }
+    (op, linear, steady)
+}
+
+fn operating_point(
+    r: &mut Resolver,
+    f: FileId,
+    o: &Spanned<spec::OperatingPointSpec>,
+    scope: &Scope,
+) -> OperatingPoint {
+    let spec = o.get_ref();
+    let mut values = Vec::new();
+    for (name, e) in &spec.at {
+        match scope.coord(name) {
+            Some(i) => {
+                if let Some(x) = r.expr(f, e) {
+                    values.push((CoordId(i as u32), x));
+                }
+            }
+            None => {
+                let d = r.err(f, e.span(), format!("operating point sets `{name}`, which is not a coordinate"));
+                r.errors.push(d.label("unknown coordinate"));
+            }
+        }
+    }
+    let mut rates = Vec::new();
+    for (name, e) in &spec.rates {
+        match scope.coord(name) {
+            Some(i) if scope.coords[i].role == Role::Independent => {
+                if let Some(x) = r.expr(f, e) {
+                    rates.push((CoordId(i as u32), x));
+                }
+            }
+            Some(_) => {
+                let d = r.err(
+                    f,
+                    e.span(),
+                    format!("operating point sets the rate of `{name}`, which is not an independent coordinate"),
+                );
+                r.errors.push(d.help("rates of dependent coordinates follow from the constraints; prescribed rates are parameters"));
+            }
+            None => {
+                let d = r.err(f, e.span(), format!("operating point sets the rate of `{name}`, which is not a coordinate"));
+                r.errors.push(d.help("write the coordinate's name (`gamma = \"Omega0\"` sets the rate of gamma)"));
+            }
+        }
+    }
+    let mut inputs = Vec::new();
+    for (name, e) in &spec.inputs {
+        match scope.input(name) {
+            Some(u) => {
+                if let Some(x) = r.expr(f, e) {
+                    inputs.push((u, x));
+                }
+            }
+            None => {
+                let d = r.err(f, e.span(), format!("operating point sets `{name}`, which is not an input"));
+                r.errors.push(d.help(format!("the inputs are {}", scope.input_names())));
+            }
+        }
+    }
+    let mut unbalanced = Vec::new();
+    for u in &spec.unbalanced {
+        match scope.coord(u.get_ref()) {
+            Some(i) if scope.coords[i].role == Role::Independent => unbalanced.push(CoordId(i as u32)),
+            _ => {
+                let d = r.err(f, u.span(), format!("`{}` is not an independent coordinate", u.get_ref()));
+                r.errors.push(d.help("`unbalanced` names reduced equations by their coordinate"));
+            }
+        }
+    }
+    OperatingPoint {
+        unbalanced,
+        description: spec.description.clone(),
+        values,
+        rates,
+        inputs,
+        at: (f, o.span()),
+    }
+}
+
+fn linear_request(
+    r: &mut Resolver,
+    f: FileId,
+    name: &str,
+    l: &Spanned<spec::LinearSpec>,
+    scope: &Scope,
+) -> Option<LinearRequest> {
+    let spec = l.get_ref();
+    let mut ok = true;
+    let mut state = Vec::new();
+    for s in spec.state.get_ref() {
+        let n = s.get_ref();
+        let var = if let Some(i) = scope.coord(n) {
+            match scope.coords[i].role {
+                Role::Independent | Role::KinematicInput(_) => Some(StateVar::Position(CoordId(i as u32))),
+                _ => {
+                    let d = r.err(
+                        f,
+                        s.span(),
+                        format!("`{n}` cannot be a state: it is neither independent nor driven by a kinematic input"),
+                    );
+                    r.errors.push(d.help("the path (X, Y) and prescribed angles are integrated alongside, not linearised"));
+                    None
+                }
+            }
+        } else if let Some(i) = scope.rate_of(r, n) {
+            if scope.coords[i].role == Role::Independent {
+                Some(StateVar::Rate(CoordId(i as u32)))
+            } else {
+                let d = r.err(f, s.span(), format!("`{n}` is not the rate of an independent coordinate"));
+                r.errors.push(d.label("not a state"));
+                None
+            }
+        } else {
+            let mut d = r.err(f, s.span(), format!("unknown state `{n}`"));
+            d = match r.nearest(n) {
+                Some(m) => d.help(format!("did you mean `{m}`? states are coordinates and their rates (`beta`, `betad`)")),
+                None => d.help("states are coordinates and their rates (`beta`, `betad`)"),
+            };
+            r.errors.push(d);
+            None
+        };
+        match var {
+            Some(v) if state.iter().any(|(w, _)| *w == v) => {
+                let d = r.err(f, s.span(), format!("state `{n}` is listed twice"));
+                r.errors.push(d);
+                ok = false;
+            }
+            Some(v) => state.push((v, (f, s.span()))),
+            None => ok = false,
+        }
+    }
+    if state.is_empty() && ok {
+        let d = r.err(f, spec.state.span(), "a linear model needs at least one state");
+        r.errors.push(d);
+        ok = false;
+    }
+    let mut inputs = Vec::new();
+    for u in spec.inputs.get_ref() {
+        match scope.input(u.get_ref()) {
+            Some(x) => inputs.push((u.get_ref().clone(), x)),
+            None => {
+                let d = r.err(f, u.span(), format!("unknown input `{}`", u.get_ref()));
+                r.errors.push(d.help(format!("the inputs are {}", scope.input_names())));
+                ok = false;
+            }
+        }
+    }
+    let mut outputs = Vec::new();
+    for e in &spec.outputs {
+        let (src, _) = e.get_ref().source();
+        match r.expr(f, e) {
+            Some(x) => outputs.push((src, x, (f, e.span()))),
+            None => ok = false,
+        }
+    }
+    let input_rate = match spec.input_rate.as_ref().map(|s| (s.get_ref().as_str(), s.span())) {
+        None | Some(("keep", _)) => InputRate::Keep,
+        Some(("neglect", _)) => InputRate::Neglect,
+        Some((other, span)) => {
+            let d = r.err(f, span, format!("unknown input_rate `{other}`"));
+            r.errors.push(d.help("use \"keep\" or \"neglect\""));
+            ok = false;
+            InputRate::Keep
+        }
+    };
+    ok.then(|| LinearRequest {
+        name: name.to_string(),
+        title: spec.title.clone(),
+        source: spec.source.clone(),
+        state,
+        inputs,
+        outputs,
+        input_rate,
+        at: (f, l.span()),
+    })
+}
+
+fn steady_request(
+    r: &mut Resolver,
+    f: FileId,
+    name: &str,
+    s: &Spanned<spec::SteadySpec>,
+    scope: &Scope,
+) -> Option<SteadyRequest> {
+    let spec = s.get_ref();
+    let eq = spec.equation.get_ref();
+    let equation = match scope.coord(eq) {
+        Some(i) if scope.coords[i].role == Role::Independent => CoordId(i as u32),
+        _ => {
+            let d = r.err(f, spec.equation.span(), format!("`{eq}` is not an independent coordinate"));
+            r.errors.push(d.help("`equation` names the reduced equation by its coordinate (`beta`)"));
+            return None;
+        }
+    };
+    let unknown = match scope.rate_of(r, spec.solve_for.get_ref()) {
+        Some(i) => scope.coords[i].qd,
+        None => {
+            let d = r.err(f, spec.solve_for.span(), format!("`{}` is not a rate", spec.solve_for.get_ref()));
+            r.errors.push(d.help("`solve_for` names a rate (`alphad`)"));
+            return None;
+        }
+    };
+    let mut zero = Vec::new();
+    for z in &spec.zero {
+        let n = z.get_ref();
+        if let Some(i) = scope.rate_of(r, n) {
+            zero.push(scope.coords[i].qd);
+        } else if let Some(u) = scope.input(n) {
+            zero.push(u);
+        } else {
+            let d = r.err(f, z.span(), format!("`{n}` is neither a rate nor an input"));
+            r.errors.push(d.label("cannot be set to zero"));
+            return None;
+        }
+    }
+    if *spec.order.get_ref() == 0 || *spec.order.get_ref() > 2 {
+        let d = r.err(f, spec.order.span(), "order must be 1 (drop the square of the unknown) or 2");
+        r.errors.push(d);
+        return None;
+    }
+    Some(SteadyRequest {
+        name: name.to_string(),
+        source: spec.source.clone(),
+        equation,
+        unknown,
+        zero,
+        order: *spec.order.get_ref(),
+        at: (f, s.span()),
+    })
+}
