@@ -223,7 +223,14 @@ pub fn analyze(sys: &mut System, model: &LinearModel) -> Analysis {
             let zeros = if numc.len() == 1 && pool.is_zero(numc[0]) {
                 Some(vec![])
             } else {
-                small_roots(pool, &numc)
+                // Zeros at the origin first, then the rest by formula when its degree allows.
+                let at_origin = numc.iter().take_while(|c| pool.is_zero(**c)).count();
+                let zero = pool.zero();
+                small_roots(pool, &numc[at_origin..]).map(|mut r| {
+                    let mut z = vec![zero; at_origin];
+                    z.append(&mut r);
+                    z
+                })
             };
             let ne = poly_in(pool, &numc, s);
             let de = poly_in(pool, &denc, s);
