@@ -111,15 +111,19 @@ pub fn parse_assignments(s: Option<&str>) -> Result<Vec<(String, f64)>, String> 
 
 /// `PARAM=LO..HI`.
 pub fn parse_sweep(s: &str) -> Result<(String, f64, f64), String> {
-    let (k, range) = s.split_once('=').ok_or_else(|| format!("`{s}`: expected PARAM=LO..HI"))?;
+    let (k, range) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}`: expected PARAM=LO..HI"))?;
     let (lo, hi) = range
         .split_once("..")
         .ok_or_else(|| format!("`{s}`: expected PARAM=LO..HI"))?;
     let num = |t: &str| -> Result<f64, String> {
-        t.trim().parse::<f64>().map_err(|_| format!("`{s}`: `{}` is not a number", t.trim()))
+        t.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("`{s}`: `{}` is not a number", t.trim()))
     };
     let (lo, hi) = (num(lo)?, num(hi)?);
-    if !(lo < hi) {
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
         return Err(format!("`{s}`: the range must have LO < HI"));
     }
     Ok((k.trim().to_string(), lo, hi))
@@ -127,7 +131,11 @@ pub fn parse_sweep(s: &str) -> Result<(String, f64, f64), String> {
 
 pub fn parse_f64_list(s: &str) -> Result<Vec<f64>, String> {
     s.split(',')
-        .map(|t| t.trim().parse::<f64>().map_err(|_| format!("`{}` is not a number", t.trim())))
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("`{}` is not a number", t.trim()))
+        })
         .collect()
 }
 
@@ -179,7 +187,10 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
     let mut text = lr::analyze_text(&mut sys, &la.linearization, &la.analyses, &la.steady, &b);
     let mut json = lr::analyze_json(&mut sys, &la.linearization, &la.analyses, &la.steady, &b);
     if la.analyses.is_empty() && (o.sweep.is_some() || o.poles.is_some() || o.lqr) {
-        return Err(format!("{} has no [linear.NAME] sections to sweep or design for", spec.display()));
+        return Err(format!(
+            "{} has no [linear.NAME] sections to sweep or design for",
+            spec.display()
+        ));
     }
     for (k, an) in la.analyses.iter().enumerate() {
         let name = &an.model;
@@ -193,13 +204,23 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
                 control::numeric(&sys.pool, &an.a, &bb)
             };
             let sw = control::sweep(p, *lo, *hi, o.points, 1e-9, &a_of)?;
-            let _ = writeln!(text, "\n== sweep of {name} over {p} = {lo}..{hi} ({} points)", o.points);
+            let _ = writeln!(
+                text,
+                "\n== sweep of {name} over {p} = {lo}..{hi} ({} points)",
+                o.points
+            );
             let step = (sw.points.len() / 10).max(1);
             let _ = writeln!(text, "  {:>14}  {:>14}  stability", p, "max Re λ");
             for (i, (x, eig, st)) in sw.points.iter().enumerate() {
                 if i % step == 0 || i + 1 == sw.points.len() {
                     let m = eig.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
-                    let _ = writeln!(text, "  {:>14}  {:>14}  {}", lr::fmt_num(*x), lr::fmt_num(m), st.name());
+                    let _ = writeln!(
+                        text,
+                        "  {:>14}  {:>14}  {}",
+                        lr::fmt_num(*x),
+                        lr::fmt_num(m),
+                        st.name()
+                    );
                 }
             }
             if sw.crossings.is_empty() {
@@ -237,7 +258,12 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
                     let ks: Vec<String> = kk.iter().map(|x| lr::fmt_num(*x)).collect();
                     let got = control::eigenvalues(&(&a - &bm * &kk));
                     let gs: Vec<String> = got.iter().map(lr::fmt_complex).collect();
-                    let _ = writeln!(text, "  K = [{}]\n  eigenvalues of A − B K: {}", ks.join(", "), gs.join(", "));
+                    let _ = writeln!(
+                        text,
+                        "  K = [{}]\n  eigenvalues of A − B K: {}",
+                        ks.join(", "),
+                        gs.join(", ")
+                    );
                     json["models"][k]["place"] = serde_json::json!({
                         "K": kk.iter().copied().collect::<Vec<f64>>(),
                         "poles": got.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
@@ -251,16 +277,24 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
         if o.lqr {
             let n = a.nrows();
             let m = bm.ncols();
-            let diag = |v: &Option<Vec<f64>>, len: usize, what: &str| -> Result<nalgebra::DMatrix<f64>, String> {
-                match v {
-                    None => Ok(nalgebra::DMatrix::identity(len, len)),
-                    Some(d) if d.len() == len => Ok(nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_vec(d.clone()))),
-                    Some(d) => Err(format!("{what} has {} entries; `{name}` needs {len}", d.len())),
-                }
-            };
+            let diag =
+                |v: &Option<Vec<f64>>, len: usize, what: &str| -> Result<nalgebra::DMatrix<f64>, String> {
+                    match v {
+                        None => Ok(nalgebra::DMatrix::identity(len, len)),
+                        Some(d) if d.len() == len => Ok(nalgebra::DMatrix::from_diagonal(
+                            &nalgebra::DVector::from_vec(d.clone()),
+                        )),
+                        Some(d) => Err(format!("{what} has {} entries; `{name}` needs {len}", d.len())),
+                    }
+                };
             let q = diag(&o.q_diag, n, "--q-diag")?;
             let r = diag(&o.r_diag, m, "--r-diag")?;
-            let _ = writeln!(text, "\n== LQR for {name} (Q = diag{:?}, R = diag{:?})", q.diagonal().as_slice(), r.diagonal().as_slice());
+            let _ = writeln!(
+                text,
+                "\n== LQR for {name} (Q = diag{:?}, R = diag{:?})",
+                q.diagonal().as_slice(),
+                r.diagonal().as_slice()
+            );
             match control::lqr(&a, &bm, &q, &r) {
                 Ok(l) => {
                     for i in 0..l.k.nrows() {
@@ -268,7 +302,12 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
                         let _ = writeln!(text, "  K[{}] = [{}]", i + 1, ks.join(", "));
                     }
                     let ps: Vec<String> = l.poles.iter().map(lr::fmt_complex).collect();
-                    let _ = writeln!(text, "  closed-loop eigenvalues: {}\n  Riccati residual {:.3e}", ps.join(", "), l.residual);
+                    let _ = writeln!(
+                        text,
+                        "  closed-loop eigenvalues: {}\n  Riccati residual {:.3e}",
+                        ps.join(", "),
+                        l.residual
+                    );
                     json["models"][k]["lqr"] = serde_json::json!({
                         "K": (0..l.k.nrows()).map(|i| l.k.row(i).iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>(),
                         "residual": l.residual,

@@ -156,11 +156,24 @@ fn run(cli: Cli) -> Result<(), String> {
                 let v = rollgen_derive::linear_report::linearize_json(&sys, &lin, &b);
                 println!("{}", serde_json::to_string_pretty(&v).unwrap());
             } else {
-                print!("{}", rollgen_derive::linear_report::linearize_text(&mut sys, &lin, &b));
+                print!(
+                    "{}",
+                    rollgen_derive::linear_report::linearize_text(&mut sys, &lin, &b)
+                );
             }
             Ok(())
         }
-        Cmd::Analyze { spec, json, params, sweep, points, poles, lqr, q_diag, r_diag } => {
+        Cmd::Analyze {
+            spec,
+            json,
+            params,
+            sweep,
+            points,
+            poles,
+            lqr,
+            q_diag,
+            r_diag,
+        } => {
             let opts = rollgen::AnalyzeOptions {
                 json,
                 params: rollgen::parse_assignments(params.as_deref())?,

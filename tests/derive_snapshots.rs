@@ -28,3 +28,46 @@ fn derivation_is_deterministic() {
         );
     }
 }
+
+/// One snapshot per spec with linear models: `rollgen linearize` and `rollgen analyze` text.
+#[test]
+fn every_linear_model_matches_its_snapshot() {
+    use rollgen_derive::{control, linear_report};
+    let mut n = 0;
+    for path in specs() {
+        let (mut sys, eqs) = derive(&path);
+        let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap_or_else(|d| panic!("{}", d.render()));
+        if la.linearization.models.is_empty() && la.steady.is_empty() {
+            continue;
+        }
+        n += 1;
+        let b = control::bindings(&sys, &[]).unwrap();
+        let mut text = linear_report::linearize_text(&mut sys, &la.linearization, &b);
+        text += "\n";
+        text += &linear_report::analyze_text(&mut sys, &la.linearization, &la.analyses, &la.steady, &b);
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        insta::with_settings!({ snapshot_suffix => name.clone(), prepend_module_to_snapshot => false }, {
+            insta::assert_snapshot!("linear", text);
+        });
+    }
+    assert!(n >= 3);
+}
+
+#[test]
+fn linear_analysis_is_deterministic() {
+    use rollgen_derive::{control, linear_report};
+    for name in ["gyrover_system1", "gyrover_system2", "disk_ground"] {
+        let path = root().join(format!("model-specs/{name}.toml"));
+        let mut outs = Vec::new();
+        for _ in 0..2 {
+            let (mut sys, eqs) = derive(&path);
+            let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
+            let b = control::bindings(&sys, &[]).unwrap();
+            outs.push(
+                linear_report::analyze_json(&mut sys, &la.linearization, &la.analyses, &la.steady, &b)
+                    .to_string(),
+            );
+        }
+        assert_eq!(outs[0], outs[1], "{name}");
+    }
+}

@@ -14,7 +14,9 @@ fn bad_specs_are_rejected_with_located_diagnostics() {
     assert!(files.len() >= 8, "the fail corpus has {} specs", files.len());
     for path in files {
         let rel = path.strip_prefix(root()).unwrap().to_path_buf();
-        let result = rollgen_derive::resolve::load(&rel).and_then(rollgen_derive::derive);
+        let result = rollgen_derive::resolve::load(&rel)
+            .and_then(rollgen_derive::derive)
+            .and_then(|(mut sys, eqs)| rollgen_derive::analyze(&mut sys, &eqs).map(|_| ()));
         let diag = match result {
             Ok(_) => panic!("{} was accepted", rel.display()),
             Err(d) => d,

@@ -6,6 +6,7 @@ mod cli;
 mod common;
 mod derive_snapshots;
 mod fail_corpus;
+mod linear_checks;
 mod nonholonomic;
 mod numeric_checks;
 mod published_errata;

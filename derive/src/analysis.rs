@@ -123,7 +123,11 @@ fn det_or_rank(pool: &mut Pool, m: &Matrix) -> (Option<ExprId>, usize) {
     if m.is_square() {
         let d = pool.det(m);
         let d = pool.cancel(d);
-        let r = if pool.is_zero_exact(d) { pool.rank(m) } else { m.rows };
+        let r = if pool.is_zero_exact(d) {
+            pool.rank(m)
+        } else {
+            m.rows
+        };
         (Some(d), r)
     } else {
         (None, pool.rank(m))
@@ -168,6 +172,90 @@ fn small_roots(pool: &mut Pool, c: &[ExprId]) -> Option<Vec<ExprId>> {
     }
 }
 
+/// Display form over known factors: the sums that occur in the model's own entries (the
+/// thesis's denominators I_xf + I_xw and D_β, the numerator of a₂₃, …) are divided out of a
+/// result by exact division, so `det ℂ` reads `−8 γ̇_a³ I_xf³ (…)² / ((I_xf + I_xw)³ D_β²)`
+/// rather than as one expanded fraction. The value is unchanged (exact division only).
+pub struct KnownFactors {
+    basis: Vec<ExprId>,
+}
+
+impl KnownFactors {
+    /// The sum factors of the numerators and denominators of `entries`.
+    pub fn from_entries(pool: &mut Pool, entries: &[ExprId]) -> KnownFactors {
+        let mut basis = Vec::new();
+        for &e in entries {
+            if pool.is_zero(e) {
+                continue;
+            }
+            let (n, d) = pool.num_den(e);
+            for x in [n, d] {
+                let y = pool.factor_common(x);
+                let parts: Vec<ExprId> = match pool.node(y) {
+                    expr::pool::Node::Mul { factors, .. } => factors.iter().map(|f| f.0).collect(),
+                    _ => vec![y],
+                };
+                for f in parts {
+                    if matches!(pool.node(f), expr::pool::Node::Add { .. }) {
+                        let (_, prim) = pool.primitive(f);
+                        if !basis.contains(&prim) {
+                            basis.push(prim);
+                        }
+                    }
+                }
+            }
+        }
+        KnownFactors { basis }
+    }
+
+    /// `p` with every basis factor divided out as often as it divides: (rest, [(f, k)]).
+    fn split(&self, pool: &mut Pool, mut p: ExprId) -> (ExprId, Vec<(ExprId, i64)>) {
+        let mut found = Vec::new();
+        if pool.as_num(p).is_some() {
+            return (p, found);
+        }
+        for &f in &self.basis {
+            let mut k = 0;
+            loop {
+                let q = pool.div(p, f);
+                let (qn, qd) = pool.num_den(q);
+                if !pool.is_one(qd) || pool.is_zero(qn) {
+                    break;
+                }
+                p = qn;
+                k += 1;
+            }
+            if k > 0 {
+                found.push((f, k));
+            }
+        }
+        (p, found)
+    }
+
+    pub fn tidy(&self, pool: &mut Pool, e: ExprId) -> ExprId {
+        if pool.is_zero(e) || pool.as_num(e).is_some() {
+            return e;
+        }
+        let (n, d) = pool.num_den(e);
+        let (rn, fnum) = self.split(pool, n);
+        let (rd, fden) = self.split(pool, d);
+        if fnum.is_empty() && fden.is_empty() {
+            return pool.factor_common(e);
+        }
+        let mut top = vec![pool.factor_common(rn)];
+        for (f, k) in fnum {
+            top.push(pool.powi(f, k));
+        }
+        let mut bottom = vec![pool.factor_common(rd)];
+        for (f, k) in fden {
+            bottom.push(pool.powi(f, k));
+        }
+        let t = pool.mul(&top);
+        let b = pool.mul(&bottom);
+        pool.div(t, b)
+    }
+}
+
 /// Analyse one linear model.
 pub fn analyze(sys: &mut System, model: &LinearModel) -> Analysis {
     let s = fresh(sys, "s");
@@ -184,9 +272,13 @@ pub fn analyze(sys: &mut System, model: &LinearModel) -> Analysis {
     let (ctrb_det, ctrb_rank) = det_or_rank(pool, &ctrb);
     let ot = krylov(pool, &a.transpose(), &c.transpose());
     let obsv = ot.transpose();
-    let (obsv_det, obsv_rank) = if c.rows == 0 { (None, 0) } else { det_or_rank(pool, &obsv) };
+    let (obsv_det, obsv_rank) = if c.rows == 0 {
+        (None, 0)
+    } else {
+        det_or_rank(pool, &obsv)
+    };
 
-    let mut transfer = Vec::new();
+    let mut transfer: Vec<Transfer> = Vec::new();
     for (o, oname) in model.outputs.iter().enumerate() {
         for (i, iname) in model.inputs.iter().enumerate() {
             let bcol = b.select(&(0..n).collect::<Vec<_>>(), &[i]);
@@ -256,6 +348,24 @@ pub fn analyze(sys: &mut System, model: &LinearModel) -> Analysis {
     } else {
         None
     };
+    // Display forms over the model's own factors (values unchanged).
+    let mut entries: Vec<ExprId> = a.data.clone();
+    entries.extend(b.data.iter().copied());
+    entries.extend(c.data.iter().copied());
+    let kf = KnownFactors::from_entries(pool, &entries);
+    let charpoly: Vec<ExprId> = charpoly.iter().map(|x| kf.tidy(pool, *x)).collect();
+    let ctrb = pool.mat_map(&ctrb, |p, x| kf.tidy(p, x));
+    let obsv = pool.mat_map(&obsv, |p, x| kf.tidy(p, x));
+    let ctrb_det = ctrb_det.map(|x| kf.tidy(pool, x));
+    let obsv_det = obsv_det.map(|x| kf.tidy(pool, x));
+    for t in transfer.iter_mut() {
+        t.num = t.num.iter().map(|x| kf.tidy(pool, *x)).collect();
+        t.den = t.den.iter().map(|x| kf.tidy(pool, *x)).collect();
+        if let Some(z) = &t.zeros {
+            t.zeros = Some(z.iter().map(|x| kf.tidy(pool, *x)).collect());
+        }
+    }
+    let closed_loop = closed_loop.map(|c| c.iter().map(|x| kf.tidy(pool, *x)).collect::<Vec<_>>());
     Analysis {
         model: model.name.clone(),
         s,

@@ -15,11 +15,11 @@
 //! A published file may name derived quantities under `[abbreviations]` (the thesis's
 //! a21 … b) and write its forms in them.
 
+use crate::analysis::poly_in;
 use crate::diag::{Diagnostic, Diagnostics, FileId, Sources};
 use crate::equations::Equations;
-use crate::report::velocity_symbols;
-use crate::analysis::poly_in;
 use crate::linear::LinearModel;
+use crate::report::velocity_symbols;
 use crate::system::{StateVar, System};
 use crate::LinearAnalysis;
 use expr::ExprId;
@@ -201,7 +201,9 @@ fn split_index(q: &str) -> Result<(&str, Vec<String>), String> {
 /// `NAME.ctrb_det`, `NAME.obsv_det`, `NAME.charpoly` (in `s`), `NAME.H[output, input]` (in
 /// `s`), `NAME.closed_loop` (in `s` and `k1 … kn`).
 fn linear_quantity(sys: &mut System, la: &LinearAnalysis, q: &str) -> Result<ExprId, String> {
-    let (name, rest) = q.split_once('.').ok_or_else(|| format!("expected `linear.NAME.QUANTITY`, got `linear.{q}`"))?;
+    let (name, rest) = q
+        .split_once('.')
+        .ok_or_else(|| format!("expected `linear.NAME.QUANTITY`, got `linear.{q}`"))?;
     let k = la
         .linearization
         .models
@@ -212,10 +214,12 @@ fn linear_quantity(sys: &mut System, la: &LinearAnalysis, q: &str) -> Result<Exp
     let an = &la.analyses[k];
     let (head, args) = split_index(rest)?;
     let pos = |names: &[String], n: &str, what: &str| -> Result<usize, String> {
-        names
-            .iter()
-            .position(|x| x == n)
-            .ok_or_else(|| format!("`{n}` is not {what} of linear model `{name}` ({})", names.join(", ")))
+        names.iter().position(|x| x == n).ok_or_else(|| {
+            format!(
+                "`{n}` is not {what} of linear model `{name}` ({})",
+                names.join(", ")
+            )
+        })
     };
     let idx = |n: &str, len: usize| -> Result<usize, String> {
         let i: usize = n.parse().map_err(|_| format!("`{n}` is not a 1-based index"))?;
@@ -225,22 +229,44 @@ fn linear_quantity(sys: &mut System, la: &LinearAnalysis, q: &str) -> Result<Exp
         Ok(i - 1)
     };
     Ok(match (head, args.len()) {
-        ("A", 2) => m.a.get(pos(&m.state, &args[0], "a state")?, pos(&m.state, &args[1], "a state")?),
-        ("B", 2) => m.b.get(pos(&m.state, &args[0], "a state")?, pos(&m.inputs, &args[1], "an input")?),
-        ("E", 2) => m.e.get(pos(&m.state, &args[0], "a state")?, pos(&m.inputs, &args[1], "an input")?),
-        ("C", 2) => m.c.get(pos(&m.outputs, &args[0], "an output")?, pos(&m.state, &args[1], "a state")?),
-        ("D", 2) => m.d.get(pos(&m.outputs, &args[0], "an output")?, pos(&m.inputs, &args[1], "an input")?),
+        ("A", 2) => m.a.get(
+            pos(&m.state, &args[0], "a state")?,
+            pos(&m.state, &args[1], "a state")?,
+        ),
+        ("B", 2) => m.b.get(
+            pos(&m.state, &args[0], "a state")?,
+            pos(&m.inputs, &args[1], "an input")?,
+        ),
+        ("E", 2) => m.e.get(
+            pos(&m.state, &args[0], "a state")?,
+            pos(&m.inputs, &args[1], "an input")?,
+        ),
+        ("C", 2) => m.c.get(
+            pos(&m.outputs, &args[0], "an output")?,
+            pos(&m.state, &args[1], "a state")?,
+        ),
+        ("D", 2) => m.d.get(
+            pos(&m.outputs, &args[0], "an output")?,
+            pos(&m.inputs, &args[1], "an input")?,
+        ),
         ("dx", 1) => {
             let i = pos(&m.state, &args[0], "a state")?;
             dx_row(sys, m, i)
         }
-        ("ctrb", 2) => an.ctrb.get(idx(&args[0], an.ctrb.rows)?, idx(&args[1], an.ctrb.cols)?),
-        ("obsv", 2) => an.obsv.get(idx(&args[0], an.obsv.rows)?, idx(&args[1], an.obsv.cols)?),
+        ("ctrb", 2) => an
+            .ctrb
+            .get(idx(&args[0], an.ctrb.rows)?, idx(&args[1], an.ctrb.cols)?),
+        ("obsv", 2) => an
+            .obsv
+            .get(idx(&args[0], an.obsv.rows)?, idx(&args[1], an.obsv.cols)?),
         ("ctrb_det", 0) => an.ctrb_det.ok_or("the controllability matrix is not square")?,
         ("obsv_det", 0) => an.obsv_det.ok_or("the observability matrix is not square")?,
         ("charpoly", 0) => poly_in(&mut sys.pool, &an.charpoly, an.s),
         ("closed_loop", 0) => {
-            let c = an.closed_loop.clone().ok_or("the closed loop polynomial needs one input")?;
+            let c = an
+                .closed_loop
+                .clone()
+                .ok_or("the closed loop polynomial needs one input")?;
             poly_in(&mut sys.pool, &c, an.s)
         }
         ("H", 2) => {

@@ -57,7 +57,10 @@ pub fn numeric(pool: &Pool, m: &Matrix, b: &Bindings) -> Result<DMatrix<f64>, St
 /// Evaluate polynomial coefficients (low order first).
 pub fn numeric_poly(pool: &Pool, c: &[ExprId], b: &Bindings) -> Result<Vec<f64>, String> {
     c.iter()
-        .map(|e| pool.eval(*e, b).map_err(|err| format!("`{}`: {err}", pool.to_text(*e))))
+        .map(|e| {
+            pool.eval(*e, b)
+                .map_err(|err| format!("`{}`: {err}", pool.to_text(*e)))
+        })
         .collect()
 }
 
@@ -66,17 +69,68 @@ fn sort_complex(v: &mut [Complex<f64>]) {
 }
 
 /// Eigenvalues sorted by real part, then imaginary part.
+///
+/// nalgebra's Schur iteration has no exceptional shifts and can cycle on matrices with exact
+/// structure (a nilpotent block, a zero row); it runs with an iteration limit here, and on
+/// failure the same eigenvalues are taken from a fixed well-conditioned similarity transform
+/// T A T⁻¹ (deterministic, so the output stays byte-identical).
 pub fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
-    if a.nrows() == 0 {
+    let n = a.nrows();
+    if n == 0 {
         return vec![];
     }
-    let mut v: Vec<Complex<f64>> = a.clone().complex_eigenvalues().iter().copied().collect();
+    let schur = |m: DMatrix<f64>| nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 200 * n.max(1));
+    let mut found = schur(a.clone());
+    let mut k = 1.0;
+    while found.is_none() && k < 6.0 {
+        // T = I + (k/7) (a fixed pattern): unit lower triangular plus a small upper part.
+        let t = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                1.0
+            } else {
+                k / 7.0 * (((3 * i + 5 * j + 1) % 7) as f64 / 7.0 - 0.5)
+            }
+        });
+        if let Some(ti) = t.clone().try_inverse() {
+            found = schur(&t * a * ti);
+        }
+        k += 1.0;
+    }
+    let Some(s) = found else {
+        // Last resort: the roots of the characteristic polynomial (Faddeev–LeVerrier).
+        return charpoly_roots(a);
+    };
+    let mut v: Vec<Complex<f64>> = s.complex_eigenvalues().iter().copied().collect();
     // Exact conjugate pairs and real eigenvalues read better than 1e-17 noise.
     for z in v.iter_mut() {
         if z.im.abs() <= 1e-12 * (1.0 + z.re.abs()) {
             z.im = 0.0;
         }
     }
+    sort_complex(&mut v);
+    v
+}
+
+fn charpoly_roots(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
+    let n = a.nrows();
+    let mut c = vec![0.0; n + 1];
+    c[n] = 1.0;
+    let mut m = DMatrix::<f64>::zeros(n, n);
+    for k in 1..=n {
+        m = a * &m + DMatrix::identity(n, n) * c[n + 1 - k];
+        c[n - k] = -(a * &m).trace() / k as f64;
+    }
+    let mut comp = DMatrix::zeros(n, n);
+    for i in 1..n {
+        comp[(i, i - 1)] = 1.0;
+    }
+    for i in 0..n {
+        comp[(i, n - 1)] = -c[i];
+    }
+    let mut v: Vec<Complex<f64>> = match nalgebra::linalg::Schur::try_new(comp, f64::EPSILON, 1000 * n) {
+        Some(s) => s.complex_eigenvalues().iter().copied().collect(),
+        None => vec![Complex::new(f64::NAN, 0.0); n],
+    };
     sort_complex(&mut v);
     v
 }
@@ -104,7 +158,10 @@ pub fn poly_roots(c: &[f64]) -> Vec<Complex<f64>> {
 
 /// The largest real part of the eigenvalues.
 pub fn spectral_abscissa(a: &DMatrix<f64>) -> f64 {
-    eigenvalues(a).iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max)
+    eigenvalues(a)
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -252,7 +309,10 @@ pub fn poly_from_roots(poles: &[Complex<f64>]) -> Result<Vec<f64>, String> {
 pub fn place(a: &DMatrix<f64>, b: &DMatrix<f64>, poles: &[Complex<f64>]) -> Result<DMatrix<f64>, String> {
     let n = a.nrows();
     if b.ncols() != 1 {
-        return Err(format!("pole placement needs one input, the model has {}; use LQR", b.ncols()));
+        return Err(format!(
+            "pole placement needs one input, the model has {}; use LQR",
+            b.ncols()
+        ));
     }
     if poles.len() != n {
         return Err(format!("{} poles given for a model of order {n}", poles.len()));
@@ -278,7 +338,9 @@ pub fn place(a: &DMatrix<f64>, b: &DMatrix<f64>, poles: &[Complex<f64>]) -> Resu
     for k in (0..=n).rev() {
         pa = &pa * a + DMatrix::identity(n, n) * phi[k];
     }
-    let inv = ctrb.try_inverse().ok_or("the controllability matrix is singular")?;
+    let inv = ctrb
+        .try_inverse()
+        .ok_or("the controllability matrix is singular")?;
     let mut en = DMatrix::zeros(1, n);
     en[(0, n - 1)] = 1.0;
     Ok(en * inv * pa)
@@ -312,7 +374,11 @@ pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64
             "the Hamiltonian has eigenvalues on the imaginary axis: (A, B) not stabilisable or (A, Q) not detectable",
         )?;
         let det = z.clone().lu().determinant().abs();
-        let c = if det.is_finite() && det > 0.0 { det.powf(-1.0 / (2.0 * n as f64)) } else { 1.0 };
+        let c = if det.is_finite() && det > 0.0 {
+            det.powf(-1.0 / (2.0 * n as f64))
+        } else {
+            1.0
+        };
         let next = (&z * c + zi / c) * 0.5;
         let change = (&next - &z).norm() / next.norm();
         z = next;
@@ -322,7 +388,10 @@ pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64
         }
     }
     if !converged {
-        return Err("the Riccati solver (matrix sign iteration) did not converge: (A, B) may not be stabilisable".into());
+        return Err(
+            "the Riccati solver (matrix sign iteration) did not converge: (A, B) may not be stabilisable"
+                .into(),
+        );
     }
     let w11 = z.view((0, 0), (n, n)).clone_owned();
     let w12 = z.view((0, n), (n, n)).clone_owned();
@@ -335,7 +404,10 @@ pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64
     let mut rhs = DMatrix::zeros(2 * n, n);
     rhs.view_mut((0, 0), (n, n)).copy_from(&(-(w11 + &id)));
     rhs.view_mut((n, 0), (n, n)).copy_from(&(-w21));
-    let mut x = lhs.svd(true, true).solve(&rhs, 1e-14).map_err(|e| e.to_string())?;
+    let mut x = lhs
+        .svd(true, true)
+        .solve(&rhs, 1e-14)
+        .map_err(|e| e.to_string())?;
     x = (&x + x.transpose()) * 0.5;
     // Newton–Kleinman polish.
     for _ in 0..3 {
@@ -354,7 +426,12 @@ pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64
     if poles.iter().any(|p| p.re >= 0.0) {
         return Err("the Riccati solution does not stabilise the model".into());
     }
-    Ok(Lqr { k, x, residual, poles })
+    Ok(Lqr {
+        k,
+        x,
+        residual,
+        poles,
+    })
 }
 
 /// Solve `Aᵀ X + X A = C` by the Kronecker form (small n).

@@ -159,6 +159,9 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
     let Some(op) = sys.operating_point.clone() else {
         return Ok(Linearization::default());
     };
+    if sys.linear.is_empty() {
+        return Ok(Linearization::default());
+    }
     let fail = |sys: &System, d: Diagnostic| Diagnostics::new(sys.sources.clone(), vec![d]);
     let input_syms = input_symbols(sys, eqs);
     let force = generalized_force(sys, eqs, &input_syms);
@@ -168,7 +171,11 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
     for c in sys.coords.clone() {
         if matches!(c.role, Role::Dependent | Role::Prescribed(_)) {
             let s = sys.sym_of(c.q);
-            if force.iter().chain(eqs.mass.data.iter()).any(|e| sys.pool.contains_sym(*e, s)) {
+            if force
+                .iter()
+                .chain(eqs.mass.data.iter())
+                .any(|e| sys.pool.contains_sym(*e, s))
+            {
                 let d = Diagnostic::at(op.at.0, op.at.1.clone(), format!(
                     "the reduced equations depend on `{}`, which is not a state: no steady motion keeps it fixed",
                     c.name
@@ -177,6 +184,17 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
             }
         }
     }
+
+    let m0 = sys.pool.mat_map(&eqs.mass, |p, x| {
+        let y = p.subs(x, &map);
+        p.cancel(y)
+    });
+    let Some(minv) = sys.pool.inverse(&m0) else {
+        let d = Diagnostic::at(op.at.0, op.at.1.clone(), "M̄ is singular at the operating point").help(
+            "the configuration is singular (a frame axis aligned with another); choose a regular point",
+        );
+        return Err(fail(sys, d));
+    };
 
     // The operating point must be a steady motion: F = 0 there, except in the equations the
     // spec declares unbalanced (their residuals are reported).
@@ -188,9 +206,13 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
         if op.unbalanced.contains(&eqs.independent[i]) {
             if zero {
                 let name = sys.coord(eqs.independent[i]).name.clone();
-                let d = Diagnostic::at(op.at.0, op.at.1.clone(), format!(
+                let d = Diagnostic::at(
+                    op.at.0,
+                    op.at.1.clone(),
+                    format!(
                     "the `{name}` equation is declared unbalanced, but it is balanced at the operating point"
-                ))
+                ),
+                )
                 .help(format!("remove `{name}` from `unbalanced`"));
                 return Err(fail(sys, d));
             }
@@ -207,16 +229,6 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
             return Err(fail(sys, d));
         }
     }
-    let m0 = sys.pool.mat_map(&eqs.mass, |p, x| {
-        let y = p.subs(x, &map);
-        p.cancel(y)
-    });
-    let Some(minv) = sys.pool.inverse(&m0) else {
-        let d = Diagnostic::at(op.at.0, op.at.1.clone(), "M̄ is singular at the operating point")
-            .help("the configuration is singular (a frame axis aligned with another); choose a regular point");
-        return Err(fail(sys, d));
-    };
-
     // The full deviation vector: positions (independent, then kinematic-input coordinates in
     // spec order), then independent rates.
     let mut full: Vec<StateVar> = Vec::new();
@@ -279,7 +291,10 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
                     b.set(i, j, one);
                 }
                 _ => {
-                    let j = full.iter().position(|w| *w == StateVar::Rate(c)).expect("rate state");
+                    let j = full
+                        .iter()
+                        .position(|w| *w == StateVar::Rate(c))
+                        .expect("rate state");
                     a.set(i, j, one);
                 }
             },
@@ -374,11 +389,15 @@ fn select(
             match keep.iter().position(|k| *k == j) {
                 Some(col) => c.set(o, col, g),
                 None if !sys.pool.is_zero_exact(g) => {
-                    let dg = Diagnostic::at(at.0, at.1.clone(), format!(
-                        "output `{src}` depends on {}, which is not in the state of `{}`",
-                        name_of(sys, v),
-                        req.name
-                    ));
+                    let dg = Diagnostic::at(
+                        at.0,
+                        at.1.clone(),
+                        format!(
+                            "output `{src}` depends on {}, which is not in the state of `{}`",
+                            name_of(sys, v),
+                            req.name
+                        ),
+                    );
                     return Err(Diagnostics::new(sys.sources.clone(), vec![dg]));
                 }
                 None => {}

@@ -24,7 +24,13 @@ fn entries(sys: &System, out: &mut String, name: &str, m: &Matrix, rows: &[Strin
             let e = m.get(i, j);
             if !sys.pool.is_zero(e) {
                 any = true;
-                let _ = writeln!(out, "  {name}[{}, {}] = {}", label(rows, i), label(cols, j), sys.pool.to_text(e));
+                let _ = writeln!(
+                    out,
+                    "  {name}[{}, {}] = {}",
+                    label(rows, i),
+                    label(cols, j),
+                    sys.pool.to_text(e)
+                );
             }
         }
     }
@@ -54,9 +60,15 @@ pub fn fmt_complex(z: &Complex<f64>) -> String {
 }
 
 fn numeric_block(out: &mut String, name: &str, m: &DMatrix<f64>) {
+    if m.ncols() == 0 || m.nrows() == 0 {
+        let _ = writeln!(out, "  {name}: empty ({}×{})", m.nrows(), m.ncols());
+        return;
+    }
     let _ = writeln!(out, "  {name} =");
     for i in 0..m.nrows() {
-        let row: Vec<String> = (0..m.ncols()).map(|j| format!("{:>14}", fmt_num(m[(i, j)]))).collect();
+        let row: Vec<String> = (0..m.ncols())
+            .map(|j| format!("{:>14}", fmt_num(m[(i, j)])))
+            .collect();
         let _ = writeln!(out, "    [{} ]", row.join(""));
     }
 }
@@ -112,8 +124,10 @@ pub fn linearize_text(sys: &mut System, lin: &Linearization, b: &Bindings) -> St
                 out,
                 "  {}",
                 match m.input_rate {
-                    InputRate::Neglect => "E u̇ is neglected in the analyses (input_rate = \"neglect\" in the spec)",
-                    InputRate::Keep => "the analyses use the realisation with state x − E u: (A, B + A E, C, D + C E)",
+                    InputRate::Neglect =>
+                        "E u̇ is neglected in the analyses (input_rate = \"neglect\" in the spec)",
+                    InputRate::Keep =>
+                        "the analyses use the realisation with state x − E u: (A, B + A E, C, D + C E)",
                 }
             );
         }
@@ -135,7 +149,13 @@ pub fn linearize_text(sys: &mut System, lin: &Linearization, b: &Bindings) -> St
 fn sym_matrix(sys: &System, m: &Matrix) -> Value {
     Value::Array(
         (0..m.rows)
-            .map(|i| Value::Array((0..m.cols).map(|j| json!(sys.pool.to_text(m.get(i, j)))).collect()))
+            .map(|i| {
+                Value::Array(
+                    (0..m.cols)
+                        .map(|j| json!(sys.pool.to_text(m.get(i, j))))
+                        .collect(),
+                )
+            })
             .collect(),
     )
 }
@@ -223,12 +243,17 @@ pub fn numeric_analysis(sys: &System, an: &Analysis, b: &Bindings) -> Result<Num
     let eig = control::eigenvalues(&a);
     let stability = control::classify(&a);
     let ev = |e: Option<expr::ExprId>| -> Result<Option<f64>, String> {
-        e.map(|x| sys.pool.eval(x, b).map_err(|err| err.to_string())).transpose()
+        e.map(|x| sys.pool.eval(x, b).map_err(|err| err.to_string()))
+            .transpose()
     };
     let mut zeros = Vec::new();
     for t in &an.transfer {
         let c = control::numeric_poly(&sys.pool, &t.num, b)?;
-        let z = if c.iter().all(|x| *x == 0.0) { vec![] } else { control::poly_roots(&c) };
+        let z = if c.iter().all(|x| *x == 0.0) {
+            vec![]
+        } else {
+            control::poly_roots(&c)
+        };
         let scale = a.abs().max().max(1.0);
         let rhp = z.iter().any(|x| x.re > 1e-9 * scale);
         zeros.push((t.output.clone(), t.input.clone(), z, rhp));
@@ -256,22 +281,45 @@ pub fn analyze_text(
         let xs = state_labels(m);
         let s = sys.pool.symbol_name(an.s).to_string();
         let _ = writeln!(out, "\n== {}: {}", m.name, m.title);
-        let _ = writeln!(out, "x = [{}], u = [{}], y = [{}]", xs.join(", "), m.inputs.join(", "), m.outputs.join(", "));
+        let _ = writeln!(
+            out,
+            "x = [{}], u = [{}], y = [{}]",
+            xs.join(", "),
+            m.inputs.join(", "),
+            m.outputs.join(", ")
+        );
         if m.has_input_rate(&sys.pool) && m.input_rate == InputRate::Keep {
-            let _ = writeln!(out, "realisation with state x − E u (the u̇ term kept): B' = B + A E, D' = D + C E");
+            let _ = writeln!(
+                out,
+                "realisation with state x − E u (the u̇ term kept): B' = B + A E, D' = D + C E"
+            );
         }
-        let _ = writeln!(out, "characteristic polynomial det({s}I − A) = {}", poly_text(sys, &an.charpoly, &s));
+        let _ = writeln!(
+            out,
+            "characteristic polynomial det({s}I − A) = {}",
+            poly_text(sys, &an.charpoly, &s)
+        );
         let n = an.a.rows;
         let kcols: Vec<String> = (0..an.ctrb.cols).map(|j| format!("{}", j + 1)).collect();
-        let _ = writeln!(out, "controllability matrix [B AB … A^{}B]:", n - 1);
-        entries(sys, &mut out, "Ctrb", &an.ctrb, &xs, &kcols);
-        match an.ctrb_det {
-            Some(d) => {
+        if an.b.cols == 0 {
+            let _ = writeln!(out, "no inputs: nothing to control");
+        } else {
+            let _ = writeln!(out, "controllability matrix [B AB … A^{}B]:", n - 1);
+            entries(sys, &mut out, "Ctrb", &an.ctrb, &xs, &kcols);
+            if let Some(d) = an.ctrb_det {
                 let _ = writeln!(out, "  det = {}", sys.pool.to_text(d));
             }
-            None => {}
+            let _ = writeln!(
+                out,
+                "  generic rank {} of {n}{}",
+                an.ctrb_rank,
+                if an.ctrb_rank == n {
+                    ": controllable"
+                } else {
+                    ": NOT controllable"
+                }
+            );
         }
-        let _ = writeln!(out, "  generic rank {} of {n}{}", an.ctrb_rank, if an.ctrb_rank == n { ": controllable" } else { ": NOT controllable" });
         if an.c.rows > 0 {
             let krows: Vec<String> = (0..an.obsv.rows).map(|j| format!("{}", j + 1)).collect();
             let _ = writeln!(out, "observability matrix [C; CA; …; CA^{}]:", n - 1);
@@ -279,14 +327,27 @@ pub fn analyze_text(
             if let Some(d) = an.obsv_det {
                 let _ = writeln!(out, "  det = {}", sys.pool.to_text(d));
             }
-            let _ = writeln!(out, "  generic rank {} of {n}{}", an.obsv_rank, if an.obsv_rank == n { ": observable" } else { ": NOT observable" });
+            let _ = writeln!(
+                out,
+                "  generic rank {} of {n}{}",
+                an.obsv_rank,
+                if an.obsv_rank == n {
+                    ": observable"
+                } else {
+                    ": NOT observable"
+                }
+            );
         }
         for t in &an.transfer {
             let _ = writeln!(out, "transfer function {} / {}:", t.output, t.input);
             let _ = writeln!(out, "  numerator   {}", poly_text(sys, &t.num, &s));
             let _ = writeln!(out, "  denominator {}", poly_text(sys, &t.den, &s));
             if t.cancelled > 0 {
-                let _ = writeln!(out, "  ({} pole(s) cancelled by zeros: not controllable or not observable)", t.cancelled);
+                let _ = writeln!(
+                    out,
+                    "  ({} pole(s) cancelled by zeros: not controllable or not observable)",
+                    t.cancelled
+                );
             }
             match &t.zeros {
                 Some(z) if z.is_empty() => {
@@ -297,12 +358,20 @@ pub fn analyze_text(
                     let _ = writeln!(out, "  zeros: {}", zs.join(", "));
                 }
                 None => {
-                    let _ = writeln!(out, "  zeros: numerator of degree {} (numeric values below)", t.num.len() - 1);
+                    let _ = writeln!(
+                        out,
+                        "  zeros: numerator of degree {} (numeric values below)",
+                        t.num.len() - 1
+                    );
                 }
             }
         }
         if let Some(cl) = &an.closed_loop {
-            let ks: Vec<String> = an.gains.iter().map(|g| sys.pool.symbol_name(*g).to_string()).collect();
+            let ks: Vec<String> = an
+                .gains
+                .iter()
+                .map(|g| sys.pool.symbol_name(*g).to_string())
+                .collect();
             let _ = writeln!(out, "closed loop u = −K x, K = [{}]:", ks.join(", "));
             let _ = writeln!(out, "  det({s}I − A + B K) = {}", poly_text(sys, cl, &s));
         }
@@ -324,7 +393,11 @@ pub fn analyze_text(
                         out,
                         "  zeros of {o} / {i}: [{}]{}",
                         zs.join(", "),
-                        if *rhp { "  RIGHT-HALF-PLANE ZERO: non-minimum phase" } else { "" }
+                        if *rhp {
+                            "  RIGHT-HALF-PLANE ZERO: non-minimum phase"
+                        } else {
+                            ""
+                        }
                     );
                 }
             }
@@ -340,7 +413,11 @@ pub fn analyze_text(
             "the `{}` equation with every acceleration and the listed rates zero, solved for {}{}:",
             st.equation,
             st.unknown,
-            if st.order == 1 { ", terms above the first degree dropped" } else { "" }
+            if st.order == 1 {
+                ", terms above the first degree dropped"
+            } else {
+                ""
+            }
         );
         for (k, c) in st.coefficients.iter().enumerate() {
             let _ = writeln!(out, "  [{}^{k}] {}", st.unknown, sys.pool.to_text(*c));

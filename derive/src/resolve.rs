@@ -823,8 +823,10 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
     }
 
     // Operating point, linear models, steady relations.
-    let mut all_inputs: Vec<(String, ExprId)> =
-        inputs.iter().map(|i: &Input| (i.name.clone(), r.pool.sym_expr(i.sym))).collect();
+    let mut all_inputs: Vec<(String, ExprId)> = inputs
+        .iter()
+        .map(|i: &Input| (i.name.clone(), r.pool.sym_expr(i.sym)))
+        .collect();
     for c in &coords {
         if let Role::KinematicInput(u) = c.role {
             all_inputs.push((r.pool.to_text(u), u));

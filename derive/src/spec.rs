@@ -283,4 +283,7 @@ pub struct VariantSection {
     /// Inputs removed from the parent spec.
     #[serde(default)]
     pub remove_inputs: Vec<Spanned<String>>,
+    /// Linear models of the parent spec that do not apply here (`[linear.NAME]` names).
+    #[serde(default)]
+    pub remove_linear: Vec<Spanned<String>>,
 }

@@ -31,7 +31,11 @@ pub fn steady_relations(sys: &mut System, eqs: &Equations) -> Vec<SteadyRelation
     let force = generalized_force(sys, eqs, &input_syms);
     let mut out = Vec::new();
     for req in sys.steady.clone() {
-        let row = eqs.independent.iter().position(|c| *c == req.equation).expect("independent");
+        let row = eqs
+            .independent
+            .iter()
+            .position(|c| *c == req.equation)
+            .expect("independent");
         let zero = sys.pool.zero();
         let mut map: Vec<(ExprId, ExprId)> = req.zero.iter().map(|z| (*z, zero)).collect();
         // Input rates are zero in a steady motion.

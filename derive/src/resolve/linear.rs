@@ -26,7 +26,11 @@ impl Scope<'_> {
         self.inputs.iter().find(|(n, _)| n == name).map(|(_, e)| *e)
     }
     fn input_names(&self) -> String {
-        self.inputs.iter().map(|(n, _)| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+        self.inputs
+            .iter()
+            .map(|(n, _)| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 }
 
@@ -38,10 +42,38 @@ pub(super) fn resolve(r: &mut Resolver, layers: &[(FileId, SpecFile)], scope: &S
         .rev()
         .find_map(|(f, s)| s.operating_point.as_ref().map(|o| (*f, o.clone())))
         .map(|(f, o)| operating_point(r, f, &o, scope));
+    let removed: Vec<String> = layers
+        .iter()
+        .filter_map(|(_, s)| s.variant.as_ref())
+        .flat_map(|v| v.remove_linear.iter().map(|n| n.get_ref().clone()))
+        .collect();
+    let merged = merge(layers, |s| &s.linear);
+    for (f, s) in layers {
+        for n in s.variant.iter().flat_map(|v| v.remove_linear.iter()) {
+            if !merged.contains_key(n.get_ref()) {
+                let d = r.err(
+                    *f,
+                    n.span(),
+                    format!(
+                        "variant removes linear model `{}`, which is not defined",
+                        n.get_ref()
+                    ),
+                );
+                r.errors.push(d.label("unknown linear model"));
+            }
+        }
+    }
     let mut linear = Vec::new();
-    for (name, (f, l)) in merge(layers, |s| &s.linear) {
+    for (name, (f, l)) in merged {
+        if removed.contains(&name) {
+            continue;
+        }
         if op.is_none() {
-            let d = r.err(f, l.span(), format!("linear model `{name}` needs an [operating_point]"));
+            let d = r.err(
+                f,
+                l.span(),
+                format!("linear model `{name}` needs an [operating_point]"),
+            );
             r.errors.push(d.help(
                 "state the steady motion: [operating_point] at = { beta = \"pi/2\" }, rates = { gamma = \"Omega0\" }",
             ));
@@ -76,7 +108,11 @@ fn operating_point(
                 }
             }
             None => {
-                let d = r.err(f, e.span(), format!("operating point sets `{name}`, which is not a coordinate"));
+                let d = r.err(
+                    f,
+                    e.span(),
+                    format!("operating point sets `{name}`, which is not a coordinate"),
+                );
                 r.errors.push(d.label("unknown coordinate"));
             }
         }
@@ -93,13 +129,21 @@ fn operating_point(
                 let d = r.err(
                     f,
                     e.span(),
-                    format!("operating point sets the rate of `{name}`, which is not an independent coordinate"),
+                    format!(
+                        "operating point sets the rate of `{name}`, which is not an independent coordinate"
+                    ),
                 );
                 r.errors.push(d.help("rates of dependent coordinates follow from the constraints; prescribed rates are parameters"));
             }
             None => {
-                let d = r.err(f, e.span(), format!("operating point sets the rate of `{name}`, which is not a coordinate"));
-                r.errors.push(d.help("write the coordinate's name (`gamma = \"Omega0\"` sets the rate of gamma)"));
+                let d = r.err(
+                    f,
+                    e.span(),
+                    format!("operating point sets the rate of `{name}`, which is not a coordinate"),
+                );
+                r.errors.push(
+                    d.help("write the coordinate's name (`gamma = \"Omega0\"` sets the rate of gamma)"),
+                );
             }
         }
     }
@@ -112,8 +156,13 @@ fn operating_point(
                 }
             }
             None => {
-                let d = r.err(f, e.span(), format!("operating point sets `{name}`, which is not an input"));
-                r.errors.push(d.help(format!("the inputs are {}", scope.input_names())));
+                let d = r.err(
+                    f,
+                    e.span(),
+                    format!("operating point sets `{name}`, which is not an input"),
+                );
+                r.errors
+                    .push(d.help(format!("the inputs are {}", scope.input_names())));
             }
         }
     }
@@ -122,8 +171,13 @@ fn operating_point(
         match scope.coord(u.get_ref()) {
             Some(i) if scope.coords[i].role == Role::Independent => unbalanced.push(CoordId(i as u32)),
             _ => {
-                let d = r.err(f, u.span(), format!("`{}` is not an independent coordinate", u.get_ref()));
-                r.errors.push(d.help("`unbalanced` names reduced equations by their coordinate"));
+                let d = r.err(
+                    f,
+                    u.span(),
+                    format!("`{}` is not an independent coordinate", u.get_ref()),
+                );
+                r.errors
+                    .push(d.help("`unbalanced` names reduced equations by their coordinate"));
             }
         }
     }
@@ -158,7 +212,9 @@ fn linear_request(
                         s.span(),
                         format!("`{n}` cannot be a state: it is neither independent nor driven by a kinematic input"),
                     );
-                    r.errors.push(d.help("the path (X, Y) and prescribed angles are integrated alongside, not linearised"));
+                    r.errors.push(d.help(
+                        "the path (X, Y) and prescribed angles are integrated alongside, not linearised",
+                    ));
                     None
                 }
             }
@@ -166,14 +222,20 @@ fn linear_request(
             if scope.coords[i].role == Role::Independent {
                 Some(StateVar::Rate(CoordId(i as u32)))
             } else {
-                let d = r.err(f, s.span(), format!("`{n}` is not the rate of an independent coordinate"));
+                let d = r.err(
+                    f,
+                    s.span(),
+                    format!("`{n}` is not the rate of an independent coordinate"),
+                );
                 r.errors.push(d.label("not a state"));
                 None
             }
         } else {
             let mut d = r.err(f, s.span(), format!("unknown state `{n}`"));
             d = match r.nearest(n) {
-                Some(m) => d.help(format!("did you mean `{m}`? states are coordinates and their rates (`beta`, `betad`)")),
+                Some(m) => d.help(format!(
+                    "did you mean `{m}`? states are coordinates and their rates (`beta`, `betad`)"
+                )),
                 None => d.help("states are coordinates and their rates (`beta`, `betad`)"),
             };
             r.errors.push(d);
@@ -200,7 +262,8 @@ fn linear_request(
             Some(x) => inputs.push((u.get_ref().clone(), x)),
             None => {
                 let d = r.err(f, u.span(), format!("unknown input `{}`", u.get_ref()));
-                r.errors.push(d.help(format!("the inputs are {}", scope.input_names())));
+                r.errors
+                    .push(d.help(format!("the inputs are {}", scope.input_names())));
                 ok = false;
             }
         }
@@ -247,15 +310,24 @@ fn steady_request(
     let equation = match scope.coord(eq) {
         Some(i) if scope.coords[i].role == Role::Independent => CoordId(i as u32),
         _ => {
-            let d = r.err(f, spec.equation.span(), format!("`{eq}` is not an independent coordinate"));
-            r.errors.push(d.help("`equation` names the reduced equation by its coordinate (`beta`)"));
+            let d = r.err(
+                f,
+                spec.equation.span(),
+                format!("`{eq}` is not an independent coordinate"),
+            );
+            r.errors
+                .push(d.help("`equation` names the reduced equation by its coordinate (`beta`)"));
             return None;
         }
     };
     let unknown = match scope.rate_of(r, spec.solve_for.get_ref()) {
         Some(i) => scope.coords[i].qd,
         None => {
-            let d = r.err(f, spec.solve_for.span(), format!("`{}` is not a rate", spec.solve_for.get_ref()));
+            let d = r.err(
+                f,
+                spec.solve_for.span(),
+                format!("`{}` is not a rate", spec.solve_for.get_ref()),
+            );
             r.errors.push(d.help("`solve_for` names a rate (`alphad`)"));
             return None;
         }
@@ -274,7 +346,11 @@ fn steady_request(
         }
     }
     if *spec.order.get_ref() == 0 || *spec.order.get_ref() > 2 {
-        let d = r.err(f, spec.order.span(), "order must be 1 (drop the square of the unknown) or 2");
+        let d = r.err(
+            f,
+            spec.order.span(),
+            "order must be 1 (drop the square of the unknown) or 2",
+        );
         r.errors.push(d);
         return None;
     }
