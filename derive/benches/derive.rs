@@ -1,5 +1,5 @@
 //! Derivation time of every spec in `model-specs/` (load, kinematics, Lagrange, elimination),
-//! and of the whole directory.
+//! and of the whole directory; then the linearisation and analysis of every linear model.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::path::PathBuf;
@@ -27,6 +27,41 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             for p in &all {
                 rollgen_derive::derive_file(p).unwrap();
+            }
+        })
+    });
+    g.finish();
+
+    // Linearisation and the full exact analysis (A, B, E, C, D, ctrb/obsv and determinants,
+    // transfer functions, zeros, closed loop, steady relations) of every spec with linear
+    // models, from the derived equations; the baseline in the same run is the derivation.
+    let mut g = c.benchmark_group("linear");
+    g.sample_size(10);
+    let derived: Vec<_> = all
+        .iter()
+        .map(|p| rollgen_derive::derive_file(p).unwrap())
+        .filter(|(s, _)| !s.linear.is_empty())
+        .collect();
+    for (sys, eqs) in &derived {
+        g.bench_function(&sys.name, |b| {
+            b.iter(|| {
+                let mut s = sys.clone();
+                rollgen_derive::analyze(&mut s, eqs).unwrap()
+            })
+        });
+    }
+    g.bench_function("all_linear_models", |b| {
+        b.iter(|| {
+            for (sys, eqs) in &derived {
+                let mut s = sys.clone();
+                rollgen_derive::analyze(&mut s, eqs).unwrap();
+            }
+        })
+    });
+    g.bench_function("clone_only_baseline", |b| {
+        b.iter(|| {
+            for (sys, _) in &derived {
+                std::hint::black_box(sys.clone());
             }
         })
     });

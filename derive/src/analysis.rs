@@ -121,8 +121,7 @@ fn krylov(pool: &mut Pool, a: &Matrix, b: &Matrix) -> Matrix {
 
 fn det_or_rank(pool: &mut Pool, m: &Matrix) -> (Option<ExprId>, usize) {
     if m.is_square() {
-        let d = pool.det(m);
-        let d = pool.cancel(d);
+        let d = pool.det_cancelled(m);
         let r = if pool.is_zero_exact(d) {
             pool.rank(m)
         } else {

@@ -141,3 +141,36 @@ fn rank_uses_the_exact_zero_test() {
     assert_eq!(p.rank(&wide), 1);
     let _ = Q::one();
 }
+
+#[test]
+fn laplace_determinant_in_lowest_terms_equals_berkowitz() {
+    // Sparse matrices of rational functions, like controllability matrices.
+    let mut state: u64 = 11;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 33) as usize
+    };
+    let atoms = ["a", "b", "1/(a + b)", "c/(1 + a)", "2", "-3/7", "0", "0", "a*c"];
+    for n in 1..=5 {
+        for _ in 0..6 {
+            let mut p = Pool::new();
+            let rows: Vec<Vec<String>> = (0..n)
+                .map(|_| (0..n).map(|_| atoms[next() % atoms.len()].to_string()).collect())
+                .collect();
+            let refs: Vec<Vec<&str>> = rows
+                .iter()
+                .map(|r| r.iter().map(|s| s.as_str()).collect())
+                .collect();
+            let refs2: Vec<&[&str]> = refs.iter().map(|r| r.as_slice()).collect();
+            let mm = m(&mut p, &refs2);
+            let d1 = p.det(&mm);
+            let d2 = p.det_cancelled(&mm);
+            let diff = p.sub(d1, d2);
+            assert!(p.is_zero_exact(diff), "{rows:?}");
+            // Lowest terms: cancelling again changes nothing.
+            assert_eq!(p.cancel(d2), d2);
+        }
+    }
+}
