@@ -233,6 +233,7 @@ fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
     let mut md = String::from("# rollgen reproduce\n\nEvery model spec derived, and the published forms checked against the derivation.\n\n");
     md += "## Models\n\n| model | source | coordinates | independent | derive time | ops after CSE |\n|---|---|---|---|---|---|\n";
     let mut sections = String::new();
+    let mut linear_rows = String::new();
     for (k, f) in files.iter().enumerate() {
         eprintln!("[{}/{}] deriving {}", k + 1, files.len(), f.display());
         let t0 = std::time::Instant::now();
@@ -254,6 +255,32 @@ fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
             ops
         );
         sections += &format!("### {}\n\n{}\n\n```text\n{}```\n\n", sys.name, sys.title, latex);
+        let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
+        if !la.linearization.models.is_empty() || !la.steady.is_empty() {
+            use rollgen_derive::linear_report as lr;
+            let b = rollgen_derive::control::bindings(&sys, &[])?;
+            let mut text = lr::linearize_text(&mut sys, &la.linearization, &b);
+            text += "\n";
+            text += &lr::analyze_text(&mut sys, &la.linearization, &la.analyses, &la.steady, &b);
+            std::fs::write(out.join(format!("{}.linear.txt", sys.name)), text).map_err(|e| e.to_string())?;
+            for (m, an) in la.linearization.models.iter().zip(&la.analyses) {
+                let na = lr::numeric_analysis(&sys, an, &b)?;
+                let eig: Vec<String> = na.eigenvalues.iter().map(lr::fmt_complex).collect();
+                let rhp = na.zeros.iter().any(|z| z.3);
+                linear_rows += &format!(
+                    "| [{}]({}.linear.txt) | {} | {} | {} | {} | {} | {} | {} |\n",
+                    sys.name,
+                    sys.name,
+                    m.name,
+                    m.state.join(", "),
+                    eig.join(", "),
+                    na.stability.name(),
+                    na.ctrb_det.map_or("—".into(), lr::fmt_num),
+                    na.obsv_det.map_or("—".into(), lr::fmt_num),
+                    if rhp { "yes" } else { "no" }
+                );
+            }
+        }
     }
     eprintln!("checking published forms");
     let outcomes = rollgen::check_all(specs)?;
@@ -263,6 +290,9 @@ fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
         check_table(&outcomes)
     );
     md += "The errata, with their evidence, are in `errata.md` (a copy of `docs/errata.md`).\n\n";
+    md += "## Linear models\n\nAbout each spec's `[operating_point]`, at the spec's parameter values; the symbolic matrices and analyses are in the linked files.\n\n| model | linear | state (deviations) | eigenvalues of A | stability | det ctrb | det obsv | RHP zero |\n|---|---|---|---|---|---|---|---|\n";
+    md += &linear_rows;
+    md += "\n";
     std::fs::write(out.join("errata.md"), rollgen::errata_markdown(&outcomes)).map_err(|e| e.to_string())?;
     md += "## Derived equations (LaTeX)\n\n";
     md += &sections;

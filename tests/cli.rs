@@ -63,3 +63,91 @@ fn help_teaches_the_subcommands() {
         assert!(out.contains(cmd), "{out}");
     }
 }
+
+#[test]
+fn linearize_and_analyze_print_the_linear_model_and_its_analysis() {
+    let (ok, text, err) = rollgen(&["linearize", "model-specs/gyrover_system1.toml"]);
+    assert!(ok, "{err}");
+    assert!(
+        text.contains("B[d/dt δalphad, u_beta_a] = 2*gamma_ad*I_xf/(I_xf + I_xw)"),
+        "{text}"
+    );
+    assert!(text.contains("residual -mu_g*Omega0"), "{text}");
+    let (ok, json, _) = rollgen(&["linearize", "model-specs/gyrover_system1.toml", "--json"]);
+    assert!(ok);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(
+        v["models"][0]["state"],
+        serde_json::json!(["beta", "betad", "alphad"])
+    );
+    assert_eq!(v["models"][0]["A"][0][1], "1");
+    let (ok, text, _) = rollgen(&["analyze", "model-specs/gyrover_system1.toml"]);
+    assert!(ok);
+    assert!(text.contains("RIGHT-HALF-PLANE ZERO"), "{text}");
+    let (ok, json, _) = rollgen(&[
+        "analyze",
+        "model-specs/gyrover_system1.toml",
+        "--json",
+        "--params",
+        "Omega0=3",
+    ]);
+    assert!(ok);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(v["models"][0]["ctrb_det"]
+        .as_str()
+        .unwrap()
+        .starts_with("-8*gamma_ad^3*I_xf^3"));
+    assert!(v["models"][0]["numeric"]["zeros"][0]["rhp"].as_bool().unwrap());
+}
+
+#[test]
+fn analyze_sweeps_places_poles_and_solves_lqr() {
+    let (ok, text, err) = rollgen(&[
+        "analyze",
+        "model-specs/disk_ground.toml",
+        "--sweep",
+        "Omega0=0..10",
+    ]);
+    assert!(ok, "{err}");
+    assert!(text.contains("critical Omega0 = 4.3858262172"), "{text}");
+    let (ok, text, err) = rollgen(&[
+        "analyze",
+        "model-specs/gyrover_system2.toml",
+        "--poles=-2,-3,-1+2i,-1-2i",
+        "--lqr",
+    ]);
+    assert!(ok, "{err}");
+    assert!(
+        text.contains(
+            "eigenvalues of A − B K: -3.000000, -2.000000, -1.000000 - 2.000000i, -1.000000 + 2.000000i"
+        ),
+        "{text}"
+    );
+    assert!(text.contains("Riccati residual"), "{text}");
+}
+
+#[test]
+fn analyze_rejects_bad_parameters_and_ranges_clearly() {
+    let (ok, _, err) = rollgen(&[
+        "analyze",
+        "model-specs/disk_ground.toml",
+        "--sweep",
+        "Omega=0..10",
+    ]);
+    assert!(!ok);
+    assert!(
+        err.contains("`Omega` is not a parameter of `disk_ground`; the parameters are m, R, I_x, g, Omega0"),
+        "{err}"
+    );
+    let (ok, _, err) = rollgen(&[
+        "analyze",
+        "model-specs/disk_ground.toml",
+        "--sweep",
+        "Omega0=5..1",
+    ]);
+    assert!(!ok && err.contains("LO < HI"), "{err}");
+    let (ok, _, err) = rollgen(&["linearize", "model-specs/disk_ground.toml", "--params", "g=abc"]);
+    assert!(!ok && err.contains("`abc` is not a number"), "{err}");
+    let (ok, _, err) = rollgen(&["analyze", "model-specs/sphere_ground.toml", "--lqr"]);
+    assert!(!ok && err.contains("has no [linear.NAME] sections"), "{err}");
+}
