@@ -35,6 +35,7 @@
 
 pub mod analysis;
 pub mod check;
+pub mod codegen;
 pub mod constraints;
 pub mod control;
 pub mod diag;

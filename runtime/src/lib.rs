@@ -1,2 +1,13 @@
-//! The rollgen runtime: the `Model` trait the generated code implements, integrators and
-//! controllers. Empty until the code generation and runtime issues land.
+//! The rollgen runtime: the [`Model`] trait that every generated model implements, the
+//! elementary functions the generated code calls ([`math`], `std` or `libm`), and the small
+//! fixed-size solvers it uses ([`linalg`]). With `default-features = false` the crate is
+//! `#![no_std]`, so the same equations can run on a robot's microcontroller.
+
+#![cfg_attr(not(feature = "std"), no_std)]
+#![forbid(unsafe_code)]
+
+pub mod linalg;
+pub mod math;
+pub mod model;
+
+pub use model::{DynModel, Erased, Model, ModelError};

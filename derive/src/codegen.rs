@@ -1,0 +1,794 @@
+//! Rust code for a derived model: token trees built with `quote`, printed with `prettyplease`.
+//!
+//! Every function is a straight-line program over the model's expressions: common
+//! subexpressions become `let` temporaries (in id order, a topological order), each
+//! coordinate's sine and cosine come from one `sin_cos`, and outputs go to caller-provided
+//! fixed-size arrays. Nothing allocates, nothing panics; the right-hand side solves
+//! `M̄ ν̇ = F` with the runtime's fixed-size Cholesky and returns its error.
+//!
+//! The generated code calls only `::runtime` (the `Model` trait, `math`, `linalg`), so it is
+//! `no_std` whenever the runtime is.
+
+use crate::analysis::Analysis;
+use crate::equations::Equations;
+use crate::linear::{generalized_force, input_symbols, LinearModel};
+use crate::system::System;
+use expr::{ExprId, Func, Node, Pool, SymId, Q};
+use proc_macro2::{Ident, Literal, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::BTreeMap;
+
+/// What a symbol is in the generated code.
+#[derive(Clone)]
+enum Var {
+    Param(usize),
+    State(usize),
+    Input(usize),
+    InputRate(usize),
+}
+
+/// The model's names and where every symbol lives.
+pub struct Layout {
+    pub model: String,
+    pub params: Vec<(String, f64, String, String)>,
+    pub state: Vec<String>,
+    pub inputs: Vec<String>,
+    pub n_coords: usize,
+    pub n_independent: usize,
+    vars: BTreeMap<SymId, (Var, Ident)>,
+}
+
+fn ident(name: &str) -> Ident {
+    // Keywords and the generated code's own names get a trailing underscore.
+    const TAKEN: &[&str] = &[
+        "p", "x", "u", "ud", "out", "dx", "mm", "f", "qd", "a", "b", "c", "d",
+    ];
+    match syn::parse_str::<Ident>(name) {
+        Ok(i)
+            if !TAKEN.contains(&name)
+                && !name.starts_with("tmp")
+                && !name.starts_with("sin_")
+                && !name.starts_with("cos_") =>
+        {
+            i
+        }
+        _ => format_ident!("{}_", name),
+    }
+}
+
+impl Layout {
+    pub fn new(sys: &mut System, eqs: &Equations) -> Layout {
+        let mut vars = BTreeMap::new();
+        let params = sys
+            .params
+            .iter()
+            .map(|p| (p.name.clone(), p.value, p.unit.clone(), p.description.clone()))
+            .collect::<Vec<_>>();
+        for (i, p) in sys.params.iter().enumerate() {
+            vars.insert(p.sym, (Var::Param(i), ident(&p.name)));
+        }
+        let mut state = Vec::new();
+        for c in &sys.coords {
+            vars.insert(sys.sym_of(c.q), (Var::State(state.len()), ident(&c.name)));
+            state.push(c.name.clone());
+        }
+        let n_coords = state.len();
+        for &c in &eqs.independent {
+            let qd = sys.coord(c).qd;
+            let name = sys.pool.to_text(qd);
+            vars.insert(sys.sym_of(qd), (Var::State(state.len()), ident(&name)));
+            state.push(name);
+        }
+        let us = input_symbols(sys, eqs);
+        for (j, &u) in us.iter().enumerate() {
+            let s = sys.sym_of(u);
+            vars.insert(s, (Var::Input(j), ident(&eqs.input_names[j])));
+            if let Some(ud) = sys.pool.existing_dt(s) {
+                let name = sys.pool.symbol_name(ud).to_string();
+                vars.insert(ud, (Var::InputRate(j), ident(&name)));
+            }
+        }
+        Layout {
+            model: sys.name.clone(),
+            params,
+            state,
+            inputs: eqs.input_names.clone(),
+            n_coords,
+            n_independent: eqs.independent.len(),
+            vars,
+        }
+    }
+
+    /// `let` bindings for the symbols `outs` use (parameters from `p`, state from `x`, …).
+    fn bindings(&self, pool: &Pool, outs: &[ExprId]) -> Result<TokenStream, String> {
+        let mut used = std::collections::BTreeSet::new();
+        for &o in outs {
+            for s in pool.symbols(o) {
+                used.insert(s);
+            }
+        }
+        let mut ts = TokenStream::new();
+        for s in used {
+            let Some((v, id)) = self.vars.get(&s) else {
+                return Err(format!(
+                    "`{}` of `{}` is neither a parameter, a state nor an input: cannot generate code for it",
+                    pool.symbol_name(s),
+                    self.model
+                ));
+            };
+            ts.extend(match v {
+                Var::Param(i) => {
+                    let f = ident(&self.params[*i].0);
+                    quote!(let #id = p.#f;)
+                }
+                Var::State(i) => {
+                    let i = ix(*i);
+                    quote!(let #id = x[#i];)
+                }
+                Var::Input(i) => {
+                    let i = ix(*i);
+                    quote!(let #id = u[#i];)
+                }
+                Var::InputRate(i) => {
+                    let i = ix(*i);
+                    quote!(let #id = ud[#i];)
+                }
+            });
+        }
+        Ok(ts)
+    }
+}
+
+fn lit(v: f64) -> TokenStream {
+    let l = Literal::f64_unsuffixed(v);
+    quote!(#l)
+}
+
+fn q_lit(q: &Q) -> TokenStream {
+    lit(q.to_f64())
+}
+
+/// A straight-line program for a list of outputs.
+struct Program<'a> {
+    pool: &'a Pool,
+    names: BTreeMap<ExprId, TokenStream>,
+}
+
+impl<'a> Program<'a> {
+    /// Temporaries for `outs`: names for the symbols, one `sin_cos` per angle, `tmpN` for
+    /// the rest (in id order). Interning the partner of a sine or cosine may add a node to
+    /// the pool; nothing else is created.
+    fn new(pool: &'a mut Pool, layout: &Layout, outs: &[ExprId]) -> (Program<'a>, TokenStream) {
+        let cse = pool.cse(outs);
+        let mut names = BTreeMap::new();
+        for (s, (_, id)) in &layout.vars {
+            let e = pool.sym_expr(*s);
+            names.insert(e, quote!(#id));
+        }
+        // Sines and cosines by argument, with the partner's id.
+        let mut trig: BTreeMap<ExprId, (ExprId, ExprId)> = BTreeMap::new();
+        for &t in &cse.temps {
+            if let Node::Func(Func::Sin | Func::Cos, arg) = pool.node(t).clone() {
+                let sn = pool.func(Func::Sin, arg);
+                let cn = pool.func(Func::Cos, arg);
+                trig.entry(arg).or_insert((sn, cn));
+            }
+        }
+        let pool: &'a Pool = pool;
+        let mut p = Program { pool, names };
+        let mut body = TokenStream::new();
+        let mut k = 0usize;
+        let mut angles = 0usize;
+        for &t in &cse.temps {
+            if p.names.contains_key(&t) {
+                continue;
+            }
+            if let Node::Func(Func::Sin | Func::Cos, arg) = pool.node(t).clone() {
+                let (se, ce) = trig[&arg];
+                let (sn, cn) = match pool.node(arg) {
+                    Node::Sym(s) => (
+                        format_ident!("sin_{}", pool.symbol_name(*s)),
+                        format_ident!("cos_{}", pool.symbol_name(*s)),
+                    ),
+                    _ => {
+                        angles += 1;
+                        (format_ident!("sin_{}", angles), format_ident!("cos_{}", angles))
+                    }
+                };
+                let a = p.emit(arg);
+                body.extend(quote!(let (#sn, #cn) = ::runtime::math::sin_cos(#a);));
+                p.names.insert(se, quote!(#sn));
+                p.names.insert(ce, quote!(#cn));
+                continue;
+            }
+            k += 1;
+            let name = format_ident!("tmp{}", k);
+            let v = p.emit_node(t);
+            body.extend(quote!(let #name = #v;));
+            p.names.insert(t, quote!(#name));
+        }
+        (p, body)
+    }
+
+    /// A value: a name if it has one, else the node.
+    fn emit(&self, e: ExprId) -> TokenStream {
+        if let Some(n) = self.names.get(&e) {
+            return n.clone();
+        }
+        self.emit_node(e)
+    }
+
+    /// An operand of `*` or `/`: parenthesised unless atomic.
+    fn factor(&self, e: ExprId) -> TokenStream {
+        if self.names.contains_key(&e) {
+            return self.emit(e);
+        }
+        match self.pool.node(e) {
+            Node::Num(q) if !q.is_negative() => self.emit(e),
+            Node::Func(..) | Node::Atan2(..) | Node::Pi | Node::Sym(_) => self.emit(e),
+            _ => {
+                let v = self.emit(e);
+                quote!((#v))
+            }
+        }
+    }
+
+    fn power(&self, base: ExprId, k: u64) -> TokenStream {
+        if k == 1 {
+            return self.factor(base);
+        }
+        let b = self.factor(base);
+        let simple = self.names.contains_key(&base) || matches!(self.pool.node(base), Node::Sym(_));
+        if simple && k <= 4 {
+            let mut ts = b.clone();
+            for _ in 1..k {
+                ts = quote!(#ts * #b);
+            }
+            ts
+        } else {
+            let v = self.emit(base);
+            let ki = Literal::i32_unsuffixed(k as i32);
+            quote!(::runtime::math::powi(#v, #ki))
+        }
+    }
+
+    fn emit_node(&self, e: ExprId) -> TokenStream {
+        match self.pool.node(e).clone() {
+            Node::Num(q) => {
+                let v = q_lit(&q.abs());
+                if q.is_negative() {
+                    quote!(-#v)
+                } else {
+                    v
+                }
+            }
+            Node::Sym(_) => self.emit(e),
+            Node::Pi => quote!(::core::f64::consts::PI),
+            Node::Add { constant, terms } => {
+                let mut ts = TokenStream::new();
+                let mut first = true;
+                if !constant.is_zero() {
+                    ts = q_lit(&constant.abs());
+                    if constant.is_negative() {
+                        ts = quote!(-#ts);
+                    }
+                    first = false;
+                }
+                for (t, c) in terms.iter() {
+                    let mag = c.abs();
+                    // A product term needs no parentheses in a sum (* binds tighter).
+                    let term = if matches!(self.pool.node(*t), Node::Mul { coeff, .. } if !coeff.is_negative())
+                        && !self.names.contains_key(t)
+                    {
+                        self.emit(*t)
+                    } else {
+                        self.factor(*t)
+                    };
+                    let body = if mag.is_one() {
+                        term
+                    } else {
+                        let l = q_lit(&mag);
+                        quote!(#l * #term)
+                    };
+                    ts = match (first, c.is_negative()) {
+                        (true, false) => body,
+                        (true, true) => quote!(-#body),
+                        (false, false) => quote!(#ts + #body),
+                        (false, true) => quote!(#ts - #body),
+                    };
+                    first = false;
+                }
+                ts
+            }
+            Node::Mul { coeff, factors } => {
+                let mut num: Vec<TokenStream> = Vec::new();
+                let mut den: Vec<TokenStream> = Vec::new();
+                if !coeff.abs().is_one() {
+                    num.push(q_lit(&coeff.abs()));
+                }
+                for (b, x) in factors.iter() {
+                    let (target, x) = if x.is_negative() {
+                        (&mut den, x.abs())
+                    } else {
+                        (&mut num, x.clone())
+                    };
+                    if x.is_integer() {
+                        let k = x.to_i64().unwrap_or(1) as u64;
+                        target.push(self.power(*b, k));
+                    } else if x == Q::frac(1, 2) {
+                        let v = self.emit(*b);
+                        target.push(quote!(::runtime::math::sqrt(#v)));
+                    } else {
+                        let v = self.emit(*b);
+                        let l = q_lit(&x);
+                        target.push(quote!(::runtime::math::powf(#v, #l)));
+                    }
+                }
+                let mut ts = match num.split_first() {
+                    Some((h, rest)) => {
+                        let mut t = h.clone();
+                        for r in rest {
+                            t = quote!(#t * #r);
+                        }
+                        t
+                    }
+                    None => quote!(1.0),
+                };
+                for d in den {
+                    ts = quote!(#ts / #d);
+                }
+                // Unary minus binds tighter than * and /, and negation is exact: −a·b/c.
+                if coeff.is_negative() {
+                    quote!(-#ts)
+                } else {
+                    ts
+                }
+            }
+            Node::Func(f, a) => {
+                let v = self.emit(a);
+                match f {
+                    Func::Sin => quote!(::runtime::math::sin(#v)),
+                    Func::Cos => quote!(::runtime::math::cos(#v)),
+                    Func::Tan => quote!(::runtime::math::tan(#v)),
+                    Func::Abs => quote!(::runtime::math::abs(#v)),
+                    Func::Sign => quote!(::runtime::math::sign(#v)),
+                    Func::Exp => quote!(::runtime::math::exp(#v)),
+                    Func::Ln => quote!(::runtime::math::ln(#v)),
+                }
+            }
+            Node::Atan2(y, x) => {
+                let (y, x) = (self.emit(y), self.emit(x));
+                quote!(::runtime::math::atan2(#y, #x))
+            }
+        }
+    }
+}
+
+/// The body of a function computing `outs` into the places `places` (e.g. `out[0][1]`).
+fn straight_line(
+    pool: &mut Pool,
+    layout: &Layout,
+    outs: &[ExprId],
+    places: &[TokenStream],
+) -> Result<TokenStream, String> {
+    let bind = layout.bindings(pool, outs)?;
+    let (prog, temps) = Program::new(pool, layout, outs);
+    let mut assigns = TokenStream::new();
+    for (o, place) in outs.iter().zip(places) {
+        let v = prog.emit(*o);
+        assigns.extend(quote!(#place = #v;));
+    }
+    Ok(quote!(#bind #temps #assigns))
+}
+
+fn ix(i: usize) -> Literal {
+    Literal::usize_unsuffixed(i)
+}
+
+fn matrix_places(name: &Ident, rows: usize, cols: usize) -> Vec<TokenStream> {
+    let mut v = Vec::new();
+    for i in 0..rows {
+        for j in 0..cols {
+            let (i, j) = (ix(i), ix(j));
+            v.push(quote!(#name[#i][#j]));
+        }
+    }
+    v
+}
+
+fn vector_places(name: &Ident, n: usize, offset: usize) -> Vec<TokenStream> {
+    (0..n)
+        .map(|i| {
+            let k = ix(i + offset);
+            quote!(#name[#k])
+        })
+        .collect()
+}
+
+fn doc(s: &str) -> TokenStream {
+    let s = format!(" {s}");
+    quote!(#[doc = #s])
+}
+
+fn names_list(v: &[String]) -> String {
+    v.join(", ")
+}
+
+/// The generated module of one model, formatted, with its header.
+pub fn generate(
+    sys: &mut System,
+    eqs: &Equations,
+    linear: &[LinearModel],
+    analyses: &[Analysis],
+    spec_path: &str,
+) -> Result<String, String> {
+    let layout = Layout::new(sys, eqs);
+    let us = input_symbols(sys, eqs);
+    let force = generalized_force(sys, eqs, &us);
+    let n = layout.n_independent;
+    let nc = layout.n_coords;
+    let ns = layout.state.len();
+    let nu = layout.inputs.len();
+    let q2: Vec<String> = eqs
+        .independent
+        .iter()
+        .map(|c| sys.coord(*c).name.clone())
+        .collect();
+    let pool = &mut sys.pool;
+    let (n_l, nc_l, ns_l, nu_l, nn_l) = (ix(n), ix(nc), ix(ns), ix(nu), ix(n * n));
+
+    // Params.
+    let fields: Vec<TokenStream> = layout
+        .params
+        .iter()
+        .map(|(name, _, unit, desc)| {
+            let id = ident(name);
+            let d = doc(&format!(
+                "{desc}{}{unit}{}",
+                if unit.is_empty() { "" } else { " [" },
+                if unit.is_empty() { "" } else { "]" }
+            ));
+            quote!(#d pub #id: f64,)
+        })
+        .collect();
+    let defaults: Vec<TokenStream> = layout
+        .params
+        .iter()
+        .map(|(name, v, _, _)| {
+            let id = ident(name);
+            let l = lit(*v);
+            quote!(#id: #l,)
+        })
+        .collect();
+    let set_arms: Vec<TokenStream> = layout
+        .params
+        .iter()
+        .map(|(name, _, _, _)| {
+            let id = ident(name);
+            quote!(#name => p.#id = value,)
+        })
+        .collect();
+    let get_arms: Vec<TokenStream> = layout
+        .params
+        .iter()
+        .map(|(name, _, _, _)| {
+            let id = ident(name);
+            quote!(#name => Some(p.#id),)
+        })
+        .collect();
+    let from_fields: Vec<TokenStream> = layout
+        .params
+        .iter()
+        .enumerate()
+        .map(|(i, (name, _, _, _))| {
+            let id = ident(name);
+            let i = ix(i);
+            quote!(#id: v[#i],)
+        })
+        .collect();
+    let to_fields: Vec<TokenStream> = layout
+        .params
+        .iter()
+        .map(|(name, _, _, _)| {
+            let id = ident(name);
+            quote!(p.#id)
+        })
+        .collect();
+    let state_names = &layout.state;
+    let input_names = &layout.inputs;
+    let param_names: Vec<&String> = layout.params.iter().map(|p| &p.0).collect();
+    let np_l = ix(param_names.len());
+
+    // Mass matrix, forcing, velocities, energy.
+    let out = format_ident!("out");
+    let mass_body = straight_line(pool, &layout, &eqs.mass.data, &matrix_places(&out, n, n))?;
+    let force_body = straight_line(pool, &layout, &force, &vector_places(&out, n, 0))?;
+    let vel_body = straight_line(pool, &layout, &eqs.velocity_map, &vector_places(&out, nc, 0))?;
+    let energy_ident = format_ident!("energy");
+    let energy_body = straight_line(pool, &layout, &[eqs.energy], &[quote!(let #energy_ident)])?;
+    // The fused right-hand side: one program for q̇, M̄ and F.
+    let dx = format_ident!("dx");
+    let mm = format_ident!("mm");
+    let f = format_ident!("f");
+    let mut outs: Vec<ExprId> = eqs.velocity_map.clone();
+    let mut places = vector_places(&dx, nc, 0);
+    outs.extend(&eqs.mass.data);
+    places.extend(matrix_places(&mm, n, n));
+    outs.extend(&force);
+    places.extend(vector_places(&f, n, 0));
+    let rhs_body = straight_line(pool, &layout, &outs, &places)?;
+
+    // Linear models.
+    let mut linear_items = TokenStream::new();
+    let mut linear_consts = Vec::new();
+    let mut linear_arms = Vec::new();
+    for (m, an) in linear.iter().zip(analyses) {
+        let (k, ni, no) = (an.a.rows, an.b.cols, an.c.rows);
+        let (kl, nil, nol) = (ix(k), ix(ni), ix(no));
+        let fname = format_ident!("linear_{}", m.name);
+        let (a, b, c, d) = (
+            format_ident!("a"),
+            format_ident!("b"),
+            format_ident!("c"),
+            format_ident!("d"),
+        );
+        let mut outs: Vec<ExprId> = an.a.data.clone();
+        let mut places = matrix_places(&a, k, k);
+        for (mat, id, r, cc) in [(&an.b, &b, k, ni), (&an.c, &c, no, k), (&an.d, &d, no, ni)] {
+            outs.extend(mat.data.iter().copied());
+            places.extend(matrix_places(id, r, cc));
+        }
+        let body = straight_line(pool, &layout, &outs, &places)?;
+        let dd = doc(&format!(
+            "Linear model `{}` ({}) about the operating point: ẋ = A x + B u, y = C x + D u, with x = [{}] (deviations), u = [{}], y = [{}]{}.",
+            m.name,
+            m.title,
+            names_list(&m.state),
+            names_list(&m.inputs),
+            names_list(&m.outputs),
+            if m.has_input_rate(pool) {
+                match m.input_rate {
+                    crate::system::InputRate::Neglect => "; the u̇ term E is neglected, as the spec states",
+                    crate::system::InputRate::Keep => "; the u̇ term is kept: the state is x − E u and B, D are B + A E, D + C E",
+                }
+            } else {
+                ""
+            }
+        ));
+        let lname = &m.name;
+        let (kk, kni, nok, noni) = (ix(k * k), ix(k * ni), ix(no * k), ix(no * ni));
+        linear_consts.push(quote!((#lname, #kl, #nil, #nol)));
+        linear_arms.push(quote! {
+            #lname => {
+                check_len("A", a, #kk)?;
+                check_len("B", b, #kni)?;
+                check_len("C", c, #nok)?;
+                check_len("D", d, #noni)?;
+                let mut aa = [[0.0; #kl]; #kl];
+                let mut bb = [[0.0; #nil]; #kl];
+                let mut cc = [[0.0; #kl]; #nol];
+                let mut dd = [[0.0; #nil]; #nol];
+                #fname(p, &mut aa, &mut bb, &mut cc, &mut dd);
+                ::runtime::model::flatten(&aa, a);
+                ::runtime::model::flatten(&bb, b);
+                ::runtime::model::flatten(&cc, c);
+                ::runtime::model::flatten(&dd, d);
+                Ok(true)
+            }
+        });
+        linear_items.extend(quote! {
+            #dd
+            #[allow(non_snake_case, unused_variables, clippy::all)]
+            pub fn #fname(p: &Params, a: &mut [[f64; #kl]; #kl], b: &mut [[f64; #nil]; #kl], c: &mut [[f64; #kl]; #nol], d: &mut [[f64; #nil]; #nol]) {
+                #body
+            }
+        });
+    }
+
+    let linear_dispatch = if linear_arms.is_empty() {
+        quote!(Ok(false))
+    } else {
+        quote! {
+            match name {
+                #(#linear_arms)*
+                _ => Ok(false),
+            }
+        }
+    };
+    let title = format!("{} — {}", sys.title, sys.source);
+    let mass_doc = doc(&format!("M̄(q), row-major over q₂ = [{}].", names_list(&q2)));
+    let force_doc = doc(&format!(
+        "The forcing B̄ u + R − N̄ of the rows q₂ = [{}]; u = [{}], ud = their rates.",
+        names_list(&q2),
+        names_list(input_names)
+    ));
+    let vel_doc = doc(&format!(
+        "q̇ of every coordinate [{}] from the velocity map C(q) q̇₂ + d.",
+        names_list(&layout.state[..nc])
+    ));
+    let params_doc = doc(&format!(
+        "Parameters of `{}`, with the spec's values as `Default`.",
+        layout.model
+    ));
+    let model_doc = doc(&format!("`{}` as a `runtime::Model`: {}", layout.model, title));
+    let name = &layout.model;
+    let file = quote! {
+        use ::runtime::model::{check_len, to_array as arr, ModelError};
+
+        #params_doc
+        #[derive(Clone, Debug, PartialEq)]
+        #[allow(non_snake_case)]
+        pub struct Params {
+            #(#fields)*
+        }
+
+        impl Default for Params {
+            fn default() -> Self {
+                Params { #(#defaults)* }
+            }
+        }
+
+        /// Number of coordinates (the first part of the state).
+        pub const N_COORDS: usize = #nc_l;
+        /// Number of independent coordinates.
+        pub const N_INDEPENDENT: usize = #n_l;
+        /// Length of the state `[q, q̇₂]`.
+        pub const N_STATE: usize = #ns_l;
+        /// Number of inputs.
+        pub const N_INPUTS: usize = #nu_l;
+        /// State names: coordinates, then independent rates.
+        pub const STATE_NAMES: [&str; #ns_l] = [#(#state_names),*];
+        /// Input names: generalized, then kinematic inputs.
+        pub const INPUT_NAMES: [&str; #nu_l] = [#(#input_names),*];
+        /// Parameter names.
+        pub const PARAM_NAMES: [&str; #np_l] = [#(#param_names),*];
+        /// The state `[q, q̇₂]`.
+        pub type State = [f64; #ns_l];
+        /// The inputs.
+        pub type Inputs = [f64; #nu_l];
+
+        #mass_doc
+        #[allow(non_snake_case, unused_variables, clippy::all)]
+        pub fn mass_matrix(p: &Params, x: &State, out: &mut [[f64; #n_l]; #n_l]) {
+            #mass_body
+        }
+
+        #force_doc
+        #[allow(non_snake_case, unused_variables, clippy::all)]
+        pub fn forcing(p: &Params, x: &State, u: &Inputs, ud: &Inputs, out: &mut [f64; #n_l]) {
+            #force_body
+        }
+
+        #vel_doc
+        #[allow(non_snake_case, unused_variables, clippy::all)]
+        pub fn velocities(p: &Params, x: &State, u: &Inputs, out: &mut [f64; #nc_l]) {
+            #vel_body
+        }
+
+        /// The total energy T + V.
+        #[allow(non_snake_case, unused_variables, clippy::all)]
+        pub fn energy(p: &Params, x: &State, u: &Inputs) -> f64 {
+            #energy_body
+            energy
+        }
+
+        /// ẋ = [q̇, ν̇]: the velocity map, and M̄ ν̇ = B̄ u + R − N̄ solved by Cholesky.
+        #[allow(non_snake_case, unused_variables, clippy::all)]
+        pub fn rhs(p: &Params, x: &State, u: &Inputs, ud: &Inputs, dx: &mut State) -> Result<(), ModelError> {
+            let mut mm = [[0.0f64; #n_l]; #n_l];
+            let mut f = [0.0f64; #n_l];
+            #rhs_body
+            ::runtime::linalg::solve_spd(&mut mm, &mut f)?;
+            dx[#nc_l..].copy_from_slice(&f);
+            Ok(())
+        }
+
+        #linear_items
+
+        #model_doc
+        #[derive(Clone, Copy, Debug, Default)]
+        pub struct Model;
+
+        impl ::runtime::Model for Model {
+            type Params = Params;
+            const NAME: &'static str = #name;
+            const STATE_NAMES: &'static [&'static str] = &STATE_NAMES;
+            const INPUT_NAMES: &'static [&'static str] = &INPUT_NAMES;
+            const PARAM_NAMES: &'static [&'static str] = &PARAM_NAMES;
+            const N_COORDS: usize = N_COORDS;
+            const N_INDEPENDENT: usize = N_INDEPENDENT;
+            const LINEAR: &'static [(&'static str, usize, usize, usize)] = &[#(#linear_consts),*];
+
+            fn params_from_slice(s: &[f64]) -> Result<Params, ModelError> {
+                let v: [f64; #np_l] = arr("parameters", s)?;
+                Ok(Params { #(#from_fields)* })
+            }
+
+            fn params_to_slice(p: &Params, out: &mut [f64]) -> Result<(), ModelError> {
+                check_len("parameters", out, #np_l)?;
+                out.copy_from_slice(&[#(#to_fields),*]);
+                Ok(())
+            }
+
+            fn velocities(p: &Params, x: &[f64], u: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
+                let x: State = arr("state", x)?;
+                let u: Inputs = arr("inputs", u)?;
+                check_len("velocities", out, #nc_l)?;
+                let mut o = [0.0; #nc_l];
+                velocities(p, &x, &u, &mut o);
+                out.copy_from_slice(&o);
+                Ok(())
+            }
+
+            #[allow(unused_variables)]
+            fn linear(p: &Params, name: &str, a: &mut [f64], b: &mut [f64], c: &mut [f64], d: &mut [f64]) -> Result<bool, ModelError> {
+                #linear_dispatch
+            }
+
+            fn set_param(p: &mut Params, name: &str, value: f64) -> bool {
+                match name {
+                    #(#set_arms)*
+                    _ => return false,
+                }
+                true
+            }
+
+            fn param(p: &Params, name: &str) -> Option<f64> {
+                match name {
+                    #(#get_arms)*
+                    _ => None,
+                }
+            }
+
+            fn mass_matrix(p: &Params, x: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
+                let x: State = arr("state", x)?;
+                check_len("mass matrix", out, #nn_l)?;
+                let mut m = [[0.0; #n_l]; #n_l];
+                mass_matrix(p, &x, &mut m);
+                ::runtime::model::flatten(&m, out);
+                Ok(())
+            }
+
+            fn forcing(p: &Params, x: &[f64], u: &[f64], ud: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
+                let x: State = arr("state", x)?;
+                let u: Inputs = arr("inputs", u)?;
+                let ud: Inputs = arr("input rates", ud)?;
+                let mut o = [0.0; #n_l];
+                check_len("forcing", out, #n_l)?;
+                forcing(p, &x, &u, &ud, &mut o);
+                out.copy_from_slice(&o);
+                Ok(())
+            }
+
+            fn rhs(p: &Params, x: &[f64], u: &[f64], ud: &[f64], dx: &mut [f64]) -> Result<(), ModelError> {
+                let x: State = arr("state", x)?;
+                let u: Inputs = arr("inputs", u)?;
+                let ud: Inputs = arr("input rates", ud)?;
+                check_len("state derivative", dx, #ns_l)?;
+                let mut d = [0.0; #ns_l];
+                rhs(p, &x, &u, &ud, &mut d)?;
+                dx.copy_from_slice(&d);
+                Ok(())
+            }
+
+            fn energy(p: &Params, x: &[f64], u: &[f64]) -> Result<f64, ModelError> {
+                let x: State = arr("state", x)?;
+                let u: Inputs = arr("inputs", u)?;
+                Ok(energy(p, &x, &u))
+            }
+        }
+    };
+    let parsed: syn::File = syn::parse2(file)
+        .map_err(|e| format!("generated code for `{}` does not parse: {e}", layout.model))?;
+    let code = prettyplease::unparse(&parsed);
+    Ok(format!(
+        "// Generated by rollgen from {spec_path}; do not edit (change the spec and rebuild).\n// {title}\n\n{code}"
+    ))
+}
+
+/// Derive, linearise and generate one spec file.
+pub fn generate_file(path: &std::path::Path, spec_label: &str) -> Result<String, String> {
+    let (mut sys, eqs) = crate::derive_file(path).map_err(|d| d.render())?;
+    let la = crate::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
+    generate(&mut sys, &eqs, &la.linearization.models, &la.analyses, spec_label)
+}

@@ -1,0 +1,246 @@
+//! The trait every generated model implements.
+//!
+//! The state of a model is `x = [q, ν]`: every coordinate of the spec (the path X, Y and
+//! prescribed angles included), then the rates ν = q̇₂ of the independent coordinates. Inputs
+//! `u` are the generalized inputs followed by the kinematic inputs, and `u̇` their rates (only
+//! kinematic inputs have an effect through u̇). The first-order system is
+//!
+//! ```text
+//!   q̇ = C(q) ν + d(q, u),      M̄(q) ν̇ = B̄(q, ν) u + R(q, ν, u, u̇) − N̄(q, ν)
+//! ```
+//!
+//! Slices are checked against the model's sizes: a wrong length is an error, never a panic.
+
+use crate::linalg::SolveError;
+
+/// Why an evaluation failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ModelError {
+    /// A slice had the wrong length.
+    Length {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    /// M̄ is singular (or not positive definite) at this state.
+    Singular { pivot: usize, value: f64 },
+    /// A NaN or infinity appeared.
+    NonFinite,
+}
+
+impl From<SolveError> for ModelError {
+    fn from(e: SolveError) -> Self {
+        match e {
+            SolveError::Singular { pivot, value } => ModelError::Singular { pivot, value },
+            SolveError::NonFinite => ModelError::NonFinite,
+        }
+    }
+}
+
+impl core::fmt::Display for ModelError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ModelError::Length { what, expected, got } => {
+                write!(f, "{what} has length {got}, the model needs {expected}")
+            }
+            ModelError::Singular { pivot, value } => {
+                write!(
+                    f,
+                    "the mass matrix is singular at this state (pivot {pivot}: {value:e})"
+                )
+            }
+            ModelError::NonFinite => write!(f, "a NaN or infinity in the state, inputs or parameters"),
+        }
+    }
+}
+
+/// Check a slice length.
+pub fn check_len(what: &'static str, s: &[f64], expected: usize) -> Result<(), ModelError> {
+    if s.len() == expected {
+        Ok(())
+    } else {
+        Err(ModelError::Length {
+            what,
+            expected,
+            got: s.len(),
+        })
+    }
+}
+
+/// A slice as a fixed-size array (a length error otherwise).
+pub fn to_array<const K: usize>(what: &'static str, s: &[f64]) -> Result<[f64; K], ModelError> {
+    check_len(what, s, K)?;
+    let mut a = [0.0; K];
+    a.copy_from_slice(s);
+    Ok(a)
+}
+
+/// A matrix into a row-major slice of the right length (checked by the caller).
+pub fn flatten<const R: usize, const C: usize>(m: &[[f64; C]; R], out: &mut [f64]) {
+    for (row, chunk) in m.iter().zip(out.chunks_exact_mut(C.max(1))) {
+        chunk[..C].copy_from_slice(row);
+    }
+}
+
+/// A model generated from a spec.
+pub trait Model {
+    /// The parameters, with the spec's values as `Default`.
+    type Params: Default + Clone + core::fmt::Debug;
+    /// The spec's model name.
+    const NAME: &'static str;
+    /// State names: coordinates, then independent rates (`betad`).
+    const STATE_NAMES: &'static [&'static str];
+    /// Input names: generalized, then kinematic inputs.
+    const INPUT_NAMES: &'static [&'static str];
+    /// Parameter names, in spec order.
+    const PARAM_NAMES: &'static [&'static str];
+    /// Number of coordinates (the first part of the state).
+    const N_COORDS: usize;
+    /// Number of independent coordinates (the rates part of the state).
+    const N_INDEPENDENT: usize;
+
+    /// The linear models: (name, states, inputs, outputs).
+    const LINEAR: &'static [(&'static str, usize, usize, usize)];
+
+    /// Parameters from a slice in `PARAM_NAMES` order.
+    fn params_from_slice(s: &[f64]) -> Result<Self::Params, ModelError>;
+    /// Parameters into a slice in `PARAM_NAMES` order.
+    fn params_to_slice(p: &Self::Params, out: &mut [f64]) -> Result<(), ModelError>;
+    /// Set a parameter by name; `false` if there is none of that name.
+    fn set_param(p: &mut Self::Params, name: &str, value: f64) -> bool;
+    /// A parameter by name.
+    fn param(p: &Self::Params, name: &str) -> Option<f64>;
+    /// M̄(q), row-major, `N_INDEPENDENT²` entries.
+    fn mass_matrix(p: &Self::Params, x: &[f64], out: &mut [f64]) -> Result<(), ModelError>;
+    /// The forcing `B̄ u + R − N̄`, `N_INDEPENDENT` entries.
+    fn forcing(p: &Self::Params, x: &[f64], u: &[f64], ud: &[f64], out: &mut [f64])
+        -> Result<(), ModelError>;
+    /// `ẋ`: the coordinate rates from the velocity map and ν̇ from `M̄ ν̇ = forcing`.
+    fn rhs(p: &Self::Params, x: &[f64], u: &[f64], ud: &[f64], dx: &mut [f64]) -> Result<(), ModelError>;
+    /// The total energy T + V.
+    fn energy(p: &Self::Params, x: &[f64], u: &[f64]) -> Result<f64, ModelError>;
+    /// q̇ of every coordinate (`N_COORDS` entries) from the velocity map.
+    fn velocities(p: &Self::Params, x: &[f64], u: &[f64], out: &mut [f64]) -> Result<(), ModelError>;
+    /// The matrices of linear model `name` (row-major); `Ok(false)` if there is none.
+    fn linear(
+        p: &Self::Params,
+        name: &str,
+        a: &mut [f64],
+        b: &mut [f64],
+        c: &mut [f64],
+        d: &mut [f64],
+    ) -> Result<bool, ModelError>;
+
+    fn n_state() -> usize {
+        Self::STATE_NAMES.len()
+    }
+    fn n_inputs() -> usize {
+        Self::INPUT_NAMES.len()
+    }
+}
+
+/// An object-safe view of a [`Model`], with parameters as a slice in `PARAM_NAMES` order, for
+/// choosing a model by name at run time (`generated::MODELS`).
+pub trait DynModel: Sync {
+    fn name(&self) -> &'static str;
+    fn state_names(&self) -> &'static [&'static str];
+    fn input_names(&self) -> &'static [&'static str];
+    fn param_names(&self) -> &'static [&'static str];
+    fn n_coords(&self) -> usize;
+    fn n_independent(&self) -> usize;
+    fn linear_models(&self) -> &'static [(&'static str, usize, usize, usize)];
+    /// The spec's parameter values.
+    fn default_params(&self, out: &mut [f64]) -> Result<(), ModelError>;
+    fn mass_matrix(&self, params: &[f64], x: &[f64], out: &mut [f64]) -> Result<(), ModelError>;
+    fn forcing(
+        &self,
+        params: &[f64],
+        x: &[f64],
+        u: &[f64],
+        ud: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ModelError>;
+    fn rhs(&self, params: &[f64], x: &[f64], u: &[f64], ud: &[f64], dx: &mut [f64])
+        -> Result<(), ModelError>;
+    fn energy(&self, params: &[f64], x: &[f64], u: &[f64]) -> Result<f64, ModelError>;
+    fn velocities(&self, params: &[f64], x: &[f64], u: &[f64], out: &mut [f64]) -> Result<(), ModelError>;
+    fn linear(
+        &self,
+        params: &[f64],
+        name: &str,
+        a: &mut [f64],
+        b: &mut [f64],
+        c: &mut [f64],
+        d: &mut [f64],
+    ) -> Result<bool, ModelError>;
+}
+
+/// The [`DynModel`] of a [`Model`] type.
+pub struct Erased<M: Model>(pub core::marker::PhantomData<M>);
+
+impl<M: Model + Sync> DynModel for Erased<M> {
+    fn name(&self) -> &'static str {
+        M::NAME
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        M::STATE_NAMES
+    }
+    fn input_names(&self) -> &'static [&'static str] {
+        M::INPUT_NAMES
+    }
+    fn param_names(&self) -> &'static [&'static str] {
+        M::PARAM_NAMES
+    }
+    fn n_coords(&self) -> usize {
+        M::N_COORDS
+    }
+    fn n_independent(&self) -> usize {
+        M::N_INDEPENDENT
+    }
+    fn linear_models(&self) -> &'static [(&'static str, usize, usize, usize)] {
+        M::LINEAR
+    }
+    fn default_params(&self, out: &mut [f64]) -> Result<(), ModelError> {
+        M::params_to_slice(&M::Params::default(), out)
+    }
+    fn mass_matrix(&self, params: &[f64], x: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
+        M::mass_matrix(&M::params_from_slice(params)?, x, out)
+    }
+    fn forcing(
+        &self,
+        params: &[f64],
+        x: &[f64],
+        u: &[f64],
+        ud: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ModelError> {
+        M::forcing(&M::params_from_slice(params)?, x, u, ud, out)
+    }
+    fn rhs(
+        &self,
+        params: &[f64],
+        x: &[f64],
+        u: &[f64],
+        ud: &[f64],
+        dx: &mut [f64],
+    ) -> Result<(), ModelError> {
+        M::rhs(&M::params_from_slice(params)?, x, u, ud, dx)
+    }
+    fn energy(&self, params: &[f64], x: &[f64], u: &[f64]) -> Result<f64, ModelError> {
+        M::energy(&M::params_from_slice(params)?, x, u)
+    }
+    fn velocities(&self, params: &[f64], x: &[f64], u: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
+        M::velocities(&M::params_from_slice(params)?, x, u, out)
+    }
+    fn linear(
+        &self,
+        params: &[f64],
+        name: &str,
+        a: &mut [f64],
+        b: &mut [f64],
+        c: &mut [f64],
+        d: &mut [f64],
+    ) -> Result<bool, ModelError> {
+        M::linear(&M::params_from_slice(params)?, name, a, b, c, d)
+    }
+}
