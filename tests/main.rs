@@ -3,6 +3,7 @@
 #![allow(clippy::needless_range_loop)] // index loops over small matrices read like the math
 
 mod cli;
+mod codegen_checks;
 mod common;
 mod derive_snapshots;
 mod fail_corpus;

@@ -1,0 +1,162 @@
+//! The generated code against the symbolic equations (the `expr` evaluator), one snapshot of
+//! the generated source per model, and the build's output against a fresh generation.
+
+use crate::common::*;
+use expr::Bindings;
+use rollgen_derive::linear::{generalized_force, input_symbols};
+
+fn rel_close(a: f64, b: f64, tol: f64, scale: f64) -> bool {
+    (a - b).abs() <= tol * a.abs().max(b.abs()).max(scale)
+}
+
+/// State, inputs and input rates of a generated model at the bindings of a random state.
+fn vectors(sys: &rollgen_derive::System, m: &dyn runtime::DynModel, b: &Bindings) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let get = |name: &str| {
+        let s = sys.pool.find_sym(name).unwrap_or_else(|| panic!("{name}"));
+        b.get(s).unwrap_or(0.0)
+    };
+    let x: Vec<f64> = m.state_names().iter().map(|n| get(n)).collect();
+    let u: Vec<f64> = m.input_names().iter().map(|n| get(n)).collect();
+    let ud: Vec<f64> = m
+        .input_names()
+        .iter()
+        .map(|n| sys.pool.find_sym(&format!("{n}d")).and_then(|s| b.get(s)).unwrap_or(0.0))
+        .collect();
+    (x, u, ud)
+}
+
+#[test]
+fn generated_code_agrees_with_the_symbolic_equations_at_1000_random_states() {
+    let mut models = 0;
+    for path in specs() {
+        let (mut sys, eqs) = derive(&path);
+        let m = generated::model(&sys.name).unwrap_or_else(|| panic!("no generated module for {}", sys.name));
+        models += 1;
+        let us = input_symbols(&mut sys, &eqs);
+        let force = generalized_force(&mut sys, &eqs, &us);
+        for p in &sys.params {
+            assert!(m.param_names().contains(&p.name.as_str()), "{}: {}", sys.name, p.name);
+        }
+        let mut params = vec![0.0; m.param_names().len()];
+        m.default_params(&mut params).unwrap();
+        let n = m.n_independent();
+        let nc = m.n_coords();
+        let mut rng = Lcg(0x5eed ^ sys.name.len() as u64);
+        for k in 0..1000 {
+            let mut b = random_state(&sys, &mut rng);
+            // Input rates too.
+            for &u in &us {
+                if let Some(ud) = sys.pool.as_sym(u).and_then(|s| sys.pool.existing_dt(s)) {
+                    b.set(ud, rng.range(-1.0, 1.0));
+                }
+            }
+            let (x, u, ud) = vectors(&sys, m, &b);
+            // The parameters as bound (random_state also draws prescribed rates like γ̇_a).
+            for (i, name) in m.param_names().iter().enumerate() {
+                params[i] = b.get(sys.pool.find_sym(name).unwrap()).unwrap();
+            }
+            let what = format!("{} state {k}", sys.name);
+            let mut mm = vec![0.0; n * n];
+            m.mass_matrix(&params, &x, &mut mm).unwrap();
+            let msym = eval_matrix(&sys, &eqs.mass, &b);
+            let scale = msym.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+            for i in 0..n {
+                for j in 0..n {
+                    assert!(rel_close(mm[i * n + j], msym[i][j], 1e-12, 1e-12 * scale), "{what}: M̄[{i},{j}] {} vs {}", mm[i * n + j], msym[i][j]);
+                }
+            }
+            let mut f = vec![0.0; n];
+            m.forcing(&params, &x, &u, &ud, &mut f).unwrap();
+            let fsym: Vec<f64> = force.iter().map(|e| eval(&sys, *e, &b)).collect();
+            let fscale = fsym.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for i in 0..n {
+                // Sums with cancellation: relative to the row's largest term would be tighter;
+                // the vector's scale is the honest common yardstick.
+                assert!(rel_close(f[i], fsym[i], 1e-12, 1e-12 * fscale.max(1.0)), "{what}: F[{i}] {} vs {}", f[i], fsym[i]);
+            }
+            let mut v = vec![0.0; nc];
+            m.velocities(&params, &x, &u, &mut v).unwrap();
+            for (i, e) in eqs.velocity_map.iter().enumerate() {
+                let s = eval(&sys, *e, &b);
+                assert!(rel_close(v[i], s, 1e-12, 1e-12), "{what}: q̇[{i}] {} vs {s}", v[i]);
+            }
+            let en = m.energy(&params, &x, &u).unwrap();
+            let es = eval(&sys, eqs.energy, &b);
+            assert!(rel_close(en, es, 1e-12, 1e-12), "{what}: energy {en} vs {es}");
+            // The right-hand side: q̇ as above, ν̇ solving the evaluated M̄, F (nalgebra LU).
+            let mut dx = vec![0.0; x.len()];
+            m.rhs(&params, &x, &u, &ud, &mut dx).unwrap();
+            let mn = nalgebra::DMatrix::from_fn(n, n, |i, j| msym[i][j]);
+            let acc = mn.lu().solve(&nalgebra::DVector::from_vec(fsym.clone())).unwrap();
+            let ascale = acc.amax();
+            for i in 0..n {
+                assert!(rel_close(dx[nc + i], acc[i], 1e-9, 1e-12 * ascale.max(1.0)), "{what}: ν̇[{i}] {} vs {}", dx[nc + i], acc[i]);
+            }
+        }
+    }
+    assert_eq!(models, generated::MODELS.len(), "every generated module comes from a spec");
+}
+
+#[test]
+fn generated_linear_matrices_agree_with_the_symbolic_ones() {
+    for path in specs() {
+        let (mut sys, eqs) = derive(&path);
+        let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
+        let m = generated::model(&sys.name).unwrap();
+        assert_eq!(m.linear_models().len(), la.analyses.len(), "{}", sys.name);
+        let mut params = vec![0.0; m.param_names().len()];
+        m.default_params(&mut params).unwrap();
+        let b = rollgen_derive::control::bindings(&sys, &[]).unwrap();
+        for an in &la.analyses {
+            let (k, ni, no) = (an.a.rows, an.b.cols, an.c.rows);
+            let (mut a, mut bb, mut c, mut d) = (vec![0.0; k * k], vec![0.0; k * ni], vec![0.0; no * k], vec![0.0; no * ni]);
+            assert!(m.linear(&params, &an.model, &mut a, &mut bb, &mut c, &mut d).unwrap());
+            for (sym, gen) in [(&an.a, &a), (&an.b, &bb), (&an.c, &c), (&an.d, &d)] {
+                let s = eval_matrix(&sys, sym, &b);
+                for i in 0..sym.rows {
+                    for j in 0..sym.cols {
+                        assert!(rel_close(gen[i * sym.cols + j], s[i][j], 1e-12, 1e-300), "{}/{}", sys.name, an.model);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn every_generated_module_matches_its_snapshot_and_the_build_output() {
+    for path in specs() {
+        let rel = path.strip_prefix(root()).unwrap();
+        let label = rel.display().to_string();
+        let code = rollgen_derive::codegen::generate_file(&path, &label).unwrap();
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        let built = generated::SOURCES.iter().find(|(n, _)| *n == name).unwrap().1;
+        assert_eq!(code, built, "{name}: the build's module differs from a fresh generation");
+        assert!(code.starts_with(&format!("// Generated by rollgen from {label}; do not edit")));
+        insta::with_settings!({ snapshot_suffix => name.clone(), prepend_module_to_snapshot => false }, {
+            insta::assert_snapshot!("codegen", code);
+        });
+    }
+}
+
+#[test]
+fn bad_inputs_to_generated_models_are_errors_not_panics() {
+    let m = generated::model("gyrover_ground").unwrap();
+    let mut params = vec![0.0; m.param_names().len()];
+    m.default_params(&mut params).unwrap();
+    let x = vec![0.0; m.state_names().len()];
+    let mut dx = vec![0.0; x.len()];
+    let u = vec![0.0; m.input_names().len()];
+    // Wrong lengths.
+    let e = m.rhs(&params, &x[1..], &u, &u, &mut dx).unwrap_err();
+    assert!(matches!(e, runtime::ModelError::Length { what: "state", .. }), "{e}");
+    // β = 0 (lying flat): M̄ is singular; the error names it.
+    let e = m.rhs(&params, &x, &u, &u, &mut dx).unwrap_err();
+    assert!(matches!(e, runtime::ModelError::Singular { .. }), "{e}");
+    // A NaN in the state.
+    let mut xn = x.clone();
+    xn[3] = 1.2;
+    xn[8] = f64::NAN;
+    let e = m.rhs(&params, &xn, &u, &u, &mut dx).unwrap_err();
+    assert_eq!(e, runtime::ModelError::NonFinite, "{e}");
+}
