@@ -326,3 +326,120 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
         text
     })
 }
+
+/// `rollgen eval`: M̄, N̄ and B̄ (and R when the model has one) at a point, by the `expr`
+/// evaluator of the symbolic equations.
+pub fn eval_model(
+    spec: &Path,
+    params: &[(String, f64)],
+    state: &[(String, f64)],
+    json: bool,
+) -> Result<String, String> {
+    use rollgen_derive::system::Role;
+    use std::fmt::Write;
+    let (sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
+    let mut b = rollgen_derive::control::bindings(&sys, params)?;
+    // The state names: coordinates, independent rates, kinematic inputs and their rates,
+    // generalized inputs. Everything not given is 0.
+    let mut names: Vec<String> = Vec::new();
+    for c in &sys.coords {
+        names.push(c.name.clone());
+        if c.role == Role::Independent {
+            names.push(sys.pool.to_text(c.qd));
+        }
+        if let Role::KinematicInput(u) = c.role {
+            let s = sys.pool.as_sym(u).unwrap();
+            names.push(sys.pool.symbol_name(s).to_string());
+            if let Some(d) = sys.pool.existing_dt(s) {
+                names.push(sys.pool.symbol_name(d).to_string());
+            }
+        }
+    }
+    names.extend(sys.inputs.iter().map(|i| i.name.clone()));
+    for n in &names {
+        if let Some(s) = sys.pool.find_sym(n) {
+            b.set(s, 0.0);
+        }
+    }
+    for (k, v) in state {
+        if !names.contains(k) {
+            return Err(format!(
+                "`{k}` is not a state name of `{}`; the names are {}",
+                sys.name,
+                names.join(", ")
+            ));
+        }
+        b.set(sys.pool.find_sym(k).unwrap(), *v);
+    }
+    let ev = |e: expr::ExprId| -> Result<f64, String> {
+        let v = sys.pool.eval(e, &b).map_err(|err| err.to_string())?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(format!("`{}` is {v} at this point", sys.pool.to_text(e)))
+        }
+    };
+    let n = eqs.independent.len();
+    let mut mbar = vec![vec![0.0; n]; n];
+    for (i, row) in mbar.iter_mut().enumerate() {
+        for (j, x) in row.iter_mut().enumerate() {
+            *x = ev(eqs.mass.get(i, j))?;
+        }
+    }
+    let nbar: Vec<f64> = eqs.forcing.iter().map(|e| ev(*e)).collect::<Result<_, _>>()?;
+    let mut bbar = vec![vec![0.0; eqs.input_names.len()]; n];
+    for (i, row) in bbar.iter_mut().enumerate() {
+        for (j, x) in row.iter_mut().enumerate() {
+            *x = ev(eqs.input.get(i, j))?;
+        }
+    }
+    let rem: Vec<f64> = eqs.remainder.iter().map(|e| ev(*e)).collect::<Result<_, _>>()?;
+    let q2: Vec<String> = eqs
+        .independent
+        .iter()
+        .map(|c| sys.coord(*c).name.clone())
+        .collect();
+    if json {
+        let mut v = serde_json::json!({
+            "model": sys.name,
+            "independent": q2,
+            "inputs": eqs.input_names,
+            "Mbar": mbar,
+            "Nbar": nbar,
+            "Bbar": bbar,
+        });
+        if rem.iter().any(|x| *x != 0.0) {
+            v["R"] = serde_json::json!(rem);
+        }
+        return Ok(serde_json::to_string_pretty(&v).unwrap() + "\n");
+    }
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{} at the given point (rows and columns: {})",
+        sys.name,
+        q2.join(", ")
+    );
+    let fmt = |x: f64| format!("{x:>16.9e}");
+    let _ = writeln!(out, "Mbar =");
+    for row in &mbar {
+        let _ = writeln!(out, "  [{} ]", row.iter().map(|x| fmt(*x)).collect::<String>());
+    }
+    let _ = writeln!(
+        out,
+        "Nbar = [{} ]",
+        nbar.iter().map(|x| fmt(*x)).collect::<String>()
+    );
+    if eqs.input_names.is_empty() {
+        let _ = writeln!(out, "Bbar: no inputs");
+    } else {
+        let _ = writeln!(out, "Bbar (columns: {}) =", eqs.input_names.join(", "));
+        for row in &bbar {
+            let _ = writeln!(out, "  [{} ]", row.iter().map(|x| fmt(*x)).collect::<String>());
+        }
+    }
+    if rem.iter().any(|x| *x != 0.0) {
+        let _ = writeln!(out, "R = [{} ]", rem.iter().map(|x| fmt(*x)).collect::<String>());
+    }
+    Ok(out)
+}

@@ -107,6 +107,23 @@ enum Cmd {
         #[arg(long, value_name = "R1,...", allow_hyphen_values = true)]
         r_diag: Option<String>,
     },
+    /// Evaluate M̄, N̄ and B̄ of a spec numerically at a point, for checking a model against
+    /// another tool. Parameters not given take their spec values; state names not given are 0.
+    ///
+    /// Example:
+    ///   rollgen eval model-specs/disk_ground.toml --params m=2 --state beta=1.2,alphad=0.3,gammad=5
+    Eval {
+        spec: PathBuf,
+        /// Parameter values: NAME=VALUE,...
+        #[arg(long, value_name = "NAME=VALUE,...")]
+        params: Option<String>,
+        /// Coordinates, rates and inputs: NAME=VALUE,... (e.g. beta=1.2,betad=0.1)
+        #[arg(long, value_name = "NAME=VALUE,...", allow_hyphen_values = true)]
+        state: Option<String>,
+        /// Print JSON: {"Mbar": [[..]], "Nbar": [..], "Bbar": [[..]]}.
+        #[arg(long)]
+        json: bool,
+    },
     /// Derive every spec in model-specs/ and write a report per model to DIR.
     Reproduce {
         /// Output directory (created if missing).
@@ -148,6 +165,17 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Cmd::Reproduce { out, specs } => reproduce(&out, &specs),
+        Cmd::Eval {
+            spec,
+            params,
+            state,
+            json,
+        } => {
+            let p = rollgen::parse_assignments(params.as_deref())?;
+            let st = rollgen::parse_assignments(state.as_deref())?;
+            print!("{}", rollgen::eval_model(&spec, &p, &st, json)?);
+            Ok(())
+        }
         Cmd::Linearize { spec, json, params } => {
             let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
             let lin = rollgen_derive::linear::linearize(&mut sys, &eqs).map_err(|d| d.render())?;

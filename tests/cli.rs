@@ -151,3 +151,34 @@ fn analyze_rejects_bad_parameters_and_ranges_clearly() {
     let (ok, _, err) = rollgen(&["analyze", "model-specs/sphere_ground.toml", "--lqr"]);
     assert!(!ok && err.contains("has no [linear.NAME] sections"), "{err}");
 }
+
+#[test]
+fn eval_prints_the_numeric_equations_and_names_bad_input() {
+    let (ok, json, err) = rollgen(&[
+        "eval",
+        "model-specs/disk_ground.toml",
+        "--params",
+        "m=2",
+        "--state",
+        "beta=1.2,alphad=0.3,gammad=5",
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    // M̄[β, β] = m R² + I_x with m = 2 and the spec's R, I_x.
+    let mbb = v["Mbar"][1][1].as_f64().unwrap();
+    assert!((mbb - (2.0 * 0.17 * 0.17 + 0.009031)).abs() < 1e-15, "{mbb}");
+    assert_eq!(v["Nbar"].as_array().unwrap().len(), 3);
+    assert_eq!(v["Bbar"].as_array().unwrap().len(), 3);
+    let (ok, _, err) = rollgen(&["eval", "model-specs/disk_ground.toml", "--state", "bta=1"]);
+    assert!(
+        !ok && err
+            .contains("`bta` is not a state name of `disk_ground`; the names are X, Y, alpha, alphad, beta"),
+        "{err}"
+    );
+    let (ok, _, err) = rollgen(&["eval", "model-specs/disk_ground.toml", "--params", "mass=1"]);
+    assert!(
+        !ok && err.contains("`mass` is not a parameter of `disk_ground`"),
+        "{err}"
+    );
+}

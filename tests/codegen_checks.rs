@@ -10,7 +10,11 @@ fn rel_close(a: f64, b: f64, tol: f64, scale: f64) -> bool {
 }
 
 /// State, inputs and input rates of a generated model at the bindings of a random state.
-fn vectors(sys: &rollgen_derive::System, m: &dyn runtime::DynModel, b: &Bindings) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+fn vectors(
+    sys: &rollgen_derive::System,
+    m: &dyn runtime::DynModel,
+    b: &Bindings,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let get = |name: &str| {
         let s = sys.pool.find_sym(name).unwrap_or_else(|| panic!("{name}"));
         b.get(s).unwrap_or(0.0)
@@ -20,7 +24,12 @@ fn vectors(sys: &rollgen_derive::System, m: &dyn runtime::DynModel, b: &Bindings
     let ud: Vec<f64> = m
         .input_names()
         .iter()
-        .map(|n| sys.pool.find_sym(&format!("{n}d")).and_then(|s| b.get(s)).unwrap_or(0.0))
+        .map(|n| {
+            sys.pool
+                .find_sym(&format!("{n}d"))
+                .and_then(|s| b.get(s))
+                .unwrap_or(0.0)
+        })
         .collect();
     (x, u, ud)
 }
@@ -35,7 +44,12 @@ fn generated_code_agrees_with_the_symbolic_equations_at_1000_random_states() {
         let us = input_symbols(&mut sys, &eqs);
         let force = generalized_force(&mut sys, &eqs, &us);
         for p in &sys.params {
-            assert!(m.param_names().contains(&p.name.as_str()), "{}: {}", sys.name, p.name);
+            assert!(
+                m.param_names().contains(&p.name.as_str()),
+                "{}: {}",
+                sys.name,
+                p.name
+            );
         }
         let mut params = vec![0.0; m.param_names().len()];
         m.default_params(&mut params).unwrap();
@@ -62,7 +76,12 @@ fn generated_code_agrees_with_the_symbolic_equations_at_1000_random_states() {
             let scale = msym.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
             for i in 0..n {
                 for j in 0..n {
-                    assert!(rel_close(mm[i * n + j], msym[i][j], 1e-12, 1e-12 * scale), "{what}: M̄[{i},{j}] {} vs {}", mm[i * n + j], msym[i][j]);
+                    assert!(
+                        rel_close(mm[i * n + j], msym[i][j], 1e-12, 1e-12 * scale),
+                        "{what}: M̄[{i},{j}] {} vs {}",
+                        mm[i * n + j],
+                        msym[i][j]
+                    );
                 }
             }
             let mut f = vec![0.0; n];
@@ -72,7 +91,12 @@ fn generated_code_agrees_with_the_symbolic_equations_at_1000_random_states() {
             for i in 0..n {
                 // Sums with cancellation: relative to the row's largest term would be tighter;
                 // the vector's scale is the honest common yardstick.
-                assert!(rel_close(f[i], fsym[i], 1e-12, 1e-12 * fscale.max(1.0)), "{what}: F[{i}] {} vs {}", f[i], fsym[i]);
+                assert!(
+                    rel_close(f[i], fsym[i], 1e-12, 1e-12 * fscale.max(1.0)),
+                    "{what}: F[{i}] {} vs {}",
+                    f[i],
+                    fsym[i]
+                );
             }
             let mut v = vec![0.0; nc];
             m.velocities(&params, &x, &u, &mut v).unwrap();
@@ -90,11 +114,20 @@ fn generated_code_agrees_with_the_symbolic_equations_at_1000_random_states() {
             let acc = mn.lu().solve(&nalgebra::DVector::from_vec(fsym.clone())).unwrap();
             let ascale = acc.amax();
             for i in 0..n {
-                assert!(rel_close(dx[nc + i], acc[i], 1e-9, 1e-12 * ascale.max(1.0)), "{what}: ν̇[{i}] {} vs {}", dx[nc + i], acc[i]);
+                assert!(
+                    rel_close(dx[nc + i], acc[i], 1e-9, 1e-12 * ascale.max(1.0)),
+                    "{what}: ν̇[{i}] {} vs {}",
+                    dx[nc + i],
+                    acc[i]
+                );
             }
         }
     }
-    assert_eq!(models, generated::MODELS.len(), "every generated module comes from a spec");
+    assert_eq!(
+        models,
+        generated::MODELS.len(),
+        "every generated module comes from a spec"
+    );
 }
 
 #[test]
@@ -109,13 +142,25 @@ fn generated_linear_matrices_agree_with_the_symbolic_ones() {
         let b = rollgen_derive::control::bindings(&sys, &[]).unwrap();
         for an in &la.analyses {
             let (k, ni, no) = (an.a.rows, an.b.cols, an.c.rows);
-            let (mut a, mut bb, mut c, mut d) = (vec![0.0; k * k], vec![0.0; k * ni], vec![0.0; no * k], vec![0.0; no * ni]);
-            assert!(m.linear(&params, &an.model, &mut a, &mut bb, &mut c, &mut d).unwrap());
+            let (mut a, mut bb, mut c, mut d) = (
+                vec![0.0; k * k],
+                vec![0.0; k * ni],
+                vec![0.0; no * k],
+                vec![0.0; no * ni],
+            );
+            assert!(m
+                .linear(&params, &an.model, &mut a, &mut bb, &mut c, &mut d)
+                .unwrap());
             for (sym, gen) in [(&an.a, &a), (&an.b, &bb), (&an.c, &c), (&an.d, &d)] {
                 let s = eval_matrix(&sys, sym, &b);
                 for i in 0..sym.rows {
                     for j in 0..sym.cols {
-                        assert!(rel_close(gen[i * sym.cols + j], s[i][j], 1e-12, 1e-300), "{}/{}", sys.name, an.model);
+                        assert!(
+                            rel_close(gen[i * sym.cols + j], s[i][j], 1e-12, 1e-300),
+                            "{}/{}",
+                            sys.name,
+                            an.model
+                        );
                     }
                 }
             }
@@ -131,7 +176,10 @@ fn every_generated_module_matches_its_snapshot_and_the_build_output() {
         let code = rollgen_derive::codegen::generate_file(&path, &label).unwrap();
         let name = path.file_stem().unwrap().to_string_lossy().to_string();
         let built = generated::SOURCES.iter().find(|(n, _)| *n == name).unwrap().1;
-        assert_eq!(code, built, "{name}: the build's module differs from a fresh generation");
+        assert_eq!(
+            code, built,
+            "{name}: the build's module differs from a fresh generation"
+        );
         assert!(code.starts_with(&format!("// Generated by rollgen from {label}; do not edit")));
         insta::with_settings!({ snapshot_suffix => name.clone(), prepend_module_to_snapshot => false }, {
             insta::assert_snapshot!("codegen", code);
@@ -149,7 +197,10 @@ fn bad_inputs_to_generated_models_are_errors_not_panics() {
     let u = vec![0.0; m.input_names().len()];
     // Wrong lengths.
     let e = m.rhs(&params, &x[1..], &u, &u, &mut dx).unwrap_err();
-    assert!(matches!(e, runtime::ModelError::Length { what: "state", .. }), "{e}");
+    assert!(
+        matches!(e, runtime::ModelError::Length { what: "state", .. }),
+        "{e}"
+    );
     // β = 0 (lying flat): M̄ is singular; the error names it.
     let e = m.rhs(&params, &x, &u, &u, &mut dx).unwrap_err();
     assert!(matches!(e, runtime::ModelError::Singular { .. }), "{e}");
