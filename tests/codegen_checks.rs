@@ -43,6 +43,18 @@ fn generated_code_agrees_with_the_symbolic_equations_at_1000_random_states() {
         models += 1;
         let us = input_symbols(&mut sys, &eqs);
         let force = generalized_force(&mut sys, &eqs, &us);
+        // The terms of each forcing entry: two evaluation orders of one sum differ by
+        // rounding relative to Σ|terms| (the sum's condition), not to the sum itself.
+        let force_terms: Vec<Vec<(expr::ExprId, f64)>> = force
+            .iter()
+            .map(|f| {
+                sys.pool
+                    .terms_of(*f)
+                    .into_iter()
+                    .map(|(t, c)| (t, c.to_f64()))
+                    .collect()
+            })
+            .collect();
         for p in &sys.params {
             assert!(
                 m.param_names().contains(&p.name.as_str()),
@@ -87,13 +99,14 @@ fn generated_code_agrees_with_the_symbolic_equations_at_1000_random_states() {
             let mut f = vec![0.0; n];
             m.forcing(&params, &x, &u, &ud, &mut f).unwrap();
             let fsym: Vec<f64> = force.iter().map(|e| eval(&sys, *e, &b)).collect();
-            let fscale = fsym.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             for i in 0..n {
-                // Sums with cancellation: relative to the row's largest term would be tighter;
-                // the vector's scale is the honest common yardstick.
+                let abs_sum: f64 = force_terms[i]
+                    .iter()
+                    .map(|(t, c)| (c * eval(&sys, *t, &b)).abs())
+                    .sum();
                 assert!(
-                    rel_close(f[i], fsym[i], 1e-12, 1e-12 * fscale.max(1.0)),
-                    "{what}: F[{i}] {} vs {}",
+                    (f[i] - fsym[i]).abs() <= 1e-12 * abs_sum.max(1e-300),
+                    "{what}: F[{i}] {} vs {} (Σ|terms| {abs_sum})",
                     f[i],
                     fsym[i]
                 );

@@ -152,18 +152,52 @@ fn q_lit(q: &Q) -> TokenStream {
 struct Program<'a> {
     pool: &'a Pool,
     names: BTreeMap<ExprId, TokenStream>,
+    /// Products of parameters shared by several products (`m R²`), by their factor list.
+    param_products: BTreeMap<Vec<(ExprId, Q)>, TokenStream>,
+    /// Integer powers (k ≥ 2) shared by several products (`cos θ²`).
+    powers: BTreeMap<(ExprId, u64), TokenStream>,
+    /// The parameter symbols' nodes.
+    params: std::collections::BTreeSet<ExprId>,
+}
+
+/// A product's parameter factors, and its integer powers (k ≥ 2) of other bases.
+type ProductSplit = (Vec<(ExprId, Q)>, Vec<(ExprId, u64)>);
+
+/// The parameter factors of a product, and its integer powers of other bases.
+fn split_product(
+    params: &std::collections::BTreeSet<ExprId>,
+    factors: &[(ExprId, Q)],
+) -> ProductSplit {
+    let mut pp = Vec::new();
+    let mut pw = Vec::new();
+    for (b, x) in factors {
+        if params.contains(b) && x.is_integer() && x.is_positive() {
+            pp.push((*b, x.clone()));
+        } else if x.is_integer() && x.is_positive() {
+            let k = x.to_i64().unwrap_or(1) as u64;
+            if k >= 2 {
+                pw.push((*b, k));
+            }
+        }
+    }
+    (pp, pw)
 }
 
 impl<'a> Program<'a> {
-    /// Temporaries for `outs`: names for the symbols, one `sin_cos` per angle, `tmpN` for
-    /// the rest (in id order). Interning the partner of a sine or cosine may add a node to
-    /// the pool; nothing else is created.
+    /// Temporaries for `outs`: names for the symbols; products of parameters and integer
+    /// powers shared by several products (`par1 = m R²`, `cos_theta_2 = cos θ²`); one
+    /// `sin_cos` per angle; `tmpN` for the rest (in id order). Interning the partner of a
+    /// sine or cosine may add a node to the pool; nothing else is created.
     fn new(pool: &'a mut Pool, layout: &Layout, outs: &[ExprId]) -> (Program<'a>, TokenStream) {
         let cse = pool.cse(outs);
         let mut names = BTreeMap::new();
-        for (s, (_, id)) in &layout.vars {
+        let mut params = std::collections::BTreeSet::new();
+        for (s, (v, id)) in &layout.vars {
             let e = pool.sym_expr(*s);
             names.insert(e, quote!(#id));
+            if matches!(v, Var::Param(_)) {
+                params.insert(e);
+            }
         }
         // Sines and cosines by argument, with the partner's id.
         let mut trig: BTreeMap<ExprId, (ExprId, ExprId)> = BTreeMap::new();
@@ -175,8 +209,60 @@ impl<'a> Program<'a> {
             }
         }
         let pool: &'a Pool = pool;
-        let mut p = Program { pool, names };
+        // Shared parameter products and powers, over the nodes the outputs reach.
+        let mut pp_count: BTreeMap<Vec<(ExprId, Q)>, usize> = BTreeMap::new();
+        let mut pw_count: BTreeMap<(ExprId, u64), usize> = BTreeMap::new();
+        let mut seen = std::collections::BTreeSet::new();
+        let mut stack: Vec<ExprId> = outs.to_vec();
+        while let Some(e) = stack.pop() {
+            if !seen.insert(e) {
+                continue;
+            }
+            if let Node::Mul { factors, .. } = pool.node(e) {
+                let (pp, pw) = split_product(&params, factors);
+                let deg: i64 = pp.iter().map(|(_, x)| x.to_i64().unwrap_or(1)).sum();
+                if deg >= 2 && pp.len() < factors.len() {
+                    *pp_count.entry(pp).or_default() += 1;
+                }
+                for k in pw {
+                    *pw_count.entry(k).or_default() += 1;
+                }
+            }
+            stack.extend(pool.args(e));
+        }
+        let mut p = Program {
+            pool,
+            names,
+            param_products: BTreeMap::new(),
+            powers: BTreeMap::new(),
+            params: params.clone(),
+        };
         let mut body = TokenStream::new();
+        let mut k = 0;
+        for (pp, c) in pp_count {
+            if c < 2 {
+                continue;
+            }
+            k += 1;
+            let name = format_ident!("par{}", k as usize);
+            let v = p.product(&pp);
+            body.extend(quote!(let #name = #v;));
+            p.param_products.insert(pp, quote!(#name));
+        }
+        let shared: Vec<(ExprId, u64)> = pw_count
+            .into_iter()
+            .filter(|(_, c)| *c >= 2)
+            .map(|(x, _)| x)
+            .collect();
+        // Powers of bases that already have names (symbols) now; the others after their base.
+        let mut pending: Vec<(ExprId, u64)> = Vec::new();
+        for &(b, kk) in &shared {
+            if p.names.contains_key(&b) {
+                p.name_power(&mut body, b, kk);
+            } else {
+                pending.push((b, kk));
+            }
+        }
         let mut k = 0usize;
         let mut angles = 0usize;
         for &t in &cse.temps {
@@ -199,6 +285,11 @@ impl<'a> Program<'a> {
                 body.extend(quote!(let (#sn, #cn) = ::runtime::math::sin_cos(#a);));
                 p.names.insert(se, quote!(#sn));
                 p.names.insert(ce, quote!(#cn));
+                for &(b, kk) in &pending {
+                    if b == se || b == ce {
+                        p.name_power(&mut body, b, kk);
+                    }
+                }
                 continue;
             }
             k += 1;
@@ -206,8 +297,35 @@ impl<'a> Program<'a> {
             let v = p.emit_node(t);
             body.extend(quote!(let #name = #v;));
             p.names.insert(t, quote!(#name));
+            for &(b, kk) in &pending {
+                if b == t {
+                    p.name_power(&mut body, b, kk);
+                }
+            }
         }
         (p, body)
+    }
+
+    /// `let NAME_k = b * b …;` for a shared power of a named base.
+    fn name_power(&mut self, body: &mut TokenStream, b: ExprId, k: u64) {
+        let base = self.names[&b].to_string().replace(' ', "");
+        let name = format_ident!("{}_{}", base, k);
+        let v = self.power(b, k);
+        body.extend(quote!(let #name = #v;));
+        self.powers.insert((b, k), quote!(#name));
+    }
+
+    /// The product of `(base, integer exponent)` factors.
+    fn product(&self, factors: &[(ExprId, Q)]) -> TokenStream {
+        let mut ts: Option<TokenStream> = None;
+        for (b, x) in factors {
+            let f = self.power(*b, x.to_i64().unwrap_or(1) as u64);
+            ts = Some(match ts {
+                None => f,
+                Some(t) => quote!(#t * #f),
+            });
+        }
+        ts.unwrap_or_else(|| quote!(1.0))
     }
 
     /// A value: a name if it has one, else the node.
@@ -236,6 +354,9 @@ impl<'a> Program<'a> {
     fn power(&self, base: ExprId, k: u64) -> TokenStream {
         if k == 1 {
             return self.factor(base);
+        }
+        if let Some(n) = self.powers.get(&(base, k)) {
+            return n.clone();
         }
         let b = self.factor(base);
         let simple = self.names.contains_key(&base) || matches!(self.pool.node(base), Node::Sym(_));
@@ -306,7 +427,15 @@ impl<'a> Program<'a> {
                 if !coeff.abs().is_one() {
                     num.push(q_lit(&coeff.abs()));
                 }
+                let (pp, _) = split_product(&self.params, &factors);
+                let shared = self.param_products.get(&pp).filter(|_| pp.len() < factors.len());
+                if let Some(n) = shared {
+                    num.push(n.clone());
+                }
                 for (b, x) in factors.iter() {
+                    if shared.is_some() && pp.iter().any(|(pb, _)| pb == b) {
+                        continue;
+                    }
                     let (target, x) = if x.is_negative() {
                         (&mut den, x.abs())
                     } else {
@@ -425,6 +554,27 @@ pub fn generate(
     let layout = Layout::new(sys, eqs);
     let us = input_symbols(sys, eqs);
     let force = generalized_force(sys, eqs, &us);
+    // The forcing as the report prints N̄: collected by products of rates and inputs, each
+    // coefficient a function of q with its common factors pulled out, so a product of rates
+    // is multiplied once per monomial rather than once per term.
+    let mut rate_syms = crate::report::velocity_symbols(sys);
+    for &u in &us {
+        let s = sys.sym_of(u);
+        rate_syms.push(s);
+        if let Some(d) = sys.pool.existing_dt(s) {
+            rate_syms.push(d);
+        }
+    }
+    rate_syms.sort();
+    rate_syms.dedup();
+    let force: Vec<ExprId> = force
+        .iter()
+        .map(|&f| {
+            let terms = crate::report::collected(&mut sys.pool, f, &rate_syms);
+            let parts: Vec<ExprId> = terms.into_iter().map(|(m, c)| sys.pool.mul2(m, c)).collect();
+            sys.pool.add(&parts)
+        })
+        .collect();
     let n = layout.n_independent;
     let nc = layout.n_coords;
     let ns = layout.state.len();
