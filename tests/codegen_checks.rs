@@ -224,3 +224,21 @@ fn bad_inputs_to_generated_models_are_errors_not_panics() {
     let e = m.rhs(&params, &xn, &u, &u, &mut dx).unwrap_err();
     assert_eq!(e, runtime::ModelError::NonFinite, "{e}");
 }
+
+#[test]
+fn a_broken_spec_fails_code_generation_with_the_cli_diagnostic() {
+    // generated/build.rs prints exactly this and exits non-zero. (Tests run in the package
+    // root, as the build script does after changing to the workspace root.)
+    let path = std::path::Path::new("tests/fail-specs/unknown_symbol.toml");
+    let err =
+        rollgen_derive::codegen::generate_file(path, "tests/fail-specs/unknown_symbol.toml").unwrap_err();
+    let cli = rollgen_derive::derive_file(path)
+        .map(|_| ())
+        .unwrap_err()
+        .render();
+    assert_eq!(err, cli);
+    assert!(
+        err.starts_with("tests/fail-specs/unknown_symbol.toml:28:28: error: unknown symbol `bta`"),
+        "{err}"
+    );
+}

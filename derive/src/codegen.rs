@@ -164,10 +164,7 @@ struct Program<'a> {
 type ProductSplit = (Vec<(ExprId, Q)>, Vec<(ExprId, u64)>);
 
 /// The parameter factors of a product, and its integer powers of other bases.
-fn split_product(
-    params: &std::collections::BTreeSet<ExprId>,
-    factors: &[(ExprId, Q)],
-) -> ProductSplit {
+fn split_product(params: &std::collections::BTreeSet<ExprId>, factors: &[(ExprId, Q)]) -> ProductSplit {
     let mut pp = Vec::new();
     let mut pw = Vec::new();
     for (b, x) in factors {
