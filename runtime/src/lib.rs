@@ -6,6 +6,8 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 
+#[cfg(feature = "std")]
+pub mod integrate;
 pub mod linalg;
 pub mod math;
 pub mod model;

@@ -1,0 +1,461 @@
+//! ODE integrators for `ẋ = f(t, x)`: fixed-step classical Runge–Kutta (RK4) and the adaptive
+//! Dormand–Prince 5(4) pair with error control, dense output and event location.
+//!
+//! Which to choose:
+//! - **Dormand–Prince** (`Dopri5`) for everything that is not a timing study: it keeps the local
+//!   error below `atol + rtol |x|` and takes the small steps the 16000 rpm flywheel's nutation
+//!   needs (hundreds of rad/s) only where the motion needs them. Use `rtol = 1e-9` for
+//!   reproductions and energy checks. Its dense output (order 4, Hairer's continuous extension)
+//!   gives the samples at the requested times and locates events (the wheel falls over) to
+//!   `1e-12` in time.
+//! - **RK4** (`rk4`) when a fixed step is wanted (a controller running at a fixed rate, an
+//!   order-of-convergence study). The step must resolve the fastest mode: h ω ≲ 0.5.
+//!
+//! A failure (step size underflow, a NaN, a singular mass matrix) is an [`IntegrationError`]
+//! carrying the time and the state, never a NaN in the output.
+
+use std::fmt;
+
+/// Why an integration stopped early.
+#[derive(Clone, Debug, PartialEq)]
+pub enum IntegrationError {
+    /// The right-hand side failed (singular M̄, a NaN in the inputs, …).
+    Rhs { t: f64, x: Vec<f64>, message: String },
+    /// The step size fell below the minimum: the solution is (nearly) singular here.
+    StepSizeUnderflow { t: f64, h: f64, x: Vec<f64> },
+    /// A NaN or infinity appeared in the state.
+    NonFinite { t: f64, x: Vec<f64> },
+    /// More steps than allowed.
+    TooManySteps { t: f64, steps: usize, x: Vec<f64> },
+}
+
+impl fmt::Display for IntegrationError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let show = |x: &[f64]| x.iter().map(|v| format!("{v:.6e}")).collect::<Vec<_>>().join(", ");
+        match self {
+            IntegrationError::Rhs { t, x, message } => write!(f, "at t = {t:.9} s: {message}; state [{}]", show(x)),
+            IntegrationError::StepSizeUnderflow { t, h, x } => {
+                write!(f, "at t = {t:.9} s the step size fell to {h:.3e} s; state [{}]", show(x))
+            }
+            IntegrationError::NonFinite { t, x } => write!(f, "at t = {t:.9} s the state is not finite: [{}]", show(x)),
+            IntegrationError::TooManySteps { t, steps, x } => {
+                write!(f, "at t = {t:.9} s after {steps} steps the step limit was reached; state [{}]", show(x))
+            }
+        }
+    }
+}
+
+impl std::error::Error for IntegrationError {}
+
+/// A right-hand side: `dx = f(t, x)`, or an error message.
+pub trait Rhs {
+    fn eval(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), String>;
+}
+
+impl<F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), String>> Rhs for F {
+    fn eval(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), String> {
+        self(t, x, dx)
+    }
+}
+
+fn finite(x: &[f64]) -> bool {
+    x.iter().all(|v| v.is_finite())
+}
+
+fn call(f: &mut dyn Rhs, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), IntegrationError> {
+    f.eval(t, x, dx).map_err(|message| IntegrationError::Rhs { t, x: x.to_vec(), message })?;
+    if !finite(dx) {
+        return Err(IntegrationError::Rhs {
+            t,
+            x: x.to_vec(),
+            message: "the right-hand side is not finite".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Fixed-step RK4 from `t0` over `n` steps of `h`; `observe(t, x)` sees every step, the
+/// initial state included. Returns the final state.
+pub fn rk4(
+    f: &mut dyn Rhs,
+    t0: f64,
+    x0: &[f64],
+    h: f64,
+    n: usize,
+    observe: &mut dyn FnMut(f64, &[f64]),
+) -> Result<Vec<f64>, IntegrationError> {
+    let d = x0.len();
+    let mut x = x0.to_vec();
+    let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (vec![0.0; d], vec![0.0; d], vec![0.0; d], vec![0.0; d], vec![0.0; d]);
+    observe(t0, &x);
+    for i in 0..n {
+        let t = t0 + i as f64 * h;
+        call(f, t, &x, &mut k1)?;
+        for j in 0..d {
+            tmp[j] = x[j] + 0.5 * h * k1[j];
+        }
+        call(f, t + 0.5 * h, &tmp, &mut k2)?;
+        for j in 0..d {
+            tmp[j] = x[j] + 0.5 * h * k2[j];
+        }
+        call(f, t + 0.5 * h, &tmp, &mut k3)?;
+        for j in 0..d {
+            tmp[j] = x[j] + h * k3[j];
+        }
+        call(f, t + h, &tmp, &mut k4)?;
+        for j in 0..d {
+            x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        }
+        if !finite(&x) {
+            return Err(IntegrationError::NonFinite { t: t + h, x });
+        }
+        observe(t0 + (i + 1) as f64 * h, &x);
+    }
+    Ok(x)
+}
+
+// Dormand–Prince 5(4) coefficients (Dormand & Prince 1980; Hairer, Nørsett, Wanner, vol. I).
+const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
+    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
+    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+];
+/// 5th-order weights minus the embedded 4th-order ones.
+const E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+/// Dense output: y(t + θh) = y + h Σᵢ kᵢ Σⱼ P[i][j] θ^(j+1) (Hairer's order-4 extension, as
+/// in Shampine's and SciPy's RK45).
+const P: [[f64; 4]; 7] = [
+    [1.0, -8048581381.0 / 2820520608.0, 8663915743.0 / 2820520608.0, -12715105075.0 / 11282082432.0],
+    [0.0, 0.0, 0.0, 0.0],
+    [0.0, 131558114200.0 / 32700410799.0, -68118460800.0 / 10900136933.0, 87487479700.0 / 32700410799.0],
+    [0.0, -1754552775.0 / 470086768.0, 14199869525.0 / 1410260304.0, -10690763975.0 / 1880347072.0],
+    [0.0, 127303824393.0 / 49829197408.0, -318862633887.0 / 49829197408.0, 701980252875.0 / 199316789632.0],
+    [0.0, -282668133.0 / 205662961.0, 2019193451.0 / 616988883.0, -1453857185.0 / 822651844.0],
+    [0.0, 40617522.0 / 29380423.0, -110615467.0 / 29380423.0, 69997945.0 / 29380423.0],
+];
+
+/// Settings of the adaptive integrator.
+#[derive(Clone, Debug)]
+pub struct Dopri5 {
+    pub rtol: f64,
+    pub atol: f64,
+    /// Initial step (0: chosen from the problem's scales).
+    pub h0: f64,
+    pub hmax: f64,
+    /// Below this step (relative to |t|) the integration fails with `StepSizeUnderflow`.
+    pub hmin_rel: f64,
+    pub max_steps: usize,
+}
+
+impl Default for Dopri5 {
+    fn default() -> Self {
+        Dopri5 {
+            rtol: 1e-9,
+            atol: 1e-12,
+            h0: 0.0,
+            hmax: f64::INFINITY,
+            hmin_rel: 1e-14,
+            max_steps: 10_000_000,
+        }
+    }
+}
+
+/// An event: `g(t, x)` crossing zero. `terminal` events stop the integration there.
+pub struct Event<'a> {
+    pub name: String,
+    pub g: Box<dyn FnMut(f64, &[f64]) -> f64 + 'a>,
+    pub terminal: bool,
+}
+
+/// What an integration produced.
+#[derive(Clone, Debug, Default)]
+pub struct Solution {
+    /// Samples at the requested times (up to a terminal event).
+    pub t: Vec<f64>,
+    pub x: Vec<Vec<f64>>,
+    /// Events that occurred: (name, time, state).
+    pub events: Vec<(String, f64, Vec<f64>)>,
+    pub steps: usize,
+    pub rejected: usize,
+    pub evaluations: usize,
+    /// Final time reached (the end, or a terminal event).
+    pub t_end: f64,
+    pub x_end: Vec<f64>,
+}
+
+struct Step {
+    t: f64,
+    h: f64,
+    x: Vec<f64>,
+    k: [Vec<f64>; 7],
+}
+
+impl Step {
+    fn dense(&self, t: f64, out: &mut [f64]) {
+        let th = (t - self.t) / self.h;
+        let pw = [th, th * th, th * th * th, th * th * th * th];
+        for (j, o) in out.iter_mut().enumerate() {
+            let mut s = 0.0;
+            for i in 0..7 {
+                let q = P[i][0] * pw[0] + P[i][1] * pw[1] + P[i][2] * pw[2] + P[i][3] * pw[3];
+                s += self.k[i][j] * q;
+            }
+            *o = self.x[j] + self.h * s;
+        }
+    }
+}
+
+impl Dopri5 {
+    /// Integrate from `t0` to `t_end`, sampling at `times` (increasing, within the interval),
+    /// and stopping at the first terminal event. `progress(t)` is called after each step.
+    pub fn solve(
+        &self,
+        f: &mut dyn Rhs,
+        t0: f64,
+        x0: &[f64],
+        t_end: f64,
+        times: &[f64],
+        events: &mut [Event<'_>],
+        progress: &mut dyn FnMut(f64),
+    ) -> Result<Solution, IntegrationError> {
+        let d = x0.len();
+        let mut sol = Solution::default();
+        if !finite(x0) {
+            return Err(IntegrationError::NonFinite { t: t0, x: x0.to_vec() });
+        }
+        let mut x = x0.to_vec();
+        let mut t = t0;
+        let mut k: [Vec<f64>; 7] = std::array::from_fn(|_| vec![0.0; d]);
+        call(f, t, &x, &mut k[0])?;
+        sol.evaluations += 1;
+        let scale = |x: &[f64], i: usize| self.atol + self.rtol * x[i].abs();
+        // Initial step (Hairer's heuristic, simplified).
+        let mut h = if self.h0 > 0.0 {
+            self.h0
+        } else {
+            let d0 = (0..d).map(|i| (x[i] / scale(&x, i)).powi(2)).sum::<f64>().sqrt() / (d as f64).sqrt();
+            let d1 = (0..d).map(|i| (k[0][i] / scale(&x, i)).powi(2)).sum::<f64>().sqrt() / (d as f64).sqrt();
+            let h = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+            h.min(t_end - t0).min(self.hmax)
+        };
+        let mut next_sample = 0usize;
+        let mut g_prev: Vec<f64> = events.iter_mut().map(|e| (e.g)(t, &x)).collect();
+        while next_sample < times.len() && times[next_sample] <= t0 {
+            sol.t.push(times[next_sample]);
+            sol.x.push(x.clone());
+            next_sample += 1;
+        }
+        let mut xs = vec![0.0; d];
+        let mut x_new = vec![0.0; d];
+        let mut err_fail = false;
+        while t < t_end {
+            if sol.steps + sol.rejected >= self.max_steps {
+                return Err(IntegrationError::TooManySteps { t, steps: sol.steps, x });
+            }
+            h = h.min(t_end - t).min(self.hmax);
+            let hmin = self.hmin_rel * t.abs().max(1.0);
+            if h < hmin {
+                return Err(IntegrationError::StepSizeUnderflow { t, h, x });
+            }
+            for s in 1..7 {
+                for j in 0..d {
+                    let mut acc = x[j];
+                    for (r, a) in A[s].iter().take(s).enumerate() {
+                        acc += h * a * k[r][j];
+                    }
+                    xs[j] = acc;
+                }
+                let (before, after) = k.split_at_mut(s);
+                let _ = before;
+                call(f, t + C[s] * h, &xs, &mut after[0])?;
+                sol.evaluations += 1;
+            }
+            // The 7th stage is evaluated at the 5th-order solution (FSAL).
+            x_new.copy_from_slice(&xs);
+            let mut err = 0.0;
+            for j in 0..d {
+                let mut e = 0.0;
+                for (i, ei) in E.iter().enumerate() {
+                    e += ei * k[i][j];
+                }
+                let sc = self.atol + self.rtol * x[j].abs().max(x_new[j].abs());
+                err += (h * e / sc).powi(2);
+            }
+            let err = (err / d as f64).sqrt();
+            if !err.is_finite() {
+                // A NaN in a stage: shrink hard and retry.
+                sol.rejected += 1;
+                h *= 0.1;
+                err_fail = true;
+                continue;
+            }
+            if err > 1.0 {
+                sol.rejected += 1;
+                h *= (0.9 * err.powf(-0.2)).max(0.2);
+                err_fail = true;
+                continue;
+            }
+            // Accepted.
+            sol.steps += 1;
+            let step = Step {
+                t,
+                h,
+                x: x.clone(),
+                k: k.clone(),
+            };
+            let t_new = t + h;
+            // Events on the dense output.
+            let mut stop: Option<(f64, usize)> = None;
+            for (ie, ev) in events.iter_mut().enumerate() {
+                let g1 = (ev.g)(t_new, &x_new);
+                let g0 = g_prev[ie];
+                if (g0 < 0.0 && g1 >= 0.0) || (g0 > 0.0 && g1 <= 0.0) {
+                    let (mut a, mut b) = (t, t_new);
+                    let mut ga = g0;
+                    let mut buf = vec![0.0; d];
+                    for _ in 0..100 {
+                        if b - a <= 1e-13 * b.abs().max(1.0) {
+                            break;
+                        }
+                        let m = 0.5 * (a + b);
+                        step.dense(m, &mut buf);
+                        let gm = (ev.g)(m, &buf);
+                        if (gm < 0.0) == (ga < 0.0) && gm != 0.0 {
+                            a = m;
+                            ga = gm;
+                        } else {
+                            b = m;
+                        }
+                    }
+                    step.dense(b, &mut buf);
+                    sol.events.push((ev.name.clone(), b, buf.clone()));
+                    if ev.terminal && stop.is_none_or(|(ts, _)| b < ts) {
+                        stop = Some((b, ie));
+                    }
+                }
+                g_prev[ie] = g1;
+            }
+            let t_stop = stop.map_or(t_new, |(ts, _)| ts);
+            let mut buf = vec![0.0; d];
+            while next_sample < times.len() && times[next_sample] <= t_stop {
+                step.dense(times[next_sample], &mut buf);
+                sol.t.push(times[next_sample]);
+                sol.x.push(buf.clone());
+                next_sample += 1;
+            }
+            if let Some((ts, _)) = stop {
+                step.dense(ts, &mut buf);
+                sol.t_end = ts;
+                sol.x_end = buf;
+                return Ok(sol);
+            }
+            if !finite(&x_new) {
+                return Err(IntegrationError::NonFinite { t: t_new, x: x_new.clone() });
+            }
+            t = t_new;
+            x.copy_from_slice(&x_new);
+            let last = k[6].clone();
+            k[0] = last;
+            progress(t);
+            // Step size for the next step (no increase right after a rejection).
+            let fac = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
+            h *= if err_fail { fac.min(1.0) } else { fac };
+            err_fail = false;
+        }
+        sol.t_end = t;
+        sol.x_end = x;
+        Ok(sol)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn oscillator(_t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), String> {
+        dx[0] = x[1];
+        dx[1] = -x[0];
+        Ok(())
+    }
+
+    #[test]
+    fn rk4_converges_with_order_four() {
+        let mut errs = Vec::new();
+        for n in [50usize, 100, 200] {
+            let h = 2.0 / n as f64;
+            let x = rk4(&mut oscillator, 0.0, &[1.0, 0.0], h, n, &mut |_, _| {}).unwrap();
+            errs.push((x[0] - 2.0f64.cos()).abs());
+        }
+        for w in errs.windows(2) {
+            let order = (w[0] / w[1]).log2();
+            assert!((order - 4.0).abs() < 0.1, "observed order {order}");
+        }
+    }
+
+    #[test]
+    fn dopri5_meets_its_tolerance_and_dense_output_is_accurate() {
+        for rtol in [1e-6, 1e-9, 1e-12] {
+            let s = Dopri5 { rtol, atol: rtol * 1e-3, ..Default::default() };
+            let times: Vec<f64> = (0..=100).map(|i| i as f64 * 0.1).collect();
+            let sol = s.solve(&mut oscillator, 0.0, &[1.0, 0.0], 10.0, &times, &mut [], &mut |_| {}).unwrap();
+            let worst = sol
+                .t
+                .iter()
+                .zip(&sol.x)
+                .map(|(t, x)| (x[0] - t.cos()).abs().max((x[1] + t.sin()).abs()))
+                .fold(0.0, f64::max);
+            // Global error over 1.6 periods stays within a small multiple of the tolerance.
+            assert!(worst < 50.0 * rtol, "rtol {rtol}: worst error {worst}");
+        }
+    }
+
+    #[test]
+    fn events_are_located_on_the_dense_output() {
+        let s = Dopri5::default();
+        let mut ev = [Event { name: "x = 0".into(), g: Box::new(|_, x: &[f64]| x[0]), terminal: true }];
+        let sol = s.solve(&mut oscillator, 0.0, &[1.0, 0.0], 10.0, &[], &mut ev, &mut |_| {}).unwrap();
+        assert_eq!(sol.events.len(), 1);
+        assert!((sol.t_end - std::f64::consts::FRAC_PI_2).abs() < 1e-9, "{}", sol.t_end);
+    }
+
+    #[test]
+    fn failures_carry_time_and_state() {
+        let mut blow_up = |t: f64, x: &[f64], dx: &mut [f64]| -> Result<(), String> {
+            if t > 0.5 {
+                return Err("mass matrix singular".into());
+            }
+            dx[0] = x[0];
+            Ok(())
+        };
+        let e = Dopri5::default().solve(&mut blow_up, 0.0, &[1.0], 1.0, &[], &mut [], &mut |_| {}).unwrap_err();
+        match e {
+            IntegrationError::Rhs { t, message, .. } => {
+                assert!(t > 0.5 && message.contains("singular"));
+            }
+            other => panic!("{other}"),
+        }
+        // ẋ = x² from 1 blows up at t = 1: the step size underflows before.
+        let mut sq = |_t: f64, x: &[f64], dx: &mut [f64]| -> Result<(), String> {
+            dx[0] = x[0] * x[0];
+            Ok(())
+        };
+        let e = Dopri5::default().solve(&mut sq, 0.0, &[1.0], 2.0, &[], &mut [], &mut |_| {}).unwrap_err();
+        assert!(
+            matches!(e, IntegrationError::StepSizeUnderflow { t, .. } | IntegrationError::NonFinite { t, .. } | IntegrationError::Rhs { t, .. } if t <= 1.0 + 1e-6),
+            "{e}"
+        );
+    }
+}
