@@ -1,5 +1,7 @@
 //! The `rollgen` command's library: the jobs behind the subcommands, shared with the tests.
 
+pub mod simulate;
+
 use rollgen_derive::check::{self, Outcome, Status};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

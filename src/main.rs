@@ -124,6 +124,18 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// Run a scenario (scenarios/*.toml) on the generated nonlinear model and write its time
+    /// histories (CSV) and figures (SVG and PNG) to DIR.
+    ///
+    /// A scenario names a spec, parameter overrides, the initial state, controllers (state
+    /// feedback designed on the spec's linear models by LQR or pole placement, or given
+    /// gains), the duration, stop conditions and plots. Example:
+    ///   rollgen simulate scenarios/incline_state_feedback.toml --out out
+    Simulate {
+        scenario: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Derive every spec in model-specs/ and write a report per model to DIR.
     Reproduce {
         /// Output directory (created if missing).
@@ -165,6 +177,37 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Cmd::Reproduce { out, specs } => reproduce(&out, &specs),
+        Cmd::Simulate { scenario, out } => {
+            let bar = indicatif::ProgressBar::new(1000);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({elapsed})")
+                    .unwrap()
+                    .progress_chars("=> "),
+            );
+            bar.set_message(scenario.display().to_string());
+            let (sc, run) =
+                rollgen::simulate::run(&scenario, &mut |f| bar.set_position((f * 1000.0) as u64))?;
+            bar.finish_and_clear();
+            let files = rollgen::simulate::write_outputs(&sc, &run, &out)?;
+            println!(
+                "{}: {} to t = {:.3} s in {} steps ({} evaluations)",
+                sc.scenario.name,
+                run.model.name(),
+                run.t_end,
+                run.steps,
+                run.evaluations
+            );
+            for g in &run.gains {
+                println!("  control: {g}");
+            }
+            for (n, t) in &run.events {
+                println!("  event: {n} at t = {t:.6} s");
+            }
+            for f in files {
+                println!("  wrote {}", f.display());
+            }
+            Ok(())
+        }
         Cmd::Eval {
             spec,
             params,

@@ -641,6 +641,8 @@ pub fn generate(
             quote!(p.#id)
         })
         .collect();
+    let n_generalized = sys.inputs.len();
+    let kinematic: Vec<bool> = (0..nu).map(|j| j >= n_generalized).collect();
     let state_names = &layout.state;
     let input_names = &layout.inputs;
     let param_names: Vec<&String> = layout.params.iter().map(|p| &p.0).collect();
@@ -842,6 +844,7 @@ pub fn generate(
             const STATE_NAMES: &'static [&'static str] = &STATE_NAMES;
             const INPUT_NAMES: &'static [&'static str] = &INPUT_NAMES;
             const PARAM_NAMES: &'static [&'static str] = &PARAM_NAMES;
+            const KINEMATIC_INPUTS: &'static [bool] = &[#(#kinematic),*];
             const N_COORDS: usize = N_COORDS;
             const N_INDEPENDENT: usize = N_INDEPENDENT;
             const LINEAR: &'static [(&'static str, usize, usize, usize)] = &[#(#linear_consts),*];

@@ -31,15 +31,32 @@ pub enum IntegrationError {
 
 impl fmt::Display for IntegrationError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let show = |x: &[f64]| x.iter().map(|v| format!("{v:.6e}")).collect::<Vec<_>>().join(", ");
+        let show = |x: &[f64]| {
+            x.iter()
+                .map(|v| format!("{v:.6e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         match self {
-            IntegrationError::Rhs { t, x, message } => write!(f, "at t = {t:.9} s: {message}; state [{}]", show(x)),
-            IntegrationError::StepSizeUnderflow { t, h, x } => {
-                write!(f, "at t = {t:.9} s the step size fell to {h:.3e} s; state [{}]", show(x))
+            IntegrationError::Rhs { t, x, message } => {
+                write!(f, "at t = {t:.9} s: {message}; state [{}]", show(x))
             }
-            IntegrationError::NonFinite { t, x } => write!(f, "at t = {t:.9} s the state is not finite: [{}]", show(x)),
+            IntegrationError::StepSizeUnderflow { t, h, x } => {
+                write!(
+                    f,
+                    "at t = {t:.9} s the step size fell to {h:.3e} s; state [{}]",
+                    show(x)
+                )
+            }
+            IntegrationError::NonFinite { t, x } => {
+                write!(f, "at t = {t:.9} s the state is not finite: [{}]", show(x))
+            }
             IntegrationError::TooManySteps { t, steps, x } => {
-                write!(f, "at t = {t:.9} s after {steps} steps the step limit was reached; state [{}]", show(x))
+                write!(
+                    f,
+                    "at t = {t:.9} s after {steps} steps the step limit was reached; state [{}]",
+                    show(x)
+                )
             }
         }
     }
@@ -63,7 +80,11 @@ fn finite(x: &[f64]) -> bool {
 }
 
 fn call(f: &mut dyn Rhs, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), IntegrationError> {
-    f.eval(t, x, dx).map_err(|message| IntegrationError::Rhs { t, x: x.to_vec(), message })?;
+    f.eval(t, x, dx).map_err(|message| IntegrationError::Rhs {
+        t,
+        x: x.to_vec(),
+        message,
+    })?;
     if !finite(dx) {
         return Err(IntegrationError::Rhs {
             t,
@@ -86,7 +107,13 @@ pub fn rk4(
 ) -> Result<Vec<f64>, IntegrationError> {
     let d = x0.len();
     let mut x = x0.to_vec();
-    let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (vec![0.0; d], vec![0.0; d], vec![0.0; d], vec![0.0; d], vec![0.0; d]);
+    let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (
+        vec![0.0; d],
+        vec![0.0; d],
+        vec![0.0; d],
+        vec![0.0; d],
+        vec![0.0; d],
+    );
     observe(t0, &x);
     for i in 0..n {
         let t = t0 + i as f64 * h;
@@ -121,9 +148,30 @@ const A: [[f64; 6]; 7] = [
     [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
     [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
 ];
 /// 5th-order weights minus the embedded 4th-order ones.
 const E: [f64; 7] = [
@@ -138,13 +186,43 @@ const E: [f64; 7] = [
 /// Dense output: y(t + θh) = y + h Σᵢ kᵢ Σⱼ P[i][j] θ^(j+1) (Hairer's order-4 extension, as
 /// in Shampine's and SciPy's RK45).
 const P: [[f64; 4]; 7] = [
-    [1.0, -8048581381.0 / 2820520608.0, 8663915743.0 / 2820520608.0, -12715105075.0 / 11282082432.0],
+    [
+        1.0,
+        -8048581381.0 / 2820520608.0,
+        8663915743.0 / 2820520608.0,
+        -12715105075.0 / 11282082432.0,
+    ],
     [0.0, 0.0, 0.0, 0.0],
-    [0.0, 131558114200.0 / 32700410799.0, -68118460800.0 / 10900136933.0, 87487479700.0 / 32700410799.0],
-    [0.0, -1754552775.0 / 470086768.0, 14199869525.0 / 1410260304.0, -10690763975.0 / 1880347072.0],
-    [0.0, 127303824393.0 / 49829197408.0, -318862633887.0 / 49829197408.0, 701980252875.0 / 199316789632.0],
-    [0.0, -282668133.0 / 205662961.0, 2019193451.0 / 616988883.0, -1453857185.0 / 822651844.0],
-    [0.0, 40617522.0 / 29380423.0, -110615467.0 / 29380423.0, 69997945.0 / 29380423.0],
+    [
+        0.0,
+        131558114200.0 / 32700410799.0,
+        -68118460800.0 / 10900136933.0,
+        87487479700.0 / 32700410799.0,
+    ],
+    [
+        0.0,
+        -1754552775.0 / 470086768.0,
+        14199869525.0 / 1410260304.0,
+        -10690763975.0 / 1880347072.0,
+    ],
+    [
+        0.0,
+        127303824393.0 / 49829197408.0,
+        -318862633887.0 / 49829197408.0,
+        701980252875.0 / 199316789632.0,
+    ],
+    [
+        0.0,
+        -282668133.0 / 205662961.0,
+        2019193451.0 / 616988883.0,
+        -1453857185.0 / 822651844.0,
+    ],
+    [
+        0.0,
+        40617522.0 / 29380423.0,
+        -110615467.0 / 29380423.0,
+        69997945.0 / 29380423.0,
+    ],
 ];
 
 /// Settings of the adaptive integrator.
@@ -234,7 +312,10 @@ impl Dopri5 {
         let d = x0.len();
         let mut sol = Solution::default();
         if !finite(x0) {
-            return Err(IntegrationError::NonFinite { t: t0, x: x0.to_vec() });
+            return Err(IntegrationError::NonFinite {
+                t: t0,
+                x: x0.to_vec(),
+            });
         }
         let mut x = x0.to_vec();
         let mut t = t0;
@@ -247,8 +328,16 @@ impl Dopri5 {
             self.h0
         } else {
             let d0 = (0..d).map(|i| (x[i] / scale(&x, i)).powi(2)).sum::<f64>().sqrt() / (d as f64).sqrt();
-            let d1 = (0..d).map(|i| (k[0][i] / scale(&x, i)).powi(2)).sum::<f64>().sqrt() / (d as f64).sqrt();
-            let h = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+            let d1 = (0..d)
+                .map(|i| (k[0][i] / scale(&x, i)).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                / (d as f64).sqrt();
+            let h = if d0 < 1e-5 || d1 < 1e-5 {
+                1e-6
+            } else {
+                0.01 * d0 / d1
+            };
             h.min(t_end - t0).min(self.hmax)
         };
         let mut next_sample = 0usize;
@@ -263,7 +352,11 @@ impl Dopri5 {
         let mut err_fail = false;
         while t < t_end {
             if sol.steps + sol.rejected >= self.max_steps {
-                return Err(IntegrationError::TooManySteps { t, steps: sol.steps, x });
+                return Err(IntegrationError::TooManySteps {
+                    t,
+                    steps: sol.steps,
+                    x,
+                });
             }
             h = h.min(t_end - t).min(self.hmax);
             let hmin = self.hmin_rel * t.abs().max(1.0);
@@ -363,7 +456,10 @@ impl Dopri5 {
                 return Ok(sol);
             }
             if !finite(&x_new) {
-                return Err(IntegrationError::NonFinite { t: t_new, x: x_new.clone() });
+                return Err(IntegrationError::NonFinite {
+                    t: t_new,
+                    x: x_new.clone(),
+                });
             }
             t = t_new;
             x.copy_from_slice(&x_new);
@@ -371,7 +467,11 @@ impl Dopri5 {
             k[0] = last;
             progress(t);
             // Step size for the next step (no increase right after a rejection).
-            let fac = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
+            let fac = if err == 0.0 {
+                5.0
+            } else {
+                (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+            };
             h *= if err_fail { fac.min(1.0) } else { fac };
             err_fail = false;
         }
@@ -408,9 +508,23 @@ mod tests {
     #[test]
     fn dopri5_meets_its_tolerance_and_dense_output_is_accurate() {
         for rtol in [1e-6, 1e-9, 1e-12] {
-            let s = Dopri5 { rtol, atol: rtol * 1e-3, ..Default::default() };
+            let s = Dopri5 {
+                rtol,
+                atol: rtol * 1e-3,
+                ..Default::default()
+            };
             let times: Vec<f64> = (0..=100).map(|i| i as f64 * 0.1).collect();
-            let sol = s.solve(&mut oscillator, 0.0, &[1.0, 0.0], 10.0, &times, &mut [], &mut |_| {}).unwrap();
+            let sol = s
+                .solve(
+                    &mut oscillator,
+                    0.0,
+                    &[1.0, 0.0],
+                    10.0,
+                    &times,
+                    &mut [],
+                    &mut |_| {},
+                )
+                .unwrap();
             let worst = sol
                 .t
                 .iter()
@@ -425,10 +539,20 @@ mod tests {
     #[test]
     fn events_are_located_on_the_dense_output() {
         let s = Dopri5::default();
-        let mut ev = [Event { name: "x = 0".into(), g: Box::new(|_, x: &[f64]| x[0]), terminal: true }];
-        let sol = s.solve(&mut oscillator, 0.0, &[1.0, 0.0], 10.0, &[], &mut ev, &mut |_| {}).unwrap();
+        let mut ev = [Event {
+            name: "x = 0".into(),
+            g: Box::new(|_, x: &[f64]| x[0]),
+            terminal: true,
+        }];
+        let sol = s
+            .solve(&mut oscillator, 0.0, &[1.0, 0.0], 10.0, &[], &mut ev, &mut |_| {})
+            .unwrap();
         assert_eq!(sol.events.len(), 1);
-        assert!((sol.t_end - std::f64::consts::FRAC_PI_2).abs() < 1e-9, "{}", sol.t_end);
+        assert!(
+            (sol.t_end - std::f64::consts::FRAC_PI_2).abs() < 1e-9,
+            "{}",
+            sol.t_end
+        );
     }
 
     #[test]
@@ -440,7 +564,9 @@ mod tests {
             dx[0] = x[0];
             Ok(())
         };
-        let e = Dopri5::default().solve(&mut blow_up, 0.0, &[1.0], 1.0, &[], &mut [], &mut |_| {}).unwrap_err();
+        let e = Dopri5::default()
+            .solve(&mut blow_up, 0.0, &[1.0], 1.0, &[], &mut [], &mut |_| {})
+            .unwrap_err();
         match e {
             IntegrationError::Rhs { t, message, .. } => {
                 assert!(t > 0.5 && message.contains("singular"));
@@ -452,7 +578,9 @@ mod tests {
             dx[0] = x[0] * x[0];
             Ok(())
         };
-        let e = Dopri5::default().solve(&mut sq, 0.0, &[1.0], 2.0, &[], &mut [], &mut |_| {}).unwrap_err();
+        let e = Dopri5::default()
+            .solve(&mut sq, 0.0, &[1.0], 2.0, &[], &mut [], &mut |_| {})
+            .unwrap_err();
         assert!(
             matches!(e, IntegrationError::StepSizeUnderflow { t, .. } | IntegrationError::NonFinite { t, .. } | IntegrationError::Rhs { t, .. } if t <= 1.0 + 1e-6),
             "{e}"

@@ -94,6 +94,8 @@ pub trait Model {
     const INPUT_NAMES: &'static [&'static str];
     /// Parameter names, in spec order.
     const PARAM_NAMES: &'static [&'static str];
+    /// Which inputs are kinematic (a coordinate's rate, β̇_a = u_βa) rather than forces.
+    const KINEMATIC_INPUTS: &'static [bool];
     /// Number of coordinates (the first part of the state).
     const N_COORDS: usize;
     /// Number of independent coordinates (the rates part of the state).
@@ -146,6 +148,7 @@ pub trait DynModel: Sync {
     fn state_names(&self) -> &'static [&'static str];
     fn input_names(&self) -> &'static [&'static str];
     fn param_names(&self) -> &'static [&'static str];
+    fn kinematic_inputs(&self) -> &'static [bool];
     fn n_coords(&self) -> usize;
     fn n_independent(&self) -> usize;
     fn linear_models(&self) -> &'static [(&'static str, usize, usize, usize)];
@@ -190,6 +193,9 @@ impl<M: Model + Sync> DynModel for Erased<M> {
     }
     fn param_names(&self) -> &'static [&'static str] {
         M::PARAM_NAMES
+    }
+    fn kinematic_inputs(&self) -> &'static [bool] {
+        M::KINEMATIC_INPUTS
     }
     fn n_coords(&self) -> usize {
         M::N_COORDS

@@ -1,0 +1,632 @@
+//! `rollgen simulate`: a scenario file (model, parameters, initial state, controllers,
+//! duration, plots) run on the generated nonlinear model, with time histories as CSV and the
+//! figures as SVG and PNG.
+//!
+//! Controllers act on the nonlinear model. A `[[control]]` with `linear = "NAME"` is state
+//! feedback `u = u* − K (x − x*)` on the deviations of the spec's `[linear.NAME]` about its
+//! operating point (x*, u*), with K from LQR, pole placement or given gains; one with
+//! `input = "u1"` and `feedback = { gammad = 2.0 }` is `u1 = u1* − Σ kᵢ (yᵢ − yᵢ*)`.
+//! Kinematic inputs (β̇_a = u_βa) reach the model through a first-order actuator of time
+//! constant `actuator.tau`, so u̇ (the thesis's dropped E u̇ term) is known exactly.
+
+use nalgebra::{DMatrix, DVector};
+use rollgen_derive::control;
+use runtime::integrate::{Dopri5, Event, IntegrationError};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    pub scenario: Header,
+    #[serde(default)]
+    pub params: BTreeMap<String, f64>,
+    #[serde(default)]
+    pub initial: BTreeMap<String, f64>,
+    #[serde(default)]
+    pub control: Vec<ControlSpec>,
+    #[serde(default)]
+    pub actuator: Option<ActuatorSpec>,
+    #[serde(default)]
+    pub integrator: Option<IntegratorSpec>,
+    #[serde(default)]
+    pub stop: Vec<StopSpec>,
+    #[serde(default)]
+    pub plot: Vec<PlotSpec>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Header {
+    pub name: String,
+    #[serde(default)]
+    pub title: String,
+    #[serde(default)]
+    pub source: String,
+    /// The model spec, relative to the scenario file.
+    pub spec: String,
+    pub duration: f64,
+    #[serde(default = "default_samples")]
+    pub samples: usize,
+}
+
+fn default_samples() -> usize {
+    1001
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlSpec {
+    /// State feedback on a linear model of the spec.
+    #[serde(default)]
+    pub linear: Option<String>,
+    /// `"lqr"`, `"poles"` or `"gains"`.
+    #[serde(default)]
+    pub design: Option<String>,
+    #[serde(default)]
+    pub q: Option<Vec<f64>>,
+    #[serde(default)]
+    pub r: Option<Vec<f64>>,
+    #[serde(default)]
+    pub poles: Option<Vec<[f64; 2]>>,
+    #[serde(default)]
+    pub gains: Option<Vec<Vec<f64>>>,
+    /// Output feedback on one input: `input = "u1"`, `feedback = { gammad = 2.0 }`.
+    #[serde(default)]
+    pub input: Option<String>,
+    #[serde(default)]
+    pub feedback: BTreeMap<String, f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorSpec {
+    pub tau: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratorSpec {
+    #[serde(default = "default_rtol")]
+    pub rtol: f64,
+    #[serde(default = "default_atol")]
+    pub atol: f64,
+}
+
+fn default_rtol() -> f64 {
+    1e-9
+}
+fn default_atol() -> f64 {
+    1e-12
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StopSpec {
+    /// Stop when this state leaves [below, above].
+    pub state: String,
+    #[serde(default)]
+    pub below: Option<f64>,
+    #[serde(default)]
+    pub above: Option<f64>,
+    #[serde(default)]
+    pub reason: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlotSpec {
+    pub file: String,
+    #[serde(default)]
+    pub title: String,
+    /// State or input names against time; `path` plots Y against X.
+    pub series: Vec<String>,
+    #[serde(default)]
+    pub ylabel: String,
+}
+
+/// One compiled feedback law: `u[input] = u*[input] − Σ k (x[idx] − x*[idx])`.
+struct Law {
+    input: usize,
+    terms: Vec<(usize, f64, f64)>,
+    u_ref: f64,
+}
+
+/// The result of a run.
+pub struct Run {
+    pub model: &'static dyn runtime::DynModel,
+    pub names: Vec<String>,
+    pub t: Vec<f64>,
+    /// Per sample: model state, then inputs applied.
+    pub rows: Vec<Vec<f64>>,
+    pub events: Vec<(String, f64)>,
+    pub gains: Vec<String>,
+    pub steps: usize,
+    pub evaluations: usize,
+    pub t_end: f64,
+}
+
+impl Run {
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let i = self.names.iter().position(|n| n == name)?;
+        Some(self.rows.iter().map(|r| r[i]).collect())
+    }
+}
+
+/// Load and run a scenario. `progress(fraction)` is called as the integration advances.
+pub fn run(path: &Path, progress: &mut dyn FnMut(f64)) -> Result<(ScenarioFile, Run), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let sc: ScenarioFile = toml::from_str(&text).map_err(|e| {
+        let (line, col) = e
+            .span()
+            .map(|s| {
+                let before = &text[..s.start];
+                (
+                    before.matches('\n').count() + 1,
+                    s.start - before.rfind('\n').map_or(0, |p| p + 1) + 1,
+                )
+            })
+            .unwrap_or((0, 0));
+        format!("{}:{line}:{col}: error: {}", path.display(), e.message())
+    })?;
+    let spec_path: PathBuf = path.parent().unwrap_or(Path::new(".")).join(&sc.scenario.spec);
+    let (mut sys, eqs) = rollgen_derive::derive_file(&spec_path).map_err(|d| d.render())?;
+    let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
+    let model = generated::model(&sys.name)
+        .ok_or_else(|| format!("no generated model `{}`: rebuild after adding the spec", sys.name))?;
+    let overrides: Vec<(String, f64)> = sc.params.iter().map(|(k, v)| (k.clone(), *v)).collect();
+    let bind =
+        control::bindings(&sys, &overrides).map_err(|e| format!("{}: [params]: {e}", path.display()))?;
+    let params: Vec<f64> = model
+        .param_names()
+        .iter()
+        .map(|n| bind.get(sys.pool.find_sym(n).unwrap()).unwrap())
+        .collect();
+    let names: Vec<&str> = model.state_names().to_vec();
+    let index = |n: &str| names.iter().position(|x| *x == n);
+    let inputs: Vec<&str> = model.input_names().to_vec();
+    let nx = names.len();
+    let nu = inputs.len();
+    // The operating point, numerically, by state and input name.
+    let mut point: BTreeMap<String, f64> = BTreeMap::new();
+    for (k, v) in &la.linearization.point {
+        point.insert(k.clone(), sys.pool.eval(*v, &bind).map_err(|e| e.to_string())?);
+    }
+    let mut x0 = vec![0.0; nx];
+    for (k, v) in &sc.initial {
+        let i = index(k).ok_or_else(|| {
+            format!(
+                "{}: [initial]: `{k}` is not a state of `{}`; the states are {}",
+                path.display(),
+                sys.name,
+                names.join(", ")
+            )
+        })?;
+        x0[i] = *v;
+    }
+    // Controllers.
+    let mut laws: Vec<Law> = Vec::new();
+    let mut gains_text = Vec::new();
+    for c in &sc.control {
+        if let Some(lname) = &c.linear {
+            let k = la
+                .analyses
+                .iter()
+                .position(|a| &a.model == lname)
+                .ok_or_else(|| {
+                    format!(
+                        "{}: [[control]]: the spec has no [linear.{lname}]",
+                        path.display()
+                    )
+                })?;
+            let an = &la.analyses[k];
+            let lm = &la.linearization.models[k];
+            let a = control::numeric(&sys.pool, &an.a, &bind)?;
+            let b = control::numeric(&sys.pool, &an.b, &bind)?;
+            let n = a.nrows();
+            let kmat: DMatrix<f64> = match c.design.as_deref().unwrap_or("lqr") {
+                "lqr" => {
+                    let q = DMatrix::from_diagonal(&DVector::from_vec(c.q.clone().unwrap_or(vec![1.0; n])));
+                    let r = DMatrix::from_diagonal(&DVector::from_vec(
+                        c.r.clone().unwrap_or(vec![1.0; b.ncols()]),
+                    ));
+                    if q.nrows() != n || r.nrows() != b.ncols() {
+                        return Err(format!(
+                            "{}: [[control]] {lname}: q needs {n} entries and r {}",
+                            path.display(),
+                            b.ncols()
+                        ));
+                    }
+                    control::lqr(&a, &b, &q, &r)?.k
+                }
+                "poles" => {
+                    let p: Vec<nalgebra::Complex<f64>> = c
+                        .poles
+                        .clone()
+                        .ok_or("design = \"poles\" needs poles = [[re, im], ...]")?
+                        .iter()
+                        .map(|z| nalgebra::Complex::new(z[0], z[1]))
+                        .collect();
+                    control::place(&a, &b, &p)?
+                }
+                "gains" => {
+                    let g = c
+                        .gains
+                        .clone()
+                        .ok_or("design = \"gains\" needs gains = [[...], ...]")?;
+                    if g.len() != b.ncols() || g.iter().any(|r| r.len() != n) {
+                        return Err(format!(
+                            "{}: gains must be {} rows of {n}",
+                            path.display(),
+                            b.ncols()
+                        ));
+                    }
+                    DMatrix::from_fn(b.ncols(), n, |i, j| g[i][j])
+                }
+                other => {
+                    return Err(format!(
+                        "{}: unknown design `{other}` (lqr, poles, gains)",
+                        path.display()
+                    ))
+                }
+            };
+            for (row, uname) in lm.inputs.iter().enumerate() {
+                let input = inputs.iter().position(|x| x == uname).unwrap();
+                let mut terms = Vec::new();
+                for (j, sname) in lm.state.iter().enumerate() {
+                    let idx =
+                        index(sname).ok_or_else(|| format!("state `{sname}` not in the generated model"))?;
+                    terms.push((idx, kmat[(row, j)], *point.get(sname).unwrap_or(&0.0)));
+                }
+                gains_text.push(format!(
+                    "{uname} = {:.6} − [{}]·δ[{}]",
+                    point.get(uname).copied().unwrap_or(0.0),
+                    (0..n)
+                        .map(|j| format!("{:.6}", kmat[(row, j)]))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    lm.state.join(", ")
+                ));
+                laws.push(Law {
+                    input,
+                    terms,
+                    u_ref: point.get(uname).copied().unwrap_or(0.0),
+                });
+            }
+        } else if let Some(uname) = &c.input {
+            let input = inputs.iter().position(|x| x == uname).ok_or_else(|| {
+                format!(
+                    "{}: [[control]]: `{uname}` is not an input; the inputs are {}",
+                    path.display(),
+                    inputs.join(", ")
+                )
+            })?;
+            let mut terms = Vec::new();
+            for (sname, k) in &c.feedback {
+                let idx = index(sname)
+                    .ok_or_else(|| format!("{}: feedback on unknown state `{sname}`", path.display()))?;
+                terms.push((idx, *k, *point.get(sname).unwrap_or(&0.0)));
+            }
+            let u_ref = point.get(uname).copied().unwrap_or(0.0);
+            gains_text.push(format!(
+                "{uname} = {u_ref:.6} − Σ k (y − y*), k = {:?}",
+                c.feedback
+            ));
+            laws.push(Law { input, terms, u_ref });
+        } else {
+            return Err(format!(
+                "{}: a [[control]] needs `linear` or `input`",
+                path.display()
+            ));
+        }
+    }
+    let kinematic: Vec<bool> = model.kinematic_inputs().to_vec();
+    let tau = sc.actuator.as_ref().map_or(0.005, |a| a.tau);
+    if !(tau > 0.0) {
+        return Err(format!("{}: actuator.tau must be positive", path.display()));
+    }
+    let nk = kinematic.iter().filter(|k| **k).count();
+    // Augmented state: model state, then one actuator state per kinematic input.
+    let kin_slot: Vec<Option<usize>> = {
+        let mut s = 0;
+        kinematic
+            .iter()
+            .map(|k| {
+                if *k {
+                    s += 1;
+                    Some(nx + s - 1)
+                } else {
+                    None
+                }
+            })
+            .collect()
+    };
+    let command = |x: &[f64], u: &mut [f64]| {
+        for v in u.iter_mut() {
+            *v = 0.0;
+        }
+        for law in &laws {
+            u[law.input] = law.u_ref;
+        }
+        for law in &laws {
+            for (i, k, r) in &law.terms {
+                u[law.input] -= k * (x[*i] - r);
+            }
+        }
+    };
+    let mut xa = x0.clone();
+    // Actuators start at their commanded value.
+    let mut u0 = vec![0.0; nu];
+    command(&x0, &mut u0);
+    for j in 0..nu {
+        if let Some(s) = kin_slot[j] {
+            let _ = s;
+            xa.push(u0[j]);
+        }
+    }
+    debug_assert_eq!(xa.len(), nx + nk);
+    let mut ucmd = vec![0.0; nu];
+    let mut u = vec![0.0; nu];
+    let mut ud = vec![0.0; nu];
+    let mut rhs = |_t: f64, x: &[f64], dx: &mut [f64]| -> Result<(), String> {
+        command(&x[..nx], &mut ucmd);
+        for j in 0..nu {
+            match kin_slot[j] {
+                Some(s) => {
+                    u[j] = x[s];
+                    ud[j] = (ucmd[j] - x[s]) / tau;
+                    dx[s] = ud[j];
+                }
+                None => {
+                    u[j] = ucmd[j];
+                    ud[j] = 0.0;
+                }
+            }
+        }
+        model
+            .rhs(&params, &x[..nx], &u, &ud, &mut dx[..nx])
+            .map_err(|e| e.to_string())
+    };
+    let duration = sc.scenario.duration;
+    if !(duration > 0.0 && duration.is_finite()) {
+        return Err(format!("{}: duration must be positive", path.display()));
+    }
+    let ns = sc.scenario.samples.max(2);
+    let times: Vec<f64> = (0..ns).map(|i| duration * i as f64 / (ns - 1) as f64).collect();
+    let mut events: Vec<Event> = Vec::new();
+    for st in &sc.stop {
+        let i = index(&st.state)
+            .ok_or_else(|| format!("{}: [[stop]] on unknown state `{}`", path.display(), st.state))?;
+        if let Some(lo) = st.below {
+            events.push(Event {
+                name: if st.reason.is_empty() {
+                    format!("{} < {lo}", st.state)
+                } else {
+                    st.reason.clone()
+                },
+                g: Box::new(move |_, x: &[f64]| x[i] - lo),
+                terminal: true,
+            });
+        }
+        if let Some(hi) = st.above {
+            events.push(Event {
+                name: if st.reason.is_empty() {
+                    format!("{} > {hi}", st.state)
+                } else {
+                    st.reason.clone()
+                },
+                g: Box::new(move |_, x: &[f64]| hi - x[i]),
+                terminal: true,
+            });
+        }
+    }
+    let integ = sc.integrator.as_ref();
+    let solver = Dopri5 {
+        rtol: integ.map_or(1e-9, |i| i.rtol),
+        atol: integ.map_or(1e-12, |i| i.atol),
+        ..Default::default()
+    };
+    let sol = solver
+        .solve(&mut rhs, 0.0, &xa, duration, &times, &mut events, &mut |t| {
+            progress(t / duration)
+        })
+        .map_err(|e: IntegrationError| format!("{}: the integration failed {e}", path.display()))?;
+    // Rows: state and applied inputs.
+    let mut all_names: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+    all_names.extend(inputs.iter().map(|s| s.to_string()));
+    let mut rows = Vec::with_capacity(sol.t.len());
+    for x in &sol.x {
+        let mut row = x[..nx].to_vec();
+        let mut uc = vec![0.0; nu];
+        command(&x[..nx], &mut uc);
+        for j in 0..nu {
+            row.push(match kin_slot[j] {
+                Some(s) => x[s],
+                None => uc[j],
+            });
+        }
+        rows.push(row);
+    }
+    Ok((
+        sc,
+        Run {
+            model,
+            names: all_names,
+            t: sol.t,
+            rows,
+            events: sol.events.iter().map(|(n, t, _)| (n.clone(), *t)).collect(),
+            gains: gains_text,
+            steps: sol.steps,
+            evaluations: sol.evaluations,
+            t_end: sol.t_end,
+        },
+    ))
+}
+
+/// The CSV of a run: `t` and every state and input.
+pub fn csv(run: &Run) -> String {
+    let mut s = String::from("t");
+    for n in &run.names {
+        s.push(',');
+        s.push_str(n);
+    }
+    s.push('\n');
+    for (t, r) in run.t.iter().zip(&run.rows) {
+        s += &format!("{t:.9}");
+        for v in r {
+            s += &format!(",{v:.12e}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Register a sans-serif font for the plots (DejaVu Sans, where the system has it).
+fn font() -> bool {
+    use std::sync::OnceLock;
+    static OK: OnceLock<bool> = OnceLock::new();
+    *OK.get_or_init(|| {
+        for p in [
+            "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+            "/usr/share/fonts/TTF/DejaVuSans.ttf",
+            "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+        ] {
+            if let Ok(bytes) = std::fs::read(p) {
+                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                if plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, bytes)
+                    .is_ok()
+                {
+                    return true;
+                }
+            }
+        }
+        false
+    })
+}
+
+fn draw<DB: plotters::prelude::DrawingBackend>(
+    root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    use plotters::prelude::*;
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (mut x0, mut x1, mut y0, mut y1) =
+        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for (_, pts) in series {
+        for (x, y) in pts {
+            x0 = x0.min(*x);
+            x1 = x1.max(*x);
+            y0 = y0.min(*y);
+            y1 = y1.max(*y);
+        }
+    }
+    if !(x1 > x0) {
+        x1 = x0 + 1.0;
+    }
+    if !(y1 > y0) {
+        y0 -= 0.5;
+        y1 += 0.5;
+    }
+    let pad = 0.05 * (y1 - y0);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(xlabel)
+        .y_desc(ylabel)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (k, (name, pts)) in series.iter().enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label(name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// Write `NAME.csv` and every plot as SVG and PNG into `out`; returns the files written.
+pub fn write_outputs(sc: &ScenarioFile, run: &Run, out: &Path) -> Result<Vec<PathBuf>, String> {
+    use plotters::prelude::*;
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let mut files = Vec::new();
+    let csv_path = out.join(format!("{}.csv", sc.scenario.name));
+    std::fs::write(&csv_path, csv(run)).map_err(|e| e.to_string())?;
+    files.push(csv_path);
+    if !font() {
+        eprintln!("warning: no DejaVu Sans font found: figures skipped, CSV written");
+        return Ok(files);
+    }
+    let mut plots: Vec<(String, String, String, String, Vec<(String, Vec<(f64, f64)>)>)> = Vec::new();
+    for p in &sc.plot {
+        let mut series = Vec::new();
+        for s in &p.series {
+            let ys = run.column(s).ok_or_else(|| {
+                format!(
+                    "plot `{}`: `{s}` is not a state or input; they are {}",
+                    p.file,
+                    run.names.join(", ")
+                )
+            })?;
+            series.push((s.clone(), run.t.iter().copied().zip(ys).collect()));
+        }
+        plots.push((
+            p.file.clone(),
+            p.title.clone(),
+            "t [s]".into(),
+            p.ylabel.clone(),
+            series,
+        ));
+    }
+    if let (Some(xs), Some(ys)) = (run.column("X"), run.column("Y")) {
+        plots.push((
+            "path".into(),
+            format!("{}: path on the plane", sc.scenario.name),
+            "X [m]".into(),
+            "Y [m]".into(),
+            vec![("path".into(), xs.into_iter().zip(ys).collect())],
+        ));
+    }
+    for (file, title, xl, yl, series) in plots {
+        let svg = out.join(format!("{}_{file}.svg", sc.scenario.name));
+        draw(
+            SVGBackend::new(&svg, (900, 500)).into_drawing_area(),
+            &title,
+            &xl,
+            &yl,
+            &series,
+        )?;
+        files.push(svg);
+        let png = out.join(format!("{}_{file}.png", sc.scenario.name));
+        draw(
+            BitMapBackend::new(&png, (900, 500)).into_drawing_area(),
+            &title,
+            &xl,
+            &yl,
+            &series,
+        )?;
+        files.push(png);
+    }
+    Ok(files)
+}
