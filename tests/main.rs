@@ -11,3 +11,4 @@ mod linear_checks;
 mod nonholonomic;
 mod numeric_checks;
 mod published_errata;
+mod simulation;
