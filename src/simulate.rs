@@ -156,6 +156,13 @@ impl Run {
 
 /// Load and run a scenario. `progress(fraction)` is called as the integration advances.
 pub fn run(path: &Path, progress: &mut dyn FnMut(f64)) -> Result<(ScenarioFile, Run), String> {
+    let (sc, prep) = prepare(path)?;
+    let run = prep.integrate(progress)?;
+    Ok((sc, run))
+}
+
+/// Load a scenario: derive its spec, design its controllers, set up the initial state.
+pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let sc: ScenarioFile = toml::from_str(&text).map_err(|e| {
         let (line, col) = e
@@ -342,84 +349,16 @@ pub fn run(path: &Path, progress: &mut dyn FnMut(f64)) -> Result<(ScenarioFile, 
             })
             .collect()
     };
-    let command = |x: &[f64], u: &mut [f64]| {
-        for v in u.iter_mut() {
-            *v = 0.0;
-        }
-        for law in &laws {
-            u[law.input] = law.u_ref;
-        }
-        for law in &laws {
-            for (i, k, r) in &law.terms {
-                u[law.input] -= k * (x[*i] - r);
-            }
-        }
-    };
     let mut xa = x0.clone();
-    // Actuators start at their commanded value.
-    let mut u0 = vec![0.0; nu];
-    command(&x0, &mut u0);
-    for j in 0..nu {
-        if let Some(s) = kin_slot[j] {
-            let _ = s;
-            xa.push(u0[j]);
-        }
-    }
-    debug_assert_eq!(xa.len(), nx + nk);
-    let mut ucmd = vec![0.0; nu];
-    let mut u = vec![0.0; nu];
-    let mut ud = vec![0.0; nu];
-    let mut rhs = |_t: f64, x: &[f64], dx: &mut [f64]| -> Result<(), String> {
-        command(&x[..nx], &mut ucmd);
-        for j in 0..nu {
-            match kin_slot[j] {
-                Some(s) => {
-                    u[j] = x[s];
-                    ud[j] = (ucmd[j] - x[s]) / tau;
-                    dx[s] = ud[j];
-                }
-                None => {
-                    u[j] = ucmd[j];
-                    ud[j] = 0.0;
-                }
-            }
-        }
-        model
-            .rhs(&params, &x[..nx], &u, &ud, &mut dx[..nx])
-            .map_err(|e| e.to_string())
-    };
     let duration = sc.scenario.duration;
     if !(duration > 0.0 && duration.is_finite()) {
         return Err(format!("{}: duration must be positive", path.display()));
     }
-    let ns = sc.scenario.samples.max(2);
-    let times: Vec<f64> = (0..ns).map(|i| duration * i as f64 / (ns - 1) as f64).collect();
-    let mut events: Vec<Event> = Vec::new();
+    let mut stops = Vec::new();
     for st in &sc.stop {
         let i = index(&st.state)
             .ok_or_else(|| format!("{}: [[stop]] on unknown state `{}`", path.display(), st.state))?;
-        if let Some(lo) = st.below {
-            events.push(Event {
-                name: if st.reason.is_empty() {
-                    format!("{} < {lo}", st.state)
-                } else {
-                    st.reason.clone()
-                },
-                g: Box::new(move |_, x: &[f64]| x[i] - lo),
-                terminal: true,
-            });
-        }
-        if let Some(hi) = st.above {
-            events.push(Event {
-                name: if st.reason.is_empty() {
-                    format!("{} > {hi}", st.state)
-                } else {
-                    st.reason.clone()
-                },
-                g: Box::new(move |_, x: &[f64]| hi - x[i]),
-                terminal: true,
-            });
-        }
+        stops.push((i, st.below, st.above, st.reason.clone(), st.state.clone()));
     }
     let integ = sc.integrator.as_ref();
     let solver = Dopri5 {
@@ -427,41 +366,145 @@ pub fn run(path: &Path, progress: &mut dyn FnMut(f64)) -> Result<(ScenarioFile, 
         atol: integ.map_or(1e-12, |i| i.atol),
         ..Default::default()
     };
-    let sol = solver
-        .solve(&mut rhs, 0.0, &xa, duration, &times, &mut events, &mut |t| {
-            progress(t / duration)
-        })
-        .map_err(|e: IntegrationError| format!("{}: the integration failed {e}", path.display()))?;
-    // Rows: state and applied inputs.
-    let mut all_names: Vec<String> = names.iter().map(|s| s.to_string()).collect();
-    all_names.extend(inputs.iter().map(|s| s.to_string()));
-    let mut rows = Vec::with_capacity(sol.t.len());
-    for x in &sol.x {
-        let mut row = x[..nx].to_vec();
-        let mut uc = vec![0.0; nu];
-        command(&x[..nx], &mut uc);
-        for j in 0..nu {
-            row.push(match kin_slot[j] {
-                Some(s) => x[s],
-                None => uc[j],
-            });
+    let mut prep = Prepared {
+        label: path.display().to_string(),
+        model,
+        params,
+        x0: Vec::new(),
+        laws,
+        kin_slot,
+        tau,
+        nx,
+        nu,
+        names: names.iter().map(|s| s.to_string()).chain(inputs.iter().map(|s| s.to_string())).collect(),
+        gains: gains_text,
+        stops,
+        solver,
+        samples: sc.scenario.samples.max(2),
+        duration,
+    };
+    // Actuators start at their commanded value.
+    let mut u0 = vec![0.0; nu];
+    prep.command(&x0, &mut u0);
+    for j in 0..nu {
+        if prep.kin_slot[j].is_some() {
+            xa.push(u0[j]);
         }
-        rows.push(row);
     }
-    Ok((
-        sc,
-        Run {
-            model,
-            names: all_names,
+    debug_assert_eq!(xa.len(), nx + nk);
+    prep.x0 = xa;
+    Ok((sc, prep))
+}
+
+/// A scenario ready to integrate: the model, its parameters, the compiled control laws.
+pub struct Prepared {
+    label: String,
+    model: &'static dyn runtime::DynModel,
+    params: Vec<f64>,
+    x0: Vec<f64>,
+    laws: Vec<Law>,
+    kin_slot: Vec<Option<usize>>,
+    tau: f64,
+    nx: usize,
+    nu: usize,
+    names: Vec<String>,
+    gains: Vec<String>,
+    stops: Vec<(usize, Option<f64>, Option<f64>, String, String)>,
+    pub solver: Dopri5,
+    pub samples: usize,
+    pub duration: f64,
+}
+
+impl Prepared {
+    fn command(&self, x: &[f64], u: &mut [f64]) {
+        for v in u.iter_mut() {
+            *v = 0.0;
+        }
+        for law in &self.laws {
+            u[law.input] = law.u_ref;
+        }
+        for law in &self.laws {
+            for (i, k, r) in &law.terms {
+                u[law.input] -= k * (x[*i] - r);
+            }
+        }
+    }
+
+    /// Integrate over `[0, duration]`.
+    pub fn integrate(&self, progress: &mut dyn FnMut(f64)) -> Result<Run, String> {
+        let (nx, nu) = (self.nx, self.nu);
+        let mut ucmd = vec![0.0; nu];
+        let mut u = vec![0.0; nu];
+        let mut ud = vec![0.0; nu];
+        let mut rhs = |_t: f64, x: &[f64], dx: &mut [f64]| -> Result<(), String> {
+            self.command(&x[..nx], &mut ucmd);
+            for j in 0..nu {
+                match self.kin_slot[j] {
+                    Some(s) => {
+                        u[j] = x[s];
+                        ud[j] = (ucmd[j] - x[s]) / self.tau;
+                        dx[s] = ud[j];
+                    }
+                    None => {
+                        u[j] = ucmd[j];
+                        ud[j] = 0.0;
+                    }
+                }
+            }
+            self.model
+                .rhs(&self.params, &x[..nx], &u, &ud, &mut dx[..nx])
+                .map_err(|e| e.to_string())
+        };
+        let duration = self.duration;
+        let ns = self.samples;
+        let times: Vec<f64> = (0..ns).map(|i| duration * i as f64 / (ns - 1) as f64).collect();
+        let mut events: Vec<Event> = Vec::new();
+        for (i, below, above, reason, state) in &self.stops {
+            let i = *i;
+            if let Some(lo) = *below {
+                events.push(Event {
+                    name: if reason.is_empty() { format!("{state} < {lo}") } else { reason.clone() },
+                    g: Box::new(move |_, x: &[f64]| x[i] - lo),
+                    terminal: true,
+                });
+            }
+            if let Some(hi) = *above {
+                events.push(Event {
+                    name: if reason.is_empty() { format!("{state} > {hi}") } else { reason.clone() },
+                    g: Box::new(move |_, x: &[f64]| hi - x[i]),
+                    terminal: true,
+                });
+            }
+        }
+        let sol = self
+            .solver
+            .solve(&mut rhs, 0.0, &self.x0, duration, &times, &mut events, &mut |t| progress(t / duration))
+            .map_err(|e: IntegrationError| format!("{}: the integration failed {e}", self.label))?;
+        let mut rows = Vec::with_capacity(sol.t.len());
+        for x in &sol.x {
+            let mut row = x[..nx].to_vec();
+            let mut uc = vec![0.0; nu];
+            self.command(&x[..nx], &mut uc);
+            for j in 0..nu {
+                row.push(match self.kin_slot[j] {
+                    Some(s) => x[s],
+                    None => uc[j],
+                });
+            }
+            rows.push(row);
+        }
+        Ok(Run {
+            model: self.model,
+            names: self.names.clone(),
             t: sol.t,
             rows,
             events: sol.events.iter().map(|(n, t, _)| (n.clone(), *t)).collect(),
-            gains: gains_text,
+            gains: self.gains.clone(),
             steps: sol.steps,
             evaluations: sol.evaluations,
             t_end: sol.t_end,
-        },
-    ))
+        })
+    }
 }
 
 /// The CSV of a run: `t` and every state and input.
