@@ -10,7 +10,10 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("simulate");
     g.sample_size(20);
     for (name, file) in [
-        ("incline_closed_loop_10s", "model-specs/scenarios/incline_state_feedback.toml"),
+        (
+            "incline_closed_loop_10s",
+            "model-specs/scenarios/incline_state_feedback.toml",
+        ),
         ("ground_balance_10s", "model-specs/scenarios/ground_balance.toml"),
     ] {
         let path = root.join(file);
@@ -21,7 +24,9 @@ fn benches(c: &mut Criterion) {
         g.bench_function(name, |b| b.iter(|| prep.integrate(&mut |_| {}).unwrap()));
     }
     let path = root.join("model-specs/scenarios/incline_state_feedback.toml");
-    g.bench_function("prepare_baseline", |b| b.iter(|| rollgen::simulate::prepare(&path).unwrap()));
+    g.bench_function("prepare_baseline", |b| {
+        b.iter(|| rollgen::simulate::prepare(&path).unwrap())
+    });
     g.finish();
 }
 

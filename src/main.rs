@@ -365,6 +365,40 @@ fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
     md += &linear_rows;
     md += "\n";
     std::fs::write(out.join("errata.md"), rollgen::errata_markdown(&outcomes)).map_err(|e| e.to_string())?;
+    // Simulations: every scenario in model-specs/scenarios/.
+    let scen_dir = specs.join("scenarios");
+    let scenarios = if scen_dir.is_dir() {
+        rollgen::toml_files(&scen_dir)?
+    } else {
+        vec![]
+    };
+    md += "## Simulations\n\nEvery scenario in `model-specs/scenarios/`, run on the generated nonlinear model (`rollgen simulate`). Time histories are in `sim/NAME.csv`.\n\n";
+    let sim_out = out.join("sim");
+    for (k, f) in scenarios.iter().enumerate() {
+        eprintln!("[{}/{}] simulating {}", k + 1, scenarios.len(), f.display());
+        let (sc, run) = rollgen::simulate::run(f, &mut |_| {})?;
+        let files = rollgen::simulate::write_outputs(&sc, &run, &sim_out)?;
+        md += &format!(
+            "### {}\n\n{} ({}). Model `{}`, integrated to t = {:.3} s in {} steps.\n\n",
+            sc.scenario.name,
+            sc.scenario.title,
+            sc.scenario.source,
+            run.model.name(),
+            run.t_end,
+            run.steps
+        );
+        for g in &run.gains {
+            md += &format!("- control: `{g}`\n");
+        }
+        for (n, t) in &run.events {
+            md += &format!("- event: {n} at t = {t:.6} s\n");
+        }
+        md += "\n";
+        for p in files.iter().filter(|p| p.extension().is_some_and(|e| e == "png")) {
+            let rel = p.strip_prefix(out).unwrap_or(p);
+            md += &format!("![{}]({})\n\n", rel.display(), rel.display());
+        }
+    }
     md += "## Derived equations (LaTeX)\n\n";
     md += &sections;
     std::fs::write(out.join("report.md"), &md).map_err(|e| e.to_string())?;

@@ -376,7 +376,11 @@ pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
         tau,
         nx,
         nu,
-        names: names.iter().map(|s| s.to_string()).chain(inputs.iter().map(|s| s.to_string())).collect(),
+        names: names
+            .iter()
+            .map(|s| s.to_string())
+            .chain(inputs.iter().map(|s| s.to_string()))
+            .collect(),
         gains: gains_text,
         stops,
         solver,
@@ -463,14 +467,22 @@ impl Prepared {
             let i = *i;
             if let Some(lo) = *below {
                 events.push(Event {
-                    name: if reason.is_empty() { format!("{state} < {lo}") } else { reason.clone() },
+                    name: if reason.is_empty() {
+                        format!("{state} < {lo}")
+                    } else {
+                        reason.clone()
+                    },
                     g: Box::new(move |_, x: &[f64]| x[i] - lo),
                     terminal: true,
                 });
             }
             if let Some(hi) = *above {
                 events.push(Event {
-                    name: if reason.is_empty() { format!("{state} > {hi}") } else { reason.clone() },
+                    name: if reason.is_empty() {
+                        format!("{state} > {hi}")
+                    } else {
+                        reason.clone()
+                    },
                     g: Box::new(move |_, x: &[f64]| hi - x[i]),
                     terminal: true,
                 });
@@ -478,7 +490,9 @@ impl Prepared {
         }
         let sol = self
             .solver
-            .solve(&mut rhs, 0.0, &self.x0, duration, &times, &mut events, &mut |t| progress(t / duration))
+            .solve(&mut rhs, 0.0, &self.x0, duration, &times, &mut events, &mut |t| {
+                progress(t / duration)
+            })
             .map_err(|e: IntegrationError| format!("{}: the integration failed {e}", self.label))?;
         let mut rows = Vec::with_capacity(sol.t.len());
         for x in &sol.x {

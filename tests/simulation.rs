@@ -10,7 +10,11 @@ fn scenario(name: &str) -> (rollgen::simulate::ScenarioFile, rollgen::simulate::
 }
 
 fn at(run: &rollgen::simulate::Run, name: &str, t: f64) -> f64 {
-    let k = run.t.iter().position(|x| (*x - t).abs() < 1e-9).unwrap_or_else(|| panic!("no sample at {t}"));
+    let k = run
+        .t
+        .iter()
+        .position(|x| (*x - t).abs() < 1e-9)
+        .unwrap_or_else(|| panic!("no sample at {t}"));
     run.column(name).unwrap()[k]
 }
 
@@ -30,7 +34,11 @@ fn the_incline_robot_balances_and_climbs_straight_up_the_slope() {
     assert!((at(&run, "gammad", 20.0) + 15.0).abs() < 1e-6);
     let (m, r, g, phi, mu) = (15.0f64, 0.17, 9.81, 0.3490658504f64, 0.1);
     let tau = mu * -15.0 - g * m * r * phi.sin();
-    assert!((at(&run, "u1", 20.0) - tau).abs() < 1e-6, "{} vs {tau}", at(&run, "u1", 20.0));
+    assert!(
+        (at(&run, "u1", 20.0) - tau).abs() < 1e-6,
+        "{} vs {tau}",
+        at(&run, "u1", 20.0)
+    );
     // The path ends parallel to the Y axis (the line of steepest ascent), going up.
     let x = run.column("X").unwrap();
     let y = run.column("Y").unwrap();
@@ -52,25 +60,43 @@ fn the_ground_robot_balances_and_its_pendulum_settles_where_friction_puts_it() {
     let (mu_g, g, l1, m_a) = (0.01, 9.81, 0.10, 6.8);
     let w = at(&run, "gammad", 10.0);
     let theta = at(&run, "theta", 10.0);
-    assert!((theta.sin() + mu_g * w / (g * l1 * m_a)).abs() < 1e-6, "θ = {theta}, γ̇ = {w}");
+    assert!(
+        (theta.sin() + mu_g * w / (g * l1 * m_a)).abs() < 1e-6,
+        "θ = {theta}, γ̇ = {w}"
+    );
 }
 
 #[test]
 fn the_unforced_frictionless_disk_conserves_energy_to_1e_9_over_10_s() {
     let (_, run) = scenario("disk_wobble");
-    assert!(run.events.is_empty(), "above the critical speed the disk does not fall");
+    assert!(
+        run.events.is_empty(),
+        "above the critical speed the disk does not fall"
+    );
     let m = run.model;
     let mut p = vec![0.0; m.param_names().len()];
     m.default_params(&mut p).unwrap();
     let nx = m.state_names().len();
-    let e: Vec<f64> = run.rows.iter().map(|r| m.energy(&p, &r[..nx], &[]).unwrap()).collect();
+    let e: Vec<f64> = run
+        .rows
+        .iter()
+        .map(|r| m.energy(&p, &r[..nx], &[]).unwrap())
+        .collect();
     let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max) / e[0].abs();
     assert!(drift < 1e-9, "relative energy drift {drift}");
     // It wobbles: the lean oscillates between its start (80°) and about 78°, never falling.
     let beta = run.column("beta").unwrap();
-    let (lo, hi) = beta.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
-    assert!(lo > 1.3 && hi <= 1.3962634015954636 + 1e-9 && hi - lo > 0.02, "β in [{lo}, {hi}]");
-    let crossings = beta.windows(2).filter(|w| (w[0] - 1.38) * (w[1] - 1.38) < 0.0).count();
+    let (lo, hi) = beta.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(*x), b.max(*x))
+    });
+    assert!(
+        lo > 1.3 && hi <= 1.3962634015954636 + 1e-9 && hi - lo > 0.02,
+        "β in [{lo}, {hi}]"
+    );
+    let crossings = beta
+        .windows(2)
+        .filter(|w| (w[0] - 1.38) * (w[1] - 1.38) < 0.0)
+        .count();
     assert!(crossings >= 4, "β oscillates ({crossings} crossings of its mean)");
 }
 
@@ -85,17 +111,27 @@ fn rk4_and_dopri5_converge_on_a_generated_model() {
     x0[names.iter().position(|n| *n == "beta").unwrap()] = 1.45;
     x0[names.iter().position(|n| *n == "gammad").unwrap()] = 10.0;
     let zero = vec![0.0; m.input_names().len()];
-    let mut f = |_t: f64, x: &[f64], dx: &mut [f64]| m.rhs(&p, x, &zero, &zero, dx).map_err(|e| e.to_string());
-    let reference = Dopri5 { rtol: 1e-13, atol: 1e-15, ..Default::default() }
-        .solve(&mut f, 0.0, &x0, 0.2, &[], &mut [], &mut |_| {})
-        .unwrap()
-        .x_end;
+    let mut f =
+        |_t: f64, x: &[f64], dx: &mut [f64]| m.rhs(&p, x, &zero, &zero, dx).map_err(|e| e.to_string());
+    let reference = Dopri5 {
+        rtol: 1e-13,
+        atol: 1e-15,
+        ..Default::default()
+    }
+    .solve(&mut f, 0.0, &x0, 0.2, &[], &mut [], &mut |_| {})
+    .unwrap()
+    .x_end;
     let mut errs = Vec::new();
     // In the asymptotic range: the nutation is ~180 rad/s, so h ω ≤ 0.09 here (coarser steps
     // are pre-asymptotic, finer ones reach the reference's own error).
     for n in [400usize, 800] {
         let x = rk4(&mut f, 0.0, &x0, 0.2 / n as f64, n, &mut |_, _| {}).unwrap();
-        errs.push(x.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max));
+        errs.push(
+            x.iter()
+                .zip(&reference)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max),
+        );
     }
     for w in errs.windows(2) {
         let order = (w[0] / w[1]).log2();
@@ -104,11 +140,19 @@ fn rk4_and_dopri5_converge_on_a_generated_model() {
     // Dopri5's global error follows its tolerance.
     let mut last = f64::INFINITY;
     for rtol in [1e-6, 1e-8, 1e-10] {
-        let x = Dopri5 { rtol, atol: rtol * 1e-3, ..Default::default() }
-            .solve(&mut f, 0.0, &x0, 0.2, &[], &mut [], &mut |_| {})
-            .unwrap()
-            .x_end;
-        let err = x.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let x = Dopri5 {
+            rtol,
+            atol: rtol * 1e-3,
+            ..Default::default()
+        }
+        .solve(&mut f, 0.0, &x0, 0.2, &[], &mut [], &mut |_| {})
+        .unwrap()
+        .x_end;
+        let err = x
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         assert!(err < last, "error {err} did not shrink with rtol {rtol}");
         last = err;
     }
@@ -129,7 +173,10 @@ fn a_singular_start_is_an_error_with_time_and_state() {
     )
     .unwrap();
     let err = rollgen::simulate::run(&path, &mut |_| {}).err().unwrap();
-    assert!(err.contains("at t = 0.000000000 s") && err.contains("singular"), "{err}");
+    assert!(
+        err.contains("at t = 0.000000000 s") && err.contains("singular"),
+        "{err}"
+    );
     // A typo in the initial state names the valid states.
     std::fs::write(
         &path,
@@ -140,9 +187,15 @@ fn a_singular_start_is_an_error_with_time_and_state() {
     )
     .unwrap();
     let err = rollgen::simulate::run(&path, &mut |_| {}).err().unwrap();
-    assert!(err.contains("`bta` is not a state of `disk_ground`; the states are X, Y, alpha"), "{err}");
+    assert!(
+        err.contains("`bta` is not a state of `disk_ground`; the states are X, Y, alpha"),
+        "{err}"
+    );
     // A bad key is located at its line and column.
     std::fs::write(&path, "[scenario]\nname = \"flat\"\nspek = \"x\"\n").unwrap();
     let err = rollgen::simulate::run(&path, &mut |_| {}).err().unwrap();
-    assert!(err.contains("flat.toml:3:1: error: unknown field `spek`"), "{err}");
+    assert!(
+        err.contains("flat.toml:3:1: error: unknown field `spek`"),
+        "{err}"
+    );
 }
