@@ -77,6 +77,14 @@ pub struct ControlSpec {
     pub input: Option<String>,
     #[serde(default)]
     pub feedback: BTreeMap<String, f64>,
+    /// An open-loop schedule added to the input: `[[t_from, t_to, value], ...]`.
+    #[serde(default)]
+    pub schedule: Vec<[f64; 3]>,
+    /// `design = "backstepping"`: the chain [x_p, x_v, x_w] (state names) and gains k1..k3.
+    #[serde(default)]
+    pub chain: Option<[String; 3]>,
+    #[serde(default)]
+    pub k: Option<[f64; 3]>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -126,11 +134,12 @@ pub struct PlotSpec {
     pub ylabel: String,
 }
 
-/// One compiled feedback law: `u[input] = u*[input] − Σ k (x[idx] − x*[idx])`.
+/// One compiled feedback law: `u[input] = u*[input] − Σ k (x[idx] − x*[idx]) + schedule(t)`.
 struct Law {
     input: usize,
     terms: Vec<(usize, f64, f64)>,
     u_ref: f64,
+    schedule: Vec<[f64; 3]>,
 }
 
 /// The result of a run.
@@ -299,6 +308,7 @@ pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
                     input,
                     terms,
                     u_ref: point.get(uname).copied().unwrap_or(0.0),
+                    schedule: vec![],
                 });
             }
         } else if let Some(uname) = &c.input {
@@ -316,11 +326,29 @@ pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
                 terms.push((idx, *k, *point.get(sname).unwrap_or(&0.0)));
             }
             let u_ref = point.get(uname).copied().unwrap_or(0.0);
+            for w in &c.schedule {
+                if !(w[1] > w[0] && w.iter().all(|v| v.is_finite())) {
+                    return Err(format!(
+                        "{}: [[control]] {uname}: schedule window {w:?} needs t_from < t_to",
+                        path.display()
+                    ));
+                }
+            }
             gains_text.push(format!(
-                "{uname} = {u_ref:.6} − Σ k (y − y*), k = {:?}",
-                c.feedback
+                "{uname} = {u_ref:.6} − Σ k (y − y*), k = {:?}{}",
+                c.feedback,
+                if c.schedule.is_empty() {
+                    String::new()
+                } else {
+                    format!(", plus the schedule {:?}", c.schedule)
+                }
             ));
-            laws.push(Law { input, terms, u_ref });
+            laws.push(Law {
+                input,
+                terms,
+                u_ref,
+                schedule: c.schedule.clone(),
+            });
         } else {
             return Err(format!(
                 "{}: a [[control]] needs `linear` or `input`",
@@ -389,7 +417,7 @@ pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
     };
     // Actuators start at their commanded value.
     let mut u0 = vec![0.0; nu];
-    prep.command(&x0, &mut u0);
+    prep.command(0.0, &x0, &mut u0);
     for j in 0..nu {
         if prep.kin_slot[j].is_some() {
             xa.push(u0[j]);
@@ -420,7 +448,7 @@ pub struct Prepared {
 }
 
 impl Prepared {
-    fn command(&self, x: &[f64], u: &mut [f64]) {
+    fn command(&self, t: f64, x: &[f64], u: &mut [f64]) {
         for v in u.iter_mut() {
             *v = 0.0;
         }
@@ -431,6 +459,11 @@ impl Prepared {
             for (i, k, r) in &law.terms {
                 u[law.input] -= k * (x[*i] - r);
             }
+            for w in &law.schedule {
+                if t >= w[0] && t < w[1] {
+                    u[law.input] += w[2];
+                }
+            }
         }
     }
 
@@ -440,8 +473,8 @@ impl Prepared {
         let mut ucmd = vec![0.0; nu];
         let mut u = vec![0.0; nu];
         let mut ud = vec![0.0; nu];
-        let mut rhs = |_t: f64, x: &[f64], dx: &mut [f64]| -> Result<(), String> {
-            self.command(&x[..nx], &mut ucmd);
+        let mut rhs = |t: f64, x: &[f64], dx: &mut [f64]| -> Result<(), String> {
+            self.command(t, &x[..nx], &mut ucmd);
             for j in 0..nu {
                 match self.kin_slot[j] {
                     Some(s) => {
@@ -495,10 +528,10 @@ impl Prepared {
             })
             .map_err(|e: IntegrationError| format!("{}: the integration failed {e}", self.label))?;
         let mut rows = Vec::with_capacity(sol.t.len());
-        for x in &sol.x {
+        for (t, x) in sol.t.iter().zip(&sol.x) {
             let mut row = x[..nx].to_vec();
             let mut uc = vec![0.0; nu];
-            self.command(&x[..nx], &mut uc);
+            self.command(*t, &x[..nx], &mut uc);
             for j in 0..nu {
                 row.push(match self.kin_slot[j] {
                     Some(s) => x[s],

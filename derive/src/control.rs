@@ -346,6 +346,56 @@ pub fn place(a: &DMatrix<f64>, b: &DMatrix<f64>, poles: &[Complex<f64>]) -> Resu
     Ok(en * inv * pa)
 }
 
+/// Backstepping for a chain `ẋ_p = x_v`, `ẋ_v = f(x) + f32 x_w`, `ẋ_w = g(x) + g21 u` (the
+/// thesis's eq. 4.3 with x1 = δβ, x3 = δβ̇, x2 = α̇), designed on the linear model:
+///
+/// ```text
+///   α3 = −k1 x_p,          z3 = x_v − α3
+///   α2 = [−x_p − (A_v x − f32 x_w) − k1 x_v − k2 z3] / f32,   z2 = x_w − α2
+///   u  = [−A_w x + α̇2 − f32 z3 − k3 z2] / g21
+/// ```
+///
+/// so that `V = ½ (x_p² + z3² + z2²)` has `V̇ = −k1 x_p² − k2 z3² − k3 z2²`. Every step is
+/// linear on the linear model, so the law is a state feedback `u = −K x`; K is returned. The
+/// `− f32 z3` term cancels the cross term that the thesis's Theorem 1 leaves in V̇ (and α̇2 is
+/// the exact derivative), see `docs/errata.md` and the thesis digest.
+pub fn backstepping(a: &DMatrix<f64>, b: &DMatrix<f64>, p: usize, v: usize, w: usize, k: [f64; 3]) -> Result<DMatrix<f64>, String> {
+    let n = a.nrows();
+    if b.ncols() != 1 {
+        return Err("backstepping needs one input".into());
+    }
+    let e = |i: usize| {
+        let mut r = DMatrix::zeros(1, n);
+        r[(0, i)] = 1.0;
+        r
+    };
+    let tol = 1e-12 * a.abs().max().max(1.0);
+    if (DMatrix::from_fn(1, n, |_, j| a[(p, j)]) - e(v)).abs().max() > tol {
+        return Err("the chain needs d/dt x_p = x_v".into());
+    }
+    for i in 0..n {
+        if i != w && b[(i, 0)].abs() > tol {
+            return Err("the input must act only on x_w".into());
+        }
+    }
+    let f32 = a[(v, w)];
+    let g21 = b[(w, 0)];
+    if f32.abs() <= tol || g21.abs() <= tol {
+        return Err(format!("the chain is broken here: f32 = {f32:e}, g21 = {g21:e}"));
+    }
+    let [k1, k2, k3] = k;
+    let row = |i: usize| DMatrix::from_fn(1, n, |_, j| a[(i, j)]);
+    let av = row(v);
+    let aw = row(w);
+    let z3 = e(v) + e(p) * k1;
+    let n2 = -e(p) - (&av - e(w) * f32) - e(v) * k1 - &z3 * k2;
+    let alpha2 = &n2 / f32;
+    let z2 = e(w) - &alpha2;
+    let alpha2_dot = (&n2 * a) / f32;
+    let u = (-aw + alpha2_dot - &z3 * f32 - &z2 * k3) / g21;
+    Ok(-u)
+}
+
 /// The solution of the continuous algebraic Riccati equation and the LQR gain.
 #[derive(Clone, Debug)]
 pub struct Lqr {
