@@ -80,6 +80,12 @@ pub struct ControlSpec {
     /// An open-loop schedule added to the input: `[[t_from, t_to, value], ...]`.
     #[serde(default)]
     pub schedule: Vec<[f64; 3]>,
+    /// References y* of the output feedback (default: the operating point's values).
+    #[serde(default)]
+    pub reference: BTreeMap<String, f64>,
+    /// The steady value u* of the input (default: the operating point's).
+    #[serde(default)]
+    pub offset: Option<f64>,
     /// `design = "backstepping"`: the chain [x_p, x_v, x_w] (state names) and gains k1..k3.
     #[serde(default)]
     pub chain: Option<[String; 3]>,
@@ -266,6 +272,24 @@ pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
                         .collect();
                     control::place(&a, &b, &p)?
                 }
+                "backstepping" => {
+                    let chain = c
+                        .chain
+                        .clone()
+                        .ok_or("design = \"backstepping\" needs chain = [x_p, x_v, x_w]")?;
+                    let k = c.k.ok_or("design = \"backstepping\" needs k = [k1, k2, k3]")?;
+                    let pos = |n: &str| {
+                        lm.state.iter().position(|s| s == n).ok_or_else(|| {
+                            format!(
+                                "{}: chain state `{n}` is not in [linear.{lname}] ({})",
+                                path.display(),
+                                lm.state.join(", ")
+                            )
+                        })
+                    };
+                    control::backstepping(&a, &b, pos(&chain[0])?, pos(&chain[1])?, pos(&chain[2])?, k)
+                        .map_err(|e| format!("{}: [[control]] {lname}: {e}", path.display()))?
+                }
                 "gains" => {
                     let g = c
                         .gains
@@ -282,7 +306,7 @@ pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
                 }
                 other => {
                     return Err(format!(
-                        "{}: unknown design `{other}` (lqr, poles, gains)",
+                        "{}: unknown design `{other}` (lqr, poles, gains, backstepping)",
                         path.display()
                     ))
                 }
@@ -323,9 +347,23 @@ pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
             for (sname, k) in &c.feedback {
                 let idx = index(sname)
                     .ok_or_else(|| format!("{}: feedback on unknown state `{sname}`", path.display()))?;
-                terms.push((idx, *k, *point.get(sname).unwrap_or(&0.0)));
+                let r = c
+                    .reference
+                    .get(sname)
+                    .or(point.get(sname))
+                    .copied()
+                    .unwrap_or(0.0);
+                terms.push((idx, *k, r));
             }
-            let u_ref = point.get(uname).copied().unwrap_or(0.0);
+            for r in c.reference.keys() {
+                if !c.feedback.contains_key(r) {
+                    return Err(format!(
+                        "{}: reference for `{r}`, which has no feedback gain",
+                        path.display()
+                    ));
+                }
+            }
+            let u_ref = c.offset.or(point.get(uname).copied()).unwrap_or(0.0);
             for w in &c.schedule {
                 if !(w[1] > w[0] && w.iter().all(|v| v.is_finite())) {
                     return Err(format!(

@@ -199,3 +199,91 @@ fn a_singular_start_is_an_error_with_time_and_state() {
         "{err}"
     );
 }
+
+#[test]
+fn the_tilt_manoeuvre_leans_the_wheel_opposite_to_the_tilt() {
+    let (_, run) = scenario("tilt_manoeuvre");
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    // Upright and undisturbed until the manoeuvre starts.
+    assert!((at(&run, "beta", 2.4) - half_pi).abs() < 1e-9);
+    // The flywheel turns 30° counter-clockwise; the wheel leans clockwise (β decreases).
+    let ba = at(&run, "beta_a", 3.0);
+    assert!((ba - std::f64::consts::FRAC_PI_6).abs() < 2e-3, "β_a = {ba}");
+    assert!(at(&run, "beta", 2.7) < half_pi - 0.3);
+    // Open loop it does not settle: recorded in the scenario file.
+    assert_eq!(run.events.len(), 1);
+    assert!(run.t_end > 4.0 && run.t_end < 6.0, "fell at {}", run.t_end);
+}
+
+#[test]
+fn backstepping_on_the_linear_chain_has_the_lyapunov_derivative_it_promises() {
+    // V = ½ (x_p² + z3² + z2²), V̇ = −k1 x_p² − k2 z3² − k3 z2² on the linear incline model.
+    let (mut sys, eqs) = derive(&root().join("model-specs/gyrover_system2.toml"));
+    let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
+    let an = &la.analyses[0];
+    let b = rollgen_derive::control::bindings(&sys, &[("Omega0".into(), -15.0)]).unwrap();
+    let a = rollgen_derive::control::numeric(&sys.pool, &an.a, &b).unwrap();
+    let bm = rollgen_derive::control::numeric(&sys.pool, &an.b, &b).unwrap();
+    // State [beta, alpha, betad, alphad]: the chain δβ → δβ̇ → α̇.
+    let (p, v, w) = (0, 2, 3);
+    let k = [2.0, 3.0, 4.0];
+    let kk = rollgen_derive::control::backstepping(&a, &bm, p, v, w, k).unwrap();
+    let acl = &a - &bm * &kk;
+    let (f31, f32) = (a[(v, p)], a[(v, w)]);
+    let _ = f31;
+    let mut rng = Lcg(3);
+    for _ in 0..20 {
+        let x = nalgebra::DVector::from_fn(4, |_, _| rng.range(-1.0, 1.0));
+        let xd = &acl * &x;
+        let z3 = x[v] + k[0] * x[p];
+        let z3d = xd[v] + k[0] * xd[p];
+        // z2 = x_w − α2 with α2 = [−x_p − (A_v x − f32 x_w) − k1 x_v − k2 z3] / f32.
+        let avx: f64 = (0..4).map(|j| a[(v, j)] * x[j]).sum::<f64>() - f32 * x[w];
+        let avxd: f64 = (0..4).map(|j| a[(v, j)] * xd[j]).sum::<f64>() - f32 * xd[w];
+        let z2 = x[w] - (-x[p] - avx - k[0] * x[v] - k[1] * z3) / f32;
+        let z2d = xd[w] - (-xd[p] - avxd - k[0] * xd[v] - k[1] * z3d) / f32;
+        let vdot = x[p] * xd[p] + z3 * z3d + z2 * z2d;
+        let want = -k[0] * x[p] * x[p] - k[1] * z3 * z3 - k[2] * z2 * z2;
+        assert!(
+            (vdot - want).abs() < 1e-9 * (1.0 + want.abs()),
+            "V̇ {vdot} vs {want}"
+        );
+    }
+}
+
+#[test]
+fn backstepping_balances_on_the_incline_and_its_heading_dynamics_need_the_spin_sign() {
+    let (_, run) = scenario("incline_backstepping");
+    assert!(run.events.is_empty());
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    assert!((at(&run, "beta", 20.0) - half_pi).abs() < 1e-6);
+    assert!(at(&run, "alphad", 20.0).abs() < 1e-4);
+    assert!(at(&run, "alpha", 20.0).abs() < 1e-3);
+    // On the linear model the closed loop has the heading's zero dynamics α̇ = −(a32/a34) α:
+    // stable for +16000 rpm, unstable for −16000 rpm (see the scenario file).
+    let (mut sys, eqs) = derive(&root().join("model-specs/gyrover_system2.toml"));
+    let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
+    let an = &la.analyses[0];
+    for (spin, stable) in [(1675.516, true), (-1675.516, false)] {
+        let b = rollgen_derive::control::bindings(
+            &sys,
+            &[
+                ("Omega0".into(), -15.0),
+                ("gamma_ad".into(), spin),
+                ("phi".into(), 10f64.to_radians()),
+            ],
+        )
+        .unwrap();
+        let a = rollgen_derive::control::numeric(&sys.pool, &an.a, &b).unwrap();
+        let bm = rollgen_derive::control::numeric(&sys.pool, &an.b, &b).unwrap();
+        let k = rollgen_derive::control::backstepping(&a, &bm, 0, 2, 3, [5.0, 5.0, 5.0]).unwrap();
+        let eig = rollgen_derive::control::eigenvalues(&(&a - &bm * &k));
+        let zero_dyn = -a[(2, 1)] / a[(2, 3)];
+        assert!(
+            eig.iter()
+                .any(|z| (z.re - zero_dyn).abs() < 1e-6 * zero_dyn.abs().max(1.0) && z.im == 0.0),
+            "{eig:?} vs {zero_dyn}"
+        );
+        assert_eq!(eig.iter().all(|z| z.re < 0.0), stable, "spin {spin}: {eig:?}");
+    }
+}

@@ -359,7 +359,14 @@ pub fn place(a: &DMatrix<f64>, b: &DMatrix<f64>, poles: &[Complex<f64>]) -> Resu
 /// linear on the linear model, so the law is a state feedback `u = −K x`; K is returned. The
 /// `− f32 z3` term cancels the cross term that the thesis's Theorem 1 leaves in V̇ (and α̇2 is
 /// the exact derivative), see `docs/errata.md` and the thesis digest.
-pub fn backstepping(a: &DMatrix<f64>, b: &DMatrix<f64>, p: usize, v: usize, w: usize, k: [f64; 3]) -> Result<DMatrix<f64>, String> {
+pub fn backstepping(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    p: usize,
+    v: usize,
+    w: usize,
+    k: [f64; 3],
+) -> Result<DMatrix<f64>, String> {
     let n = a.nrows();
     if b.ncols() != 1 {
         return Err("backstepping needs one input".into());
