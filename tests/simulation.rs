@@ -287,3 +287,58 @@ fn backstepping_balances_on_the_incline_and_its_heading_dynamics_need_the_spin_s
         assert_eq!(eig.iter().all(|z| z.re < 0.0), stable, "spin {spin}: {eig:?}");
     }
 }
+
+#[test]
+fn yaw_friction_undoes_the_gyroscopic_stabilisation_of_the_unforced_robots() {
+    // The upright robot is statically unstable (a21 > 0) and held up by its gyroscopic
+    // coupling; dissipation in the yaw rate (μ_s) destroys such stability (Kelvin–Tait–
+    // Chetaev): the linear roll model has a small positive real eigenvalue. The unforced
+    // robots fall slowly, the frictionless disk does not. (The thesis reports the reverse
+    // ordering for Figs. 2.9-2.11: its disk falls fastest.)
+    let (_, au) = scenario("au_self_stabilisation");
+    assert_eq!(au.events.len(), 1, "Au's robot falls");
+    let (_, robot) = scenario("robot_self_stabilisation");
+    assert_eq!(robot.events.len(), 1, "the modified robot falls");
+    let (_, disk) = scenario("disk_wobble");
+    assert!(disk.events.is_empty());
+    // Without the yaw friction Au's robot stays up for the whole run.
+    let dir = std::env::temp_dir().join("rollgen-kelvin");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text =
+        std::fs::read_to_string(root().join("model-specs/scenarios/au_self_stabilisation.toml")).unwrap();
+    let text = text
+        .replace(
+            "spec = \"../",
+            &format!("spec = \"{}/", root().join("model-specs").display()),
+        )
+        .replace("[initial]", "[params]\nmu_s = 0.0\n\n[initial]");
+    let path = dir.join("au_no_friction.toml");
+    std::fs::write(&path, text).unwrap();
+    let (_, free) = rollgen::simulate::run(&path, &mut |_| {}).unwrap();
+    assert!(
+        free.events.is_empty(),
+        "without μ_s it stays up: {:?}",
+        free.events
+    );
+    // The linear roll model at γ̇ = 15 rad/s has exactly one unstable real eigenvalue with μ_s.
+    let (mut sys, eqs) = derive(&root().join("model-specs/gyrover_system1.toml"));
+    let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
+    let b = rollgen_derive::control::bindings(&sys, &[("Omega0".into(), 15.0)]).unwrap();
+    let a = rollgen_derive::control::numeric(&sys.pool, &la.analyses[0].a, &b).unwrap();
+    let eig = rollgen_derive::control::eigenvalues(&a);
+    let unstable: Vec<_> = eig.iter().filter(|z| z.re > 0.0).collect();
+    assert_eq!(unstable.len(), 1, "{eig:?}");
+    assert_eq!(unstable[0].im, 0.0);
+}
+
+#[test]
+fn the_disk_sent_up_the_incline_rolls_back_down() {
+    let (_, run) = scenario("disk_roll_up");
+    let y = run.column("Y").unwrap();
+    let top = y.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    // It climbs a little (γ̇ = −15 rad/s is up the slope), stops and rolls back down past the
+    // start; the thesis's disk falls instead (Fig. 4.10), ours is still rolling at t = 10 s.
+    assert!(top > 0.5 && top < 5.0, "highest Y {top}");
+    assert!(*y.last().unwrap() < -10.0);
+    assert!(run.events.is_empty(), "{:?}", run.events);
+}
