@@ -342,3 +342,20 @@ fn the_disk_sent_up_the_incline_rolls_back_down() {
     assert!(*y.last().unwrap() < -10.0);
     assert!(run.events.is_empty(), "{:?}", run.events);
 }
+
+#[test]
+fn flywheel_spin_rates_below_the_zero_dynamics_threshold_lose_the_robot() {
+    // Fig. 4.9's spin rates under the same backstepping: 16000 and 8000 rpm balance; 4000 rpm
+    // (419 rad/s) is below the 585 rad/s the heading's zero dynamics need, and from β = 80°
+    // the robot falls. The thesis shows all three balanced.
+    for (rpm, falls) in [(16000, false), (8000, false), (4000, true)] {
+        let (_, run) = scenario(&format!("spin_{rpm}rpm"));
+        assert_eq!(!run.events.is_empty(), falls, "{rpm} rpm: {:?}", run.events);
+        if !falls {
+            assert!(
+                (at(&run, "beta", 20.0) - std::f64::consts::FRAC_PI_2).abs() < 1e-4,
+                "{rpm} rpm"
+            );
+        }
+    }
+}
