@@ -264,7 +264,9 @@ fn run(cli: Cli) -> Result<(), String> {
             let line = rollgen_derive::check::summary(&outcomes);
             println!("{line}");
             if let Some(path) = errata {
-                std::fs::write(&path, rollgen::errata_markdown(&outcomes)).map_err(|e| e.to_string())?;
+                let findings = rollgen::scenario_findings(&specs)?;
+                std::fs::write(&path, rollgen::errata_markdown(&outcomes, &findings))
+                    .map_err(|e| e.to_string())?;
                 eprintln!("wrote {}", path.display());
             }
             if outcomes.iter().any(|o| o.failure.is_some()) {
@@ -364,7 +366,12 @@ fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
     md += "## Linear models\n\nAbout each spec's `[operating_point]`, at the spec's parameter values; the symbolic matrices and analyses are in the linked files.\n\n| model | linear | state (deviations) | eigenvalues of A | stability | det ctrb | det obsv | RHP zero |\n|---|---|---|---|---|---|---|---|\n";
     md += &linear_rows;
     md += "\n";
-    std::fs::write(out.join("errata.md"), rollgen::errata_markdown(&outcomes)).map_err(|e| e.to_string())?;
+    let findings = rollgen::scenario_findings(specs)?;
+    std::fs::write(
+        out.join("errata.md"),
+        rollgen::errata_markdown(&outcomes, &findings),
+    )
+    .map_err(|e| e.to_string())?;
     // Simulations: every scenario in model-specs/scenarios/.
     let scen_dir = specs.join("scenarios");
     let scenarios = if scen_dir.is_dir() {

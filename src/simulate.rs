@@ -9,6 +9,8 @@
 //! Kinematic inputs (β̇_a = u_βa) reach the model through a first-order actuator of time
 //! constant `actuator.tau`, so u̇ (the thesis's dropped E u̇ term) is known exactly.
 
+#![allow(clippy::needless_range_loop)] // parallel per-input arrays indexed together
+
 use nalgebra::{DMatrix, DVector};
 use rollgen_derive::control;
 use runtime::integrate::{Dopri5, Event, IntegrationError};
@@ -34,6 +36,43 @@ pub struct ScenarioFile {
     pub stop: Vec<StopSpec>,
     #[serde(default)]
     pub plot: Vec<PlotSpec>,
+    /// Where the run agrees or disagrees with the source, for `docs/errata.md`.
+    #[serde(default)]
+    pub finding: Vec<Finding>,
+}
+
+/// A comparison of the scenario with the source text; the numbers are asserted by the tests
+/// in `tests/simulation.rs`.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Finding {
+    /// `agrees` or `disagrees`.
+    pub status: String,
+    /// What the source says (with its location).
+    pub source: String,
+    /// What rollgen finds.
+    pub rollgen: String,
+    /// Why they differ, or what the agreement rests on.
+    #[serde(default)]
+    pub explanation: String,
+}
+
+/// Parse a scenario file (no derivation).
+pub fn load(path: &Path) -> Result<ScenarioFile, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    toml::from_str(&text).map_err(|e| {
+        let (line, col) = e
+            .span()
+            .map(|s| {
+                let before = &text[..s.start];
+                (
+                    before.matches('\n').count() + 1,
+                    s.start - before.rfind('\n').map_or(0, |p| p + 1) + 1,
+                )
+            })
+            .unwrap_or((0, 0));
+        format!("{}:{line}:{col}: error: {}", path.display(), e.message())
+    })
 }
 
 #[derive(Debug, Deserialize)]
@@ -178,20 +217,7 @@ pub fn run(path: &Path, progress: &mut dyn FnMut(f64)) -> Result<(ScenarioFile, 
 
 /// Load a scenario: derive its spec, design its controllers, set up the initial state.
 pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let sc: ScenarioFile = toml::from_str(&text).map_err(|e| {
-        let (line, col) = e
-            .span()
-            .map(|s| {
-                let before = &text[..s.start];
-                (
-                    before.matches('\n').count() + 1,
-                    s.start - before.rfind('\n').map_or(0, |p| p + 1) + 1,
-                )
-            })
-            .unwrap_or((0, 0));
-        format!("{}:{line}:{col}: error: {}", path.display(), e.message())
-    })?;
+    let sc = load(path)?;
     let spec_path: PathBuf = path.parent().unwrap_or(Path::new(".")).join(&sc.scenario.spec);
     let (mut sys, eqs) = rollgen_derive::derive_file(&spec_path).map_err(|d| d.render())?;
     let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
@@ -396,7 +422,7 @@ pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
     }
     let kinematic: Vec<bool> = model.kinematic_inputs().to_vec();
     let tau = sc.actuator.as_ref().map_or(0.005, |a| a.tau);
-    if !(tau > 0.0) {
+    if tau.is_nan() || tau <= 0.0 {
         return Err(format!("{}: actuator.tau must be positive", path.display()));
     }
     let nk = kinematic.iter().filter(|k| **k).count();
@@ -466,6 +492,11 @@ pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
     Ok((sc, prep))
 }
 
+type Stop = (usize, Option<f64>, Option<f64>, String, String);
+
+/// A plot: (file stem, title, x label, y label, named series of points).
+type Figure = (String, String, String, String, Vec<(String, Vec<(f64, f64)>)>);
+
 /// A scenario ready to integrate: the model, its parameters, the compiled control laws.
 pub struct Prepared {
     label: String,
@@ -479,7 +510,8 @@ pub struct Prepared {
     nu: usize,
     names: Vec<String>,
     gains: Vec<String>,
-    stops: Vec<(usize, Option<f64>, Option<f64>, String, String)>,
+    /// (state index, below, above, reason, state name).
+    stops: Vec<Stop>,
     pub solver: Dopri5,
     pub samples: usize,
     pub duration: f64,
@@ -655,10 +687,10 @@ where
             y1 = y1.max(*y);
         }
     }
-    if !(x1 > x0) {
+    if x1.is_nan() || x1 <= x0 {
         x1 = x0 + 1.0;
     }
-    if !(y1 > y0) {
+    if y1.is_nan() || y1 <= y0 {
         y0 -= 0.5;
         y1 += 0.5;
     }
@@ -706,7 +738,7 @@ pub fn write_outputs(sc: &ScenarioFile, run: &Run, out: &Path) -> Result<Vec<Pat
         eprintln!("warning: no DejaVu Sans font found: figures skipped, CSV written");
         return Ok(files);
     }
-    let mut plots: Vec<(String, String, String, String, Vec<(String, Vec<(f64, f64)>)>)> = Vec::new();
+    let mut plots: Vec<Figure> = Vec::new();
     for p in &sc.plot {
         let mut series = Vec::new();
         for s in &p.series {

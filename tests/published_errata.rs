@@ -18,7 +18,8 @@ fn every_published_form_holds_its_status() {
 #[test]
 fn errata_document_is_up_to_date() {
     let outcomes = rollgen::check_all(&root().join("model-specs")).unwrap();
-    let want = rollgen::errata_markdown(&outcomes);
+    let findings = rollgen::scenario_findings(&root().join("model-specs")).unwrap();
+    let want = rollgen::errata_markdown(&outcomes, &findings);
     let have = std::fs::read_to_string(root().join("docs/errata.md")).unwrap_or_default();
     assert!(
         have == want,

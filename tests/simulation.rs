@@ -264,7 +264,7 @@ fn backstepping_balances_on_the_incline_and_its_heading_dynamics_need_the_spin_s
     let (mut sys, eqs) = derive(&root().join("model-specs/gyrover_system2.toml"));
     let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
     let an = &la.analyses[0];
-    for (spin, stable) in [(1675.516, true), (-1675.516, false)] {
+    for (spin, stable) in [(1675.516, true), (-1675.516, false), (167.5516, false)] {
         let b = rollgen_derive::control::bindings(
             &sys,
             &[
@@ -340,6 +340,8 @@ fn the_disk_sent_up_the_incline_rolls_back_down() {
     // start; the thesis's disk falls instead (Fig. 4.10), ours is still rolling at t = 10 s.
     assert!(top > 0.5 && top < 5.0, "highest Y {top}");
     assert!(*y.last().unwrap() < -10.0);
+    let beta = run.column("beta").unwrap();
+    assert!(beta.iter().all(|b| *b > 73f64.to_radians()), "β stays above 73°");
     assert!(run.events.is_empty(), "{:?}", run.events);
 }
 

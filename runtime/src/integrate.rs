@@ -14,6 +14,8 @@
 //! A failure (step size underflow, a NaN, a singular mass matrix) is an [`IntegrationError`]
 //! carrying the time and the state, never a NaN in the output.
 
+#![allow(clippy::needless_range_loop)] // stage and tableau indices read like the method
+
 use std::fmt;
 
 /// Why an integration stopped early.
@@ -251,10 +253,13 @@ impl Default for Dopri5 {
     }
 }
 
+/// The event function g(t, x).
+pub type EventFn<'a> = Box<dyn FnMut(f64, &[f64]) -> f64 + 'a>;
+
 /// An event: `g(t, x)` crossing zero. `terminal` events stop the integration there.
 pub struct Event<'a> {
     pub name: String,
-    pub g: Box<dyn FnMut(f64, &[f64]) -> f64 + 'a>,
+    pub g: EventFn<'a>,
     pub terminal: bool,
 }
 
@@ -299,6 +304,7 @@ impl Step {
 impl Dopri5 {
     /// Integrate from `t0` to `t_end`, sampling at `times` (increasing, within the interval),
     /// and stopping at the first terminal event. `progress(t)` is called after each step.
+    #[allow(clippy::too_many_arguments)]
     pub fn solve(
         &self,
         f: &mut dyn Rhs,
