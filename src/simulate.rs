@@ -119,7 +119,8 @@ pub struct ControlSpec {
     /// An open-loop schedule added to the input: `[[t_from, t_to, value], ...]`.
     #[serde(default)]
     pub schedule: Vec<[f64; 3]>,
-    /// References y* of the output feedback (default: the operating point's values).
+    /// References: y* of the output feedback, or shifted state references x* of a linear law
+    /// (`reference = { beta = 1.658 }` for δβ_ref = 5°); default: the operating point.
     #[serde(default)]
     pub reference: BTreeMap<String, f64>,
     /// The steady value u* of the input (default: the operating point's).
@@ -343,7 +344,13 @@ pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
                 for (j, sname) in lm.state.iter().enumerate() {
                     let idx =
                         index(sname).ok_or_else(|| format!("state `{sname}` not in the generated model"))?;
-                    terms.push((idx, kmat[(row, j)], *point.get(sname).unwrap_or(&0.0)));
+                    let r = c
+                        .reference
+                        .get(sname)
+                        .or(point.get(sname))
+                        .copied()
+                        .unwrap_or(0.0);
+                    terms.push((idx, kmat[(row, j)], r));
                 }
                 gains_text.push(format!(
                     "{uname} = {:.6} − [{}]·δ[{}]",

@@ -361,3 +361,38 @@ fn flywheel_spin_rates_below_the_zero_dynamics_threshold_lose_the_robot() {
         }
     }
 }
+
+#[test]
+fn a_lean_reference_in_the_backstepping_law_turns_the_robot() {
+    let (_, five) = scenario("backstepping_lean_5");
+    assert!(five.events.is_empty());
+    let lean = at(&five, "beta", 30.0).to_degrees() - 90.0;
+    assert!(lean > 6.0 && lean < 10.0, "lean {lean}°");
+    assert!(at(&five, "alphad", 30.0).abs() < 0.01);
+    assert!((at(&five, "alpha", 30.0) - 0.93).abs() < 0.05);
+    let (_, ten) = scenario("backstepping_lean_10");
+    let lean = at(&ten, "beta", 30.0).to_degrees() - 90.0;
+    assert!(lean > 20.0, "the 10° reference is not held: lean {lean}° at 30 s");
+}
+
+#[test]
+fn rolling_up_and_down_with_the_thesis_gains() {
+    // Fig. 4.11's gains violate Theorem 1 (k > 0): with the corrected law the robot falls.
+    let (_, up) = scenario("roll_up_thesis_gains");
+    assert_eq!(up.events.len(), 1);
+    assert!(up.t_end < 0.5, "fell at {}", up.t_end);
+    // Fig. 4.13's gains hold it rolling down, towards the terminal rate g m R sin φ / μ_g.
+    let (_, down) = scenario("roll_down_thesis_gains");
+    assert!(down.events.is_empty());
+    assert!((at(&down, "beta", 20.0) - std::f64::consts::FRAC_PI_2).abs() < 1e-6);
+    let terminal = 9.81 * 15.0 * 0.17 * 10f64.to_radians().sin() / 0.1;
+    let w = at(&down, "gammad", 20.0);
+    assert!(w > 40.0 && w < terminal, "γ̇ = {w}, terminal {terminal}");
+    // The disk released from rest falls rapidly.
+    let (_, disk) = scenario("disk_roll_down");
+    assert!(at(&disk, "beta", 1.0) < 50f64.to_radians());
+    // The modified robot loses its balance after the tilt, open loop.
+    let (_, tilt) = scenario("tilt_manoeuvre_modified");
+    assert_eq!(tilt.events.len(), 1);
+    assert!(tilt.t_end > 2.7 && tilt.t_end < 4.0);
+}
