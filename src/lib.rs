@@ -1,6 +1,7 @@
 //! The `rollgen` command's library: the jobs behind the subcommands, shared with the tests.
 
 pub mod simulate;
+pub mod study;
 
 use rollgen_derive::check::{self, Outcome, Status};
 use std::collections::BTreeMap;
@@ -47,16 +48,25 @@ pub fn check_all(specs: &Path) -> Result<Vec<Outcome>, String> {
 
 /// The findings of every scenario in `specs/scenarios/`: (scenario file, title, findings).
 pub fn scenario_findings(specs: &Path) -> Result<Vec<(String, String, Vec<simulate::Finding>)>, String> {
-    let dir = specs.join("scenarios");
-    if !dir.is_dir() {
-        return Ok(vec![]);
-    }
     let mut out = Vec::new();
-    for f in toml_files(&dir)? {
-        let sc = simulate::load(&f)?;
-        if !sc.finding.is_empty() {
-            let name = f.file_name().unwrap().to_string_lossy().to_string();
-            out.push((name, sc.scenario.title.clone(), sc.finding.clone()));
+    let dir = specs.join("scenarios");
+    if dir.is_dir() {
+        for f in toml_files(&dir)? {
+            let sc = simulate::load(&f)?;
+            if !sc.finding.is_empty() {
+                let name = f.file_name().unwrap().to_string_lossy().to_string();
+                out.push((name, sc.scenario.title.clone(), sc.finding.clone()));
+            }
+        }
+    }
+    let dir = specs.join("studies");
+    if dir.is_dir() {
+        for f in toml_files(&dir)? {
+            let st = study::load(&f)?;
+            if !st.finding.is_empty() {
+                let name = f.file_name().unwrap().to_string_lossy().to_string();
+                out.push((name, st.study.title.clone(), st.finding.clone()));
+            }
         }
     }
     Ok(out)
@@ -64,7 +74,7 @@ pub fn scenario_findings(specs: &Path) -> Result<Vec<(String, String, Vec<simula
 
 /// The simulation section of `docs/errata.md`.
 pub fn findings_markdown(findings: &[(String, String, Vec<simulate::Finding>)]) -> String {
-    let mut s = String::from("## Simulation studies\n\nFrom the `[[finding]]` entries of `model-specs/scenarios/*.toml`; the numbers are asserted by `tests/simulation.rs`.\n\n");
+    let mut s = String::from("## Simulation studies\n\nFrom the `[[finding]]` entries of `model-specs/scenarios/*.toml` and `model-specs/studies/*.toml`; the numbers are asserted by `tests/simulation.rs`.\n\n");
     if findings.is_empty() {
         s += "(none)\n\n";
     }

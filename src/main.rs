@@ -136,6 +136,17 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Run a parameter study: a base scenario over a list of cases, in parallel, extracting
+    /// spectral peaks (FFT, Hann window), final values and linear-model frequencies per case;
+    /// writes CSV, a markdown table (with published values beside) and spectra plots to DIR.
+    ///
+    /// Example:
+    ///   rollgen study model-specs/studies/radius_ratio.toml --out out
+    Study {
+        study: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Derive every spec in model-specs/ and write a report per model to DIR.
     Reproduce {
         /// Output directory (created if missing).
@@ -177,6 +188,20 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Cmd::Reproduce { out, specs } => reproduce(&out, &specs),
+        Cmd::Study { study, out } => {
+            let bar = indicatif::ProgressBar::new(1);
+            bar.set_message(study.display().to_string());
+            let r = rollgen::study::run(&study, &|k, n| {
+                bar.set_length(n as u64);
+                bar.set_position(k as u64);
+            })?;
+            bar.finish_and_clear();
+            print!("{}", rollgen::study::markdown(&r));
+            for f in rollgen::study::write_outputs(&r, &out)? {
+                println!("wrote {}", f.display());
+            }
+            Ok(())
+        }
         Cmd::Simulate { scenario, out } => {
             let bar = indicatif::ProgressBar::new(1000);
             bar.set_style(
@@ -400,6 +425,25 @@ fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
         for (n, t) in &run.events {
             md += &format!("- event: {n} at t = {t:.6} s\n");
         }
+        md += "\n";
+        for p in files.iter().filter(|p| p.extension().is_some_and(|e| e == "png")) {
+            let rel = p.strip_prefix(out).unwrap_or(p);
+            md += &format!("![{}]({})\n\n", rel.display(), rel.display());
+        }
+    }
+    // Parameter studies: every study in model-specs/studies/.
+    let study_dir = specs.join("studies");
+    let studies = if study_dir.is_dir() {
+        rollgen::toml_files(&study_dir)?
+    } else {
+        vec![]
+    };
+    md += "## Parameter studies\n\nEvery study in `model-specs/studies/` (`rollgen study`); the thesis's values beside ours where it gives them.\n\n";
+    for (k, f) in studies.iter().enumerate() {
+        eprintln!("[{}/{}] study {}", k + 1, studies.len(), f.display());
+        let r = rollgen::study::run(f, &|_, _| {})?;
+        let files = rollgen::study::write_outputs(&r, &sim_out)?;
+        md += &rollgen::study::markdown(&r);
         md += "\n";
         for p in files.iter().filter(|p| p.extension().is_some_and(|e| e == "png")) {
             let rel = p.strip_prefix(out).unwrap_or(p);

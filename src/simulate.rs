@@ -218,7 +218,16 @@ pub fn run(path: &Path, progress: &mut dyn FnMut(f64)) -> Result<(ScenarioFile, 
 
 /// Load a scenario: derive its spec, design its controllers, set up the initial state.
 pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
-    let sc = load(path)?;
+    prepare_with(path, &BTreeMap::new())
+}
+
+/// As [`prepare`], with parameter values that override the scenario's `[params]` (a study's
+/// case).
+pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(ScenarioFile, Prepared), String> {
+    let mut sc = load(path)?;
+    for (k, v) in extra {
+        sc.params.insert(k.clone(), *v);
+    }
     let spec_path: PathBuf = path.parent().unwrap_or(Path::new(".")).join(&sc.scenario.spec);
     let (mut sys, eqs) = rollgen_derive::derive_file(&spec_path).map_err(|d| d.render())?;
     let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
@@ -465,7 +474,13 @@ pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
         atol: integ.map_or(1e-12, |i| i.atol),
         ..Default::default()
     };
+    let mut linear_eigenvalues = Vec::new();
+    for an in &la.analyses {
+        let a = control::numeric(&sys.pool, &an.a, &bind)?;
+        linear_eigenvalues.push((an.model.clone(), control::eigenvalues(&a)));
+    }
     let mut prep = Prepared {
+        linear_eigenvalues,
         label: path.display().to_string(),
         model,
         params,
@@ -506,6 +521,8 @@ type Figure = (String, String, String, String, Vec<(String, Vec<(f64, f64)>)>);
 
 /// A scenario ready to integrate: the model, its parameters, the compiled control laws.
 pub struct Prepared {
+    /// Eigenvalues of every linear model's A at these parameters.
+    pub linear_eigenvalues: Vec<(String, Vec<nalgebra::Complex<f64>>)>,
     label: String,
     model: &'static dyn runtime::DynModel,
     params: Vec<f64>,
@@ -735,7 +752,6 @@ where
 
 /// Write `NAME.csv` and every plot as SVG and PNG into `out`; returns the files written.
 pub fn write_outputs(sc: &ScenarioFile, run: &Run, out: &Path) -> Result<Vec<PathBuf>, String> {
-    use plotters::prelude::*;
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut files = Vec::new();
     let csv_path = out.join(format!("{}.csv", sc.scenario.name));
@@ -776,24 +792,47 @@ pub fn write_outputs(sc: &ScenarioFile, run: &Run, out: &Path) -> Result<Vec<Pat
         ));
     }
     for (file, title, xl, yl, series) in plots {
-        let svg = out.join(format!("{}_{file}.svg", sc.scenario.name));
-        draw(
-            SVGBackend::new(&svg, (900, 500)).into_drawing_area(),
+        files.extend(figure(
+            out,
+            &format!("{}_{file}", sc.scenario.name),
             &title,
             &xl,
             &yl,
             &series,
-        )?;
-        files.push(svg);
-        let png = out.join(format!("{}_{file}.png", sc.scenario.name));
-        draw(
-            BitMapBackend::new(&png, (900, 500)).into_drawing_area(),
-            &title,
-            &xl,
-            &yl,
-            &series,
-        )?;
-        files.push(png);
+        )?);
     }
     Ok(files)
+}
+
+/// One figure as `STEM.svg` and `STEM.png` in `out` (nothing, with a warning, without a font).
+pub fn figure(
+    out: &Path,
+    stem: &str,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<Vec<PathBuf>, String> {
+    use plotters::prelude::*;
+    if !font() {
+        eprintln!("warning: no DejaVu Sans font found: figure {stem} skipped");
+        return Ok(vec![]);
+    }
+    let svg = out.join(format!("{stem}.svg"));
+    draw(
+        SVGBackend::new(&svg, (900, 500)).into_drawing_area(),
+        title,
+        xlabel,
+        ylabel,
+        series,
+    )?;
+    let png = out.join(format!("{stem}.png"));
+    draw(
+        BitMapBackend::new(&png, (900, 500)).into_drawing_area(),
+        title,
+        xlabel,
+        ylabel,
+        series,
+    )?;
+    Ok(vec![svg, png])
 }

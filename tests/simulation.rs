@@ -396,3 +396,53 @@ fn rolling_up_and_down_with_the_thesis_gains() {
     assert_eq!(tilt.events.len(), 1);
     assert!(tilt.t_end > 2.7 && tilt.t_end < 4.0);
 }
+
+#[test]
+fn the_parameter_studies_reproduce_the_frequency_trends() {
+    let r = rollgen::study::run(&root().join("model-specs/studies/radius_ratio.toml"), &|_, _| {}).unwrap();
+    let get = |r: &rollgen::study::StudyResult, case: &str, col: &str| {
+        r.cases.iter().find(|c| c.case.name == case).unwrap().values[col]
+    };
+    // The linear nutation frequency and the simulated α̇ peak agree where the peak is the
+    // nutation (b-1, c-1, d-1), and both are within 4 % of Table 2.5.
+    for (case, thesis) in [("b-1", 12.0), ("c-1", 6.0), ("d-1", 4.8)] {
+        let lin = get(&r, case, "roll linear frequency [Hz]");
+        let sim = get(&r, case, "alphad peak frequency [Hz]");
+        assert!(
+            (lin - sim).abs() < 0.01 * lin,
+            "{case}: linear {lin} Hz, simulated {sim} Hz"
+        );
+        assert!(
+            (lin - thesis).abs() < 0.04 * thesis,
+            "{case}: {lin} Hz vs the thesis's {thesis}"
+        );
+    }
+    assert!((get(&r, "a-1", "roll linear frequency [Hz]") - 41.46).abs() < 0.01);
+    let m = rollgen::study::run(&root().join("model-specs/studies/mass_ratio.toml"), &|_, _| {}).unwrap();
+    let f: Vec<f64> = m
+        .cases
+        .iter()
+        .map(|c| c.values["roll linear frequency [Hz]"])
+        .collect();
+    assert!(
+        f.windows(2).all(|w| w[1] > w[0]),
+        "frequency grows with the flywheel mass: {f:?}"
+    );
+    assert!(
+        (f[0] - 24.44).abs() < 0.01 && (f[5] - 146.75).abs() < 0.01,
+        "{f:?}"
+    );
+    assert!((get(&m, "f-2", "alphad peak frequency [Hz]") - f[5]).abs() < 0.01 * f[5]);
+}
+
+#[test]
+fn the_spectrum_of_a_sinusoid_has_its_amplitude_and_frequency() {
+    let dt = 1e-3;
+    let y: Vec<f64> = (0..4000)
+        .map(|k| 0.3 + 2.5 * (2.0 * std::f64::consts::PI * 12.34 * k as f64 * dt).sin())
+        .collect();
+    let s = rollgen::study::spectrum(&y, dt);
+    let (f, a) = rollgen::study::peak(&s).unwrap();
+    assert!((f - 12.34).abs() < 0.005, "{f}");
+    assert!((a - 2.5).abs() < 0.005 * 2.5, "{a}");
+}

@@ -1,0 +1,366 @@
+//! `rollgen study`: a base scenario run over a list of cases (parameter sets), in parallel,
+//! with outputs extracted per case: spectral peaks of a state (FFT with a Hann window), final
+//! values, and the frequencies of a linear model's complex eigenvalue pairs at the case's
+//! parameters. Results as CSV, a markdown table and plots.
+//!
+//! Spectrum: the samples of `state` on `[skip, duration]` minus their mean, times a Hann
+//! window, transformed by `rustfft`; the magnitude is the single-sided amplitude
+//! `2 |X_k| / Σ w` (the amplitude of a sinusoid in the state's unit), the frequency that of the
+//! largest bin, refined between bins by the Hann window's exact ratio for a pure tone.
+
+use rayon::prelude::*;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    pub study: StudyHeader,
+    #[serde(rename = "case")]
+    pub cases: Vec<Case>,
+    #[serde(rename = "output")]
+    pub outputs: Vec<Output>,
+    /// Published values to compare with: (case, output column) → value.
+    #[serde(default)]
+    pub published: Vec<Published>,
+    /// Agreements and disagreements with the source, for `docs/errata.md`.
+    #[serde(default)]
+    pub finding: Vec<crate::simulate::Finding>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyHeader {
+    pub name: String,
+    #[serde(default)]
+    pub title: String,
+    #[serde(default)]
+    pub source: String,
+    /// The base scenario, relative to this file.
+    pub base: String,
+    /// Overrides of the base scenario's duration and samples.
+    #[serde(default)]
+    pub duration: Option<f64>,
+    #[serde(default)]
+    pub samples: Option<usize>,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    pub name: String,
+    #[serde(default)]
+    pub params: BTreeMap<String, f64>,
+    /// The case's abscissa for trend plots (e.g. the radius ratio).
+    #[serde(default)]
+    pub x: Option<f64>,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// `spectrum_peak` (state, skip), `final` (state), `linear_frequency` (linear).
+    pub kind: String,
+    #[serde(default)]
+    pub state: Option<String>,
+    /// Seconds of transient left out of the spectrum.
+    #[serde(default)]
+    pub skip: f64,
+    /// Lowest frequency [Hz] considered for the peak (to pass over the slow precession).
+    #[serde(default)]
+    pub fmin: f64,
+    #[serde(default)]
+    pub linear: Option<String>,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct Published {
+    pub case: String,
+    pub column: String,
+    pub value: f64,
+    #[serde(default)]
+    pub note: String,
+}
+
+/// One case's results: column name → value (NaN when the run ended before the window).
+#[derive(Clone, Debug)]
+pub struct CaseResult {
+    pub case: Case,
+    pub values: BTreeMap<String, f64>,
+    pub events: Vec<(String, f64)>,
+    pub t_end: f64,
+    /// (frequency [Hz], magnitude) of each spectrum output, for the plots.
+    pub spectra: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+pub struct StudyResult {
+    pub file: StudyFile,
+    pub columns: Vec<String>,
+    pub cases: Vec<CaseResult>,
+}
+
+pub fn load(path: &Path) -> Result<StudyFile, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    toml::from_str(&text).map_err(|e| format!("{}: {}", path.display(), e.message()))
+}
+
+/// The single-sided amplitude spectrum of `y` sampled at `dt` (mean removed, Hann window).
+pub fn spectrum(y: &[f64], dt: f64) -> Vec<(f64, f64)> {
+    let n = y.len();
+    if n < 4 {
+        return vec![];
+    }
+    let mean = y.iter().sum::<f64>() / n as f64;
+    let w: Vec<f64> = (0..n)
+        .map(|k| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / (n - 1) as f64).cos())
+        .collect();
+    let wsum: f64 = w.iter().sum();
+    let mut buf: Vec<rustfft::num_complex::Complex<f64>> = y
+        .iter()
+        .zip(&w)
+        .map(|(v, wk)| rustfft::num_complex::Complex::new((v - mean) * wk, 0.0))
+        .collect();
+    let mut planner = rustfft::FftPlanner::new();
+    planner.plan_fft_forward(n).process(&mut buf);
+    (0..=n / 2)
+        .map(|k| (k as f64 / (n as f64 * dt), 2.0 * buf[k].norm() / wsum))
+        .collect()
+}
+
+/// The largest peak (excluding DC): (frequency, amplitude), refined between bins by the Hann
+/// window's exact ratio for a pure tone: with α the larger neighbour over the peak bin, the
+/// offset is δ = (2α − 1)/(1 + α) bins towards that neighbour, and the amplitude is the bin's
+/// divided by the window's response there, sinc(δ)/(1 − δ²).
+pub fn peak(spec: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let (k, _) = spec
+        .iter()
+        .enumerate()
+        .skip(1)
+        .max_by(|a, b| a.1 .1.total_cmp(&b.1 .1))?;
+    if k + 1 >= spec.len() || spec[k].1 <= 0.0 {
+        return Some(spec[k]);
+    }
+    let (lo, mid, hi) = (spec[k - 1].1, spec[k].1, spec[k + 1].1);
+    let (alpha, dir) = if hi >= lo {
+        (hi / mid, 1.0)
+    } else {
+        (lo / mid, -1.0)
+    };
+    let delta = ((2.0 * alpha - 1.0) / (1.0 + alpha)).clamp(0.0, 1.0);
+    let response = if delta == 0.0 {
+        1.0
+    } else {
+        let x = std::f64::consts::PI * delta;
+        (x.sin() / x) / (1.0 - delta * delta)
+    };
+    let df = spec[1].0 - spec[0].0;
+    Some((spec[k].0 + dir * delta * df, mid / response))
+}
+
+/// Run every case (in parallel); `progress(done, total)` after each.
+pub fn run(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<StudyResult, String> {
+    let file = load(path)?;
+    let base: PathBuf = path.parent().unwrap_or(Path::new(".")).join(&file.study.base);
+    let mut columns = Vec::new();
+    for o in &file.outputs {
+        match o.kind.as_str() {
+            "spectrum_peak" => {
+                let s = o.state.clone().ok_or("spectrum_peak needs `state`")?;
+                columns.push(format!("{s} peak magnitude"));
+                columns.push(format!("{s} peak frequency [Hz]"));
+            }
+            "final" => columns.push(format!("{} final", o.state.clone().ok_or("final needs `state`")?)),
+            "linear_frequency" => columns.push(format!(
+                "{} linear frequency [Hz]",
+                o.linear.clone().ok_or("linear_frequency needs `linear`")?
+            )),
+            other => {
+                return Err(format!(
+                    "{}: unknown output kind `{other}` (spectrum_peak, final, linear_frequency)",
+                    path.display()
+                ))
+            }
+        }
+    }
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let total = file.cases.len();
+    let results: Vec<Result<CaseResult, String>> = file
+        .cases
+        .par_iter()
+        .map(|case| {
+            let (_, mut prep) = crate::simulate::prepare_with(&base, &case.params)
+                .map_err(|e| format!("case `{}`: {e}", case.name))?;
+            if let Some(d) = file.study.duration {
+                prep.duration = d;
+            }
+            if let Some(n) = file.study.samples {
+                prep.samples = n;
+            }
+            let run = prep
+                .integrate(&mut |_| {})
+                .map_err(|e| format!("case `{}`: {e}", case.name))?;
+            let mut values = BTreeMap::new();
+            let mut spectra = Vec::new();
+            for o in &file.outputs {
+                match o.kind.as_str() {
+                    "spectrum_peak" => {
+                        let s = o.state.as_ref().unwrap();
+                        let y = run
+                            .column(s)
+                            .ok_or_else(|| format!("`{s}` is not a state or input"))?;
+                        let pts: Vec<f64> = run
+                            .t
+                            .iter()
+                            .zip(&y)
+                            .filter(|(t, _)| **t >= o.skip)
+                            .map(|(_, v)| *v)
+                            .collect();
+                        let dt = run.t[1] - run.t[0];
+                        let sp = spectrum(&pts, dt);
+                        let first = sp.iter().position(|(f, _)| *f >= o.fmin).unwrap_or(0).max(1) - 1;
+                        let (f, m) = peak(&sp[first..]).unwrap_or((f64::NAN, f64::NAN));
+                        values.insert(format!("{s} peak magnitude"), m);
+                        values.insert(format!("{s} peak frequency [Hz]"), f);
+                        spectra.push((s.clone(), sp));
+                    }
+                    "final" => {
+                        let s = o.state.as_ref().unwrap();
+                        let y = run
+                            .column(s)
+                            .ok_or_else(|| format!("`{s}` is not a state or input"))?;
+                        values.insert(format!("{s} final"), *y.last().unwrap_or(&f64::NAN));
+                    }
+                    "linear_frequency" => {
+                        let l = o.linear.as_ref().unwrap();
+                        let eig = prep
+                            .linear_eigenvalues
+                            .iter()
+                            .find(|(n, _)| n == l)
+                            .ok_or_else(|| format!("the base scenario's spec has no [linear.{l}]"))?;
+                        let w = eig.1.iter().map(|z| z.im.abs()).fold(0.0, f64::max);
+                        values.insert(
+                            format!("{l} linear frequency [Hz]"),
+                            w / (2.0 * std::f64::consts::PI),
+                        );
+                    }
+                    _ => unreachable!("checked above"),
+                }
+            }
+            let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+            progress(k, total);
+            Ok(CaseResult {
+                case: case.clone(),
+                values,
+                events: run.events.clone(),
+                t_end: run.t_end,
+                spectra,
+            })
+        })
+        .collect();
+    let cases = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    Ok(StudyResult { file, columns, cases })
+}
+
+fn fmt(v: f64) -> String {
+    if v.is_nan() {
+        "—".into()
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+/// The markdown table: one row per case, with the published values beside where given.
+pub fn markdown(r: &StudyResult) -> String {
+    let mut s = format!(
+        "### {}\n\n{} ({})\n\n| case |",
+        r.file.study.name, r.file.study.title, r.file.study.source
+    );
+    for c in &r.columns {
+        s += &format!(" {c} |");
+    }
+    s += " ended |\n|---|";
+    for _ in &r.columns {
+        s += "---|";
+    }
+    s += "---|\n";
+    for c in &r.cases {
+        s += &format!("| {} |", c.case.name);
+        for col in &r.columns {
+            let v = c.values.get(col).copied().unwrap_or(f64::NAN);
+            let p = r
+                .file
+                .published
+                .iter()
+                .find(|p| p.case == c.case.name && &p.column == col);
+            s += &match p {
+                Some(p) => format!(" {} (thesis {}) |", fmt(v), p.value),
+                None => format!(" {} |", fmt(v)),
+            };
+        }
+        s += &match c.events.first() {
+            Some((n, t)) => format!(" {n} at {t:.2} s |\n"),
+            None => format!(" t = {:.2} s |\n", c.t_end),
+        };
+    }
+    s
+}
+
+pub fn csv(r: &StudyResult) -> String {
+    let mut s = String::from("case");
+    for c in &r.columns {
+        s += &format!(",{c}");
+    }
+    s.push('\n');
+    for c in &r.cases {
+        s += &c.case.name;
+        for col in &r.columns {
+            s += &format!(",{}", c.values.get(col).copied().unwrap_or(f64::NAN));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Write the CSV, the markdown table and the spectra plots into `out`.
+pub fn write_outputs(r: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let mut files = Vec::new();
+    let name = &r.file.study.name;
+    let p = out.join(format!("{name}.csv"));
+    std::fs::write(&p, csv(r)).map_err(|e| e.to_string())?;
+    files.push(p);
+    let p = out.join(format!("{name}.md"));
+    std::fs::write(&p, markdown(r)).map_err(|e| e.to_string())?;
+    files.push(p);
+    // Spectra: one figure per spectrum output, every case a series (up to 100 Hz).
+    let n_spec = r.cases.first().map_or(0, |c| c.spectra.len());
+    for k in 0..n_spec {
+        let state = r.cases[0].spectra[k].0.clone();
+        let series: Vec<(String, Vec<(f64, f64)>)> = r
+            .cases
+            .iter()
+            .map(|c| {
+                (
+                    c.case.name.clone(),
+                    c.spectra[k]
+                        .1
+                        .iter()
+                        .copied()
+                        .filter(|(f, _)| *f <= 100.0)
+                        .collect(),
+                )
+            })
+            .collect();
+        files.extend(crate::simulate::figure(
+            out,
+            &format!("{name}_spectrum_{state}"),
+            &format!("{}: amplitude spectrum of {state}", r.file.study.title),
+            "frequency [Hz]",
+            "amplitude",
+            &series,
+        )?);
+    }
+    Ok(files)
+}
