@@ -446,3 +446,19 @@ fn the_spectrum_of_a_sinusoid_has_its_amplitude_and_frequency() {
     assert!((f - 12.34).abs() < 0.005, "{f}");
     assert!((a - 2.5).abs() < 0.005 * 2.5, "{a}");
 }
+
+#[test]
+fn rolling_down_from_rest_reaches_the_speeds_of_table_5_1() {
+    let r = rollgen::study::run(&root().join("model-specs/studies/terminal_velocity.toml"), &|_, _| {}).unwrap();
+    let (m, rad, phi) = (1.25f64, 0.17f64, 0.1745329252f64);
+    for (case, table) in [("sphere", 0.845), ("disk", 0.816), ("hoop", 0.707)] {
+        let c = r.cases.iter().find(|c| c.case.name == case).unwrap();
+        let i = c.case.params["I"];
+        let h = -c.values["y final"] * phi.sin();
+        let v = rad * c.values["gammad final"].abs();
+        let ratio = v / (2.0 * 9.81 * h).sqrt();
+        let closed = 1.0 / (1.0 + i / (m * rad * rad)).sqrt();
+        assert!((ratio - closed).abs() < 1e-9, "{case}: {ratio} vs {closed}");
+        assert!((ratio - table).abs() < 5e-4, "{case}: {ratio} vs Table 5.1's {table}");
+    }
+}
