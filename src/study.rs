@@ -334,6 +334,35 @@ pub fn write_outputs(r: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, String
     let p = out.join(format!("{name}.md"));
     std::fs::write(&p, markdown(r)).map_err(|e| e.to_string())?;
     files.push(p);
+    // Trends: every column against the cases' abscissa `x`, where the cases give one.
+    if r.cases.iter().all(|c| c.case.x.is_some()) {
+        for col in &r.columns {
+            let pts: Vec<(f64, f64)> = r
+                .cases
+                .iter()
+                .filter_map(|c| {
+                    c.values
+                        .get(col)
+                        .filter(|v| v.is_finite())
+                        .map(|v| (c.case.x.unwrap(), *v))
+                })
+                .collect();
+            let stem = format!(
+                "{name}_trend_{}",
+                col.chars()
+                    .map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '_' })
+                    .collect::<String>()
+            );
+            files.extend(crate::simulate::figure(
+                out,
+                &stem,
+                &format!("{}: {col}", r.file.study.title),
+                "case parameter x",
+                col,
+                &[(col.clone(), pts)],
+            )?);
+        }
+    }
     // Spectra: one figure per spectrum output, every case a series (up to 100 Hz).
     let n_spec = r.cases.first().map_or(0, |c| c.spectra.len());
     for k in 0..n_spec {

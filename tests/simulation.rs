@@ -449,7 +449,11 @@ fn the_spectrum_of_a_sinusoid_has_its_amplitude_and_frequency() {
 
 #[test]
 fn rolling_down_from_rest_reaches_the_speeds_of_table_5_1() {
-    let r = rollgen::study::run(&root().join("model-specs/studies/terminal_velocity.toml"), &|_, _| {}).unwrap();
+    let r = rollgen::study::run(
+        &root().join("model-specs/studies/terminal_velocity.toml"),
+        &|_, _| {},
+    )
+    .unwrap();
     let (m, rad, phi) = (1.25f64, 0.17f64, 0.1745329252f64);
     for (case, table) in [("sphere", 0.845), ("disk", 0.816), ("hoop", 0.707)] {
         let c = r.cases.iter().find(|c| c.case.name == case).unwrap();
@@ -459,6 +463,24 @@ fn rolling_down_from_rest_reaches_the_speeds_of_table_5_1() {
         let ratio = v / (2.0 * 9.81 * h).sqrt();
         let closed = 1.0 / (1.0 + i / (m * rad * rad)).sqrt();
         assert!((ratio - closed).abs() < 1e-9, "{case}: {ratio} vs {closed}");
-        assert!((ratio - table).abs() < 5e-4, "{case}: {ratio} vs Table 5.1's {table}");
+        assert!(
+            (ratio - table).abs() < 5e-4,
+            "{case}: {ratio} vs Table 5.1's {table}"
+        );
     }
+}
+
+#[test]
+fn a_longer_pendulum_link_damps_the_heading_rate_but_not_the_lean_rate() {
+    let r = rollgen::study::run(&root().join("model-specs/studies/link_length.toml"), &|_, _| {}).unwrap();
+    let col = |name: &str| -> Vec<f64> { r.cases.iter().map(|c| c.values[name]).collect() };
+    let a = col("alphad peak magnitude");
+    let b = col("betad peak magnitude");
+    let f = col("roll linear frequency [Hz]");
+    assert!(a.windows(2).all(|w| w[1] < w[0]), "α̇ falls with l1: {a:?}");
+    assert!(b.windows(2).all(|w| w[1] > w[0]), "β̇ grows with l1: {b:?}");
+    assert!(
+        f.windows(2).all(|w| w[1] > w[0]) && (f[0] - 17.77).abs() < 0.01,
+        "{f:?}"
+    );
 }
