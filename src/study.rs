@@ -44,6 +44,9 @@ pub struct StudyHeader {
     pub duration: Option<f64>,
     #[serde(default)]
     pub samples: Option<usize>,
+    /// What the cases' `x` is, for the trend plots.
+    #[serde(default)]
+    pub xlabel: Option<String>,
 }
 
 #[derive(Debug, Deserialize, Clone)]
@@ -353,13 +356,34 @@ pub fn write_outputs(r: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, String
                     .map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '_' })
                     .collect::<String>()
             );
+            let mut series = vec![("rollgen".to_string(), pts)];
+            let thesis: Vec<(f64, f64)> = r
+                .cases
+                .iter()
+                .filter_map(|c| {
+                    r.file
+                        .published
+                        .iter()
+                        .find(|p| p.case == c.case.name && &p.column == col)
+                        .map(|p| (c.case.x.unwrap(), p.value))
+                })
+                .collect();
+            if !thesis.is_empty() {
+                series.push(("thesis".to_string(), thesis));
+            }
+            let xl = r
+                .file
+                .study
+                .xlabel
+                .clone()
+                .unwrap_or_else(|| "case parameter x".into());
             files.extend(crate::simulate::figure(
                 out,
                 &stem,
                 &format!("{}: {col}", r.file.study.title),
-                "case parameter x",
+                &xl,
                 col,
-                &[(col.clone(), pts)],
+                &series,
             )?);
         }
     }
