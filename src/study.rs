@@ -387,6 +387,58 @@ pub fn write_outputs(r: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, String
             )?);
         }
     }
+    // The linear model's nutation frequency next to the simulated peaks (and the thesis's).
+    let freq_cols: Vec<&String> = r.columns.iter().filter(|c| c.ends_with("[Hz]")).collect();
+    if r.cases.iter().all(|c| c.case.x.is_some())
+        && freq_cols.iter().any(|c| c.contains("linear"))
+        && freq_cols.len() > 1
+    {
+        let mut series = Vec::new();
+        for col in &freq_cols {
+            let pts: Vec<(f64, f64)> = r
+                .cases
+                .iter()
+                .filter_map(|c| {
+                    c.values
+                        .get(*col)
+                        .filter(|v| v.is_finite())
+                        .map(|v| (c.case.x.unwrap(), *v))
+                })
+                .collect();
+            series.push(((*col).clone(), pts));
+            let thesis: Vec<(f64, f64)> = r
+                .cases
+                .iter()
+                .filter_map(|c| {
+                    r.file
+                        .published
+                        .iter()
+                        .find(|p| p.case == c.case.name && &p.column == *col)
+                        .map(|p| (c.case.x.unwrap(), p.value))
+                })
+                .collect();
+            if !thesis.is_empty() {
+                series.push((format!("thesis: {col}"), thesis));
+            }
+        }
+        let xl = r
+            .file
+            .study
+            .xlabel
+            .clone()
+            .unwrap_or_else(|| "case parameter x".into());
+        files.extend(crate::simulate::figure(
+            out,
+            &format!("{name}_frequencies"),
+            &format!(
+                "{}: linear nutation frequency and simulated peaks",
+                r.file.study.title
+            ),
+            &xl,
+            "frequency [Hz]",
+            &series,
+        )?);
+    }
     // Spectra: one figure per spectrum output, every case a series (up to 100 Hz).
     let n_spec = r.cases.first().map_or(0, |c| c.spectra.len());
     for k in 0..n_spec {
