@@ -484,3 +484,24 @@ fn a_longer_pendulum_link_damps_the_heading_rate_but_not_the_lean_rate() {
         "{f:?}"
     );
 }
+
+#[test]
+fn method_ii_the_initial_velocity_carries_the_wheel_the_closed_form_distance() {
+    let (sc, run) = scenario("method_ii_climb");
+    assert_eq!(run.events.len(), 1, "the wheel stops");
+    let (m, r, i, g, phi, c) = (1.25f64, 0.17f64, 0.036125f64, 9.81f64, 0.1745329252f64, 0.2f64);
+    let v0 = r * sc.initial["gammad"];
+    let l = v0 * v0 * (m * r * r + i) / (2.0 * r * (m * g * r * phi.sin() - c));
+    let t = v0 * (m * r * r + i) / (r * (m * g * r * phi.sin() - c));
+    assert!((run.t_end - t).abs() < 1e-9 * t, "stops at {} vs {t}", run.t_end);
+    // The distance at the stop, from the last sample (dense output at the event).
+    let y = run.column("y").unwrap();
+    let k = run.t.iter().rposition(|x| *x <= run.t_end).unwrap();
+    // Between the last sample and the stop the wheel moves by at most ½ a Δt²-scale amount:
+    // integrate the remainder exactly with the constant deceleration.
+    let a = (c - m * g * r * phi.sin()) / (m * r * r + i) * r;
+    let dt = run.t_end - run.t[k];
+    let v_k = -a * dt; // speed at the sample, reaching 0 at the stop
+    let y_stop = y[k] + v_k * dt + 0.5 * a * dt * dt;
+    assert!((y_stop - l).abs() < 1e-9 * l, "climbs {y_stop} m vs {l}");
+}
