@@ -505,3 +505,40 @@ fn method_ii_the_initial_velocity_carries_the_wheel_the_closed_form_distance() {
     let y_stop = y[k] + v_k * dt + 0.5 * a * dt * dt;
     assert!((y_stop - l).abs() < 1e-9 * l, "climbs {y_stop} m vs {l}");
 }
+
+#[test]
+fn method_i_heading_across_the_slope_lets_a_weak_wheel_climb() {
+    let m = generated::model("wheel_heading_incline").unwrap();
+    let mut p = vec![0.0; m.param_names().len()];
+    m.default_params(&mut p).unwrap();
+    let names = m.state_names();
+    let idx = |n: &str| names.iter().position(|x| *x == n).unwrap();
+    let (mass, r, i, g, phi, c) = (1.25f64, 0.17f64, 0.036125f64, 9.81f64, 0.1745329252f64, 0.2f64);
+    let critical = (c / (mass * g * r * phi.sin())).asin();
+    assert!((critical.to_degrees() - 33.5).abs() < 0.05);
+    for (deg, climbs) in [(30.0f64, true), (40.0, false)] {
+        let alpha = deg.to_radians();
+        let mut x0 = vec![0.0; names.len()];
+        x0[idx("alpha")] = alpha;
+        let u = [c];
+        let mut f =
+            |_t: f64, x: &[f64], dx: &mut [f64]| m.rhs(&p, x, &u, &[0.0], dx).map_err(|e| e.to_string());
+        let sol = runtime::integrate::Dopri5 {
+            rtol: 1e-12,
+            atol: 1e-14,
+            ..Default::default()
+        }
+        .solve(&mut f, 0.0, &x0, 2.0, &[], &mut [], &mut |_| {})
+        .unwrap();
+        let a = (c - mass * g * r * alpha.sin() * phi.sin()) / (mass * r * r + i);
+        let w = sol.x_end[idx("gammad")];
+        assert!(
+            (w - 2.0 * a).abs() < 1e-9 * a.abs().max(1.0),
+            "{deg}°: γ̇ = {w} vs {}",
+            2.0 * a
+        );
+        assert_eq!(w > 0.0, climbs, "{deg}°");
+        // The heading stays: nothing turns the upright wheel.
+        assert!((sol.x_end[idx("alpha")] - alpha).abs() < 1e-12);
+    }
+}
