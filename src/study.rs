@@ -326,6 +326,33 @@ pub fn csv(r: &StudyResult) -> String {
     s
 }
 
+/// (x, value) of a column over the cases (finite values only; the cases have `x`).
+fn points(r: &StudyResult, col: &str) -> Vec<(f64, f64)> {
+    r.cases
+        .iter()
+        .filter_map(|c| {
+            c.values
+                .get(col)
+                .filter(|v| v.is_finite())
+                .map(|v| (c.case.x.unwrap_or(f64::NAN), *v))
+        })
+        .collect()
+}
+
+/// (x, published value) of a column over the cases that have one.
+fn thesis_points(r: &StudyResult, col: &str) -> Vec<(f64, f64)> {
+    r.cases
+        .iter()
+        .filter_map(|c| {
+            r.file
+                .published
+                .iter()
+                .find(|p| p.case == c.case.name && p.column == col)
+                .map(|p| (c.case.x.unwrap_or(f64::NAN), p.value))
+        })
+        .collect()
+}
+
 /// Write the CSV, the markdown table and the spectra plots into `out`.
 pub fn write_outputs(r: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
@@ -337,46 +364,26 @@ pub fn write_outputs(r: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, String
     let p = out.join(format!("{name}.md"));
     std::fs::write(&p, markdown(r)).map_err(|e| e.to_string())?;
     files.push(p);
-    // Trends: every column against the cases' abscissa `x`, where the cases give one.
+    let xl = r
+        .file
+        .study
+        .xlabel
+        .clone()
+        .unwrap_or_else(|| "case parameter x".into());
     if r.cases.iter().all(|c| c.case.x.is_some()) {
+        // Trends: every column against the cases' abscissa `x`, the thesis's values beside.
         for col in &r.columns {
-            let pts: Vec<(f64, f64)> = r
-                .cases
-                .iter()
-                .filter_map(|c| {
-                    c.values
-                        .get(col)
-                        .filter(|v| v.is_finite())
-                        .map(|v| (c.case.x.unwrap(), *v))
-                })
-                .collect();
+            let mut series = vec![("rollgen".to_string(), points(r, col))];
+            let thesis = thesis_points(r, col);
+            if !thesis.is_empty() {
+                series.push(("thesis".to_string(), thesis));
+            }
             let stem = format!(
                 "{name}_trend_{}",
                 col.chars()
                     .map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '_' })
                     .collect::<String>()
             );
-            let mut series = vec![("rollgen".to_string(), pts)];
-            let thesis: Vec<(f64, f64)> = r
-                .cases
-                .iter()
-                .filter_map(|c| {
-                    r.file
-                        .published
-                        .iter()
-                        .find(|p| p.case == c.case.name && &p.column == col)
-                        .map(|p| (c.case.x.unwrap(), p.value))
-                })
-                .collect();
-            if !thesis.is_empty() {
-                series.push(("thesis".to_string(), thesis));
-            }
-            let xl = r
-                .file
-                .study
-                .xlabel
-                .clone()
-                .unwrap_or_else(|| "case parameter x".into());
             files.extend(crate::simulate::figure(
                 out,
                 &stem,
@@ -386,58 +393,29 @@ pub fn write_outputs(r: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, String
                 &series,
             )?);
         }
-    }
-    // The linear model's nutation frequency next to the simulated peaks (and the thesis's).
-    let freq_cols: Vec<&String> = r.columns.iter().filter(|c| c.ends_with("[Hz]")).collect();
-    if r.cases.iter().all(|c| c.case.x.is_some())
-        && freq_cols.iter().any(|c| c.contains("linear"))
-        && freq_cols.len() > 1
-    {
-        let mut series = Vec::new();
-        for col in &freq_cols {
-            let pts: Vec<(f64, f64)> = r
-                .cases
-                .iter()
-                .filter_map(|c| {
-                    c.values
-                        .get(*col)
-                        .filter(|v| v.is_finite())
-                        .map(|v| (c.case.x.unwrap(), *v))
-                })
-                .collect();
-            series.push(((*col).clone(), pts));
-            let thesis: Vec<(f64, f64)> = r
-                .cases
-                .iter()
-                .filter_map(|c| {
-                    r.file
-                        .published
-                        .iter()
-                        .find(|p| p.case == c.case.name && &p.column == *col)
-                        .map(|p| (c.case.x.unwrap(), p.value))
-                })
-                .collect();
-            if !thesis.is_empty() {
-                series.push((format!("thesis: {col}"), thesis));
+        // The linear model's nutation frequency next to the simulated peaks (and the thesis's).
+        let freq_cols: Vec<&String> = r.columns.iter().filter(|c| c.ends_with("[Hz]")).collect();
+        if freq_cols.iter().any(|c| c.contains("linear")) && freq_cols.len() > 1 {
+            let mut series = Vec::new();
+            for col in &freq_cols {
+                series.push(((*col).clone(), points(r, col)));
+                let thesis = thesis_points(r, col);
+                if !thesis.is_empty() {
+                    series.push((format!("thesis: {col}"), thesis));
+                }
             }
+            files.extend(crate::simulate::figure(
+                out,
+                &format!("{name}_frequencies"),
+                &format!(
+                    "{}: linear nutation frequency and simulated peaks",
+                    r.file.study.title
+                ),
+                &xl,
+                "frequency [Hz]",
+                &series,
+            )?);
         }
-        let xl = r
-            .file
-            .study
-            .xlabel
-            .clone()
-            .unwrap_or_else(|| "case parameter x".into());
-        files.extend(crate::simulate::figure(
-            out,
-            &format!("{name}_frequencies"),
-            &format!(
-                "{}: linear nutation frequency and simulated peaks",
-                r.file.study.title
-            ),
-            &xl,
-            "frequency [Hz]",
-            &series,
-        )?);
     }
     // Spectra: one figure per spectrum output, every case a series (up to 100 Hz).
     let n_spec = r.cases.first().map_or(0, |c| c.spectra.len());
