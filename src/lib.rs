@@ -258,7 +258,7 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
                 let bb = control::bindings(&sys, &ov)?;
                 control::numeric(&sys.pool, &an.a, &bb)
             };
-            let sw = control::sweep(p, *lo, *hi, o.points, 1e-9, &a_of)?;
+            let sw = control::sweep(p, *lo, *hi, o.points, 1e-12, &a_of)?;
             let _ = writeln!(
                 text,
                 "\n== sweep of {name} over {p} = {lo}..{hi} ({} points)",

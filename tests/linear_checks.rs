@@ -241,7 +241,7 @@ fn the_rolling_disk_is_stable_above_the_classical_critical_speed() {
         let b = control::bindings(&sys, &[("Omega0".into(), x)])?;
         control::numeric(&sys.pool, &an.a, &b)
     };
-    let sw = control::sweep("Omega0", 0.0, 10.0, 101, 1e-9, &a_of).unwrap();
+    let sw = control::sweep("Omega0", 0.0, 10.0, 101, 1e-12, &a_of).unwrap();
     assert_eq!(sw.crossings.len(), 1, "{:?}", sw.crossings);
     let c = &sw.crossings[0];
     assert_eq!(c.from, control::Stability::Unstable);

@@ -218,7 +218,8 @@ pub struct Sweep {
 }
 
 /// Sweep `p` over `[lo, hi]` at `n` points and locate every change of stability by bisection
-/// of the spectral abscissa (shifted by ±ε at marginal boundaries) to `tol` in `p`.
+/// of the spectral abscissa (shifted by ±ε at marginal boundaries) until the bracket is at most
+/// `tol · max(1, |p|)` wide.
 pub fn sweep(
     parameter: &str,
     lo: f64,
@@ -260,7 +261,7 @@ pub fn sweep(
         let (mut a, mut b) = (*p0, *p1);
         let sign0 = f0 > 0.0;
         for _ in 0..200 {
-            if (b - a).abs() <= tol * a.abs().max(1.0) * 1e-3 {
+            if (b - a).abs() <= tol * a.abs().max(1.0) {
                 break;
             }
             let m = 0.5 * (a + b);
