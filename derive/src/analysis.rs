@@ -134,7 +134,7 @@ fn det_or_rank(pool: &mut Pool, m: &Matrix) -> (Option<ExprId>, usize) {
 }
 
 /// Roots of a polynomial of degree 1 or 2 (low order first).
-fn small_roots(pool: &mut Pool, c: &[ExprId]) -> Option<Vec<ExprId>> {
+pub(crate) fn small_roots(pool: &mut Pool, c: &[ExprId]) -> Option<Vec<ExprId>> {
     match c.len() {
         1 => Some(vec![]),
         2 => {

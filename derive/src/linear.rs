@@ -90,6 +90,21 @@ pub struct Linearization {
     pub models: Vec<LinearModel>,
 }
 
+/// The symbol whose deviation a state component is.
+fn state_sym(sys: &System, v: StateVar) -> SymId {
+    match v {
+        StateVar::Position(c) => sys.sym_of(sys.coord(c).q),
+        StateVar::Rate(c) => sys.sym_of(sys.coord(c).qd),
+    }
+}
+
+/// ∂e/∂s at the operating point, in lowest terms.
+fn at_point(p: &mut Pool, e: ExprId, s: SymId, map: &[(ExprId, ExprId)]) -> ExprId {
+    let d = p.diff(e, s);
+    let d = p.subs(d, map);
+    p.cancel(d)
+}
+
 /// The substitution that puts every symbol of the reduced equations at the operating point.
 fn point_map(sys: &mut System, input_syms: &[ExprId]) -> Vec<(ExprId, ExprId)> {
     let op = sys.operating_point.clone().expect("caller checked");
@@ -238,17 +253,6 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
         }
     }
     full.extend(eqs.independent.iter().map(|c| StateVar::Rate(*c)));
-    let var_sym = |sys: &System, v: StateVar| -> SymId {
-        match v {
-            StateVar::Position(c) => sys.sym_of(sys.coord(c).q),
-            StateVar::Rate(c) => sys.sym_of(sys.coord(c).qd),
-        }
-    };
-    let at_point = |p: &mut Pool, e: ExprId, s: SymId| -> ExprId {
-        let d = p.diff(e, s);
-        let d = p.subs(d, &map);
-        p.cancel(d)
-    };
     let n = full.len();
     let nu = input_syms.len();
     let nq = eqs.independent.len();
@@ -258,16 +262,16 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
     let mut jud = Matrix::zeros(&mut sys.pool, nq, nu);
     for i in 0..nq {
         for (j, &v) in full.iter().enumerate() {
-            let s = var_sym(sys, v);
-            let x = at_point(&mut sys.pool, force[i], s);
+            let s = state_sym(sys, v);
+            let x = at_point(&mut sys.pool, force[i], s, &map);
             jx.set(i, j, x);
         }
         for (j, &u) in input_syms.iter().enumerate() {
             let s = sys.sym_of(u);
-            let x = at_point(&mut sys.pool, force[i], s);
+            let x = at_point(&mut sys.pool, force[i], s, &map);
             ju.set(i, j, x);
             if let Some(ud) = sys.pool.existing_dt(s) {
-                let x = at_point(&mut sys.pool, force[i], ud);
+                let x = at_point(&mut sys.pool, force[i], ud, &map);
                 jud.set(i, j, x);
             }
         }
@@ -379,13 +383,8 @@ fn select(
     let mut d = Matrix::zeros(&mut sys.pool, req.outputs.len(), cols.len());
     for (o, (src, y, at)) in req.outputs.iter().enumerate() {
         for (j, &v) in full.iter().enumerate() {
-            let s = match v {
-                StateVar::Position(cid) => sys.sym_of(sys.coord(cid).q),
-                StateVar::Rate(cid) => sys.sym_of(sys.coord(cid).qd),
-            };
-            let g = sys.pool.diff(*y, s);
-            let g = sys.pool.subs(g, map);
-            let g = sys.pool.cancel(g);
+            let sv = state_sym(sys, v);
+            let g = at_point(&mut sys.pool, *y, sv, map);
             match keep.iter().position(|k| *k == j) {
                 Some(col) => c.set(o, col, g),
                 None if !sys.pool.is_zero_exact(g) => {
@@ -404,10 +403,8 @@ fn select(
             }
         }
         for (col, &j) in cols.iter().enumerate() {
-            let s = sys.sym_of(input_syms[j]);
-            let g = sys.pool.diff(*y, s);
-            let g = sys.pool.subs(g, map);
-            let g = sys.pool.cancel(g);
+            let su = sys.sym_of(input_syms[j]);
+            let g = at_point(&mut sys.pool, *y, su, map);
             d.set(o, col, g);
         }
     }

@@ -53,26 +53,13 @@ pub fn steady_relations(sys: &mut System, eqs: &Equations) -> Vec<SteadyRelation
         for (m, _, k) in terms {
             c[m[0] as usize] = sys.pool.cancel(k);
         }
-        let p = &mut sys.pool;
-        let solutions = if req.order == 1 || c.len() < 3 {
-            let c1 = c.get(1).copied().unwrap_or(zero);
-            let q = p.div(c[0], c1);
-            let q = p.neg(q);
-            vec![p.cancel(q)]
-        } else {
-            let (a2, b1, c0) = (c[2], c[1], c[0]);
-            let two = p.int(2);
-            let four = p.int(4);
-            let bb = p.mul2(b1, b1);
-            let ac = p.mul(&[four, a2, c0]);
-            let disc = p.sub(bb, ac);
-            let r = p.sqrt(disc);
-            let den = p.mul2(two, a2);
-            let nb = p.neg(b1);
-            let lo = p.sub(nb, r);
-            let hi = p.add2(nb, r);
-            vec![p.div(lo, den), p.div(hi, den)]
-        };
+        // The roots of the truncated polynomial (the same closed forms as the analysis's zeros).
+        let keep = (req.order as usize + 1).min(c.len());
+        let mut low = c[..keep].to_vec();
+        while low.len() < 2 {
+            low.push(zero);
+        }
+        let solutions = crate::analysis::small_roots(&mut sys.pool, &low).unwrap_or_default();
         out.push(SteadyRelation {
             name: req.name.clone(),
             source: req.source.clone(),

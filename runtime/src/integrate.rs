@@ -377,9 +377,7 @@ impl Dopri5 {
                     }
                     xs[j] = acc;
                 }
-                let (before, after) = k.split_at_mut(s);
-                let _ = before;
-                call(f, t + C[s] * h, &xs, &mut after[0])?;
+                call(f, t + C[s] * h, &xs, &mut k[s])?;
                 sol.evaluations += 1;
             }
             // The 7th stage is evaluated at the 5th-order solution (FSAL).
