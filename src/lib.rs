@@ -239,8 +239,8 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
     let (mut sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
     let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
     let b = control::bindings(&sys, &o.params)?;
-    let mut text = lr::analyze_text(&mut sys, &la.linearization, &la.analyses, &la.steady, &b);
-    let mut json = lr::analyze_json(&mut sys, &la.linearization, &la.analyses, &la.steady, &b);
+    let mut text = lr::analyze_text(&mut sys, &la, &b);
+    let mut json = lr::analyze_json(&mut sys, &la, &b);
     if la.analyses.is_empty() && (o.sweep.is_some() || o.poles.is_some() || o.lqr) {
         return Err(format!(
             "{} has no [linear.NAME] sections to sweep or design for",

@@ -354,12 +354,12 @@ fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
         );
         sections += &format!("### {}\n\n{}\n\n```text\n{}```\n\n", sys.name, sys.title, latex);
         let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
-        if !la.linearization.models.is_empty() || !la.steady.is_empty() {
+        if !la.linearization.models.is_empty() || !la.steady.is_empty() || !la.relations.is_empty() {
             use rollgen_derive::linear_report as lr;
             let b = rollgen_derive::control::bindings(&sys, &[])?;
             let mut text = lr::linearize_text(&mut sys, &la.linearization, &b);
             text += "\n";
-            text += &lr::analyze_text(&mut sys, &la.linearization, &la.analyses, &la.steady, &b);
+            text += &lr::analyze_text(&mut sys, &la, &b);
             std::fs::write(out.join(format!("{}.linear.txt", sys.name)), text).map_err(|e| e.to_string())?;
             for (m, an) in la.linearization.models.iter().zip(&la.analyses) {
                 let na = lr::numeric_analysis(&sys, an, &b)?;

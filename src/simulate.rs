@@ -479,8 +479,25 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
         let a = control::numeric(&sys.pool, &an.a, &bind)?;
         linear_eigenvalues.push((an.model.clone(), control::eigenvalues(&a)));
     }
+    let mut relations = Vec::new();
+    {
+        let mut rb = bind.clone();
+        for (j, name) in inputs.iter().enumerate() {
+            let u = laws.iter().filter(|l| l.input == j).map(|l| l.u_ref).sum::<f64>();
+            rb.set_name(&sys.pool, name, u);
+        }
+        for rel in &la.relations {
+            let v: Result<Vec<f64>, String> = rel
+                .solutions
+                .iter()
+                .map(|e| sys.pool.eval(*e, &rb).map_err(|e| e.to_string()))
+                .collect();
+            relations.push((rel.name.clone(), v));
+        }
+    }
     let mut prep = Prepared {
         linear_eigenvalues,
+        relations,
         label: path.display().to_string(),
         model,
         params,
@@ -523,6 +540,9 @@ type Figure = (String, String, String, String, Vec<(String, Vec<(f64, f64)>)>);
 pub struct Prepared {
     /// Eigenvalues of every linear model's A at these parameters.
     pub linear_eigenvalues: Vec<(String, Vec<nalgebra::Complex<f64>>)>,
+    /// Every `[relation.NAME]` of the spec, its roots evaluated at these parameters with each
+    /// input at the scenario's steady command (its `offset`/reference; 0 when uncontrolled).
+    pub relations: Vec<(String, Result<Vec<f64>, String>)>,
     label: String,
     model: &'static dyn runtime::DynModel,
     params: Vec<f64>,

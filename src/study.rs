@@ -27,6 +27,21 @@ pub struct StudyFile {
     /// Agreements and disagreements with the source, for `docs/errata.md`.
     #[serde(default)]
     pub finding: Vec<crate::simulate::Finding>,
+    /// Figures of several columns against the cases' `x` (`[[plot]]`).
+    #[serde(default)]
+    pub plot: Vec<StudyPlot>,
+}
+
+/// `[[plot]]`: columns drawn together against the cases' abscissa.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct StudyPlot {
+    pub file: String,
+    #[serde(default)]
+    pub title: String,
+    pub columns: Vec<String>,
+    #[serde(default)]
+    pub ylabel: String,
 }
 
 #[derive(Debug, Deserialize)]
@@ -75,6 +90,12 @@ pub struct Output {
     pub fmin: f64,
     #[serde(default)]
     pub linear: Option<String>,
+    /// `relation`: the `[relation.NAME]` of the base scenario's spec, evaluated per case.
+    #[serde(default)]
+    pub relation: Option<String>,
+    /// Which root of the relation (0 for a linear one).
+    #[serde(default)]
+    pub root: usize,
 }
 
 #[derive(Debug, Deserialize, Clone)]
@@ -179,9 +200,10 @@ pub fn run(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Stud
                 "{} linear frequency [Hz]",
                 o.linear.clone().ok_or("linear_frequency needs `linear`")?
             )),
+            "relation" => columns.push(o.relation.clone().ok_or("relation needs `relation`")?),
             other => {
                 return Err(format!(
-                    "{}: unknown output kind `{other}` (spectrum_peak, final, linear_frequency)",
+                    "{}: unknown output kind `{other}` (spectrum_peak, final, linear_frequency, relation)",
                     path.display()
                 ))
             }
@@ -248,6 +270,19 @@ pub fn run(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Stud
                             w / (2.0 * std::f64::consts::PI),
                         );
                     }
+                    "relation" => {
+                        let l = o.relation.as_ref().unwrap();
+                        let (_, v) = prep
+                            .relations
+                            .iter()
+                            .find(|(n, _)| n == l)
+                            .ok_or_else(|| format!("the base scenario's spec has no [relation.{l}]"))?;
+                        let v = v.as_ref().map_err(|e| format!("case `{}`: relation {l}: {e}", case.name))?;
+                        let x = v
+                            .get(o.root)
+                            .ok_or_else(|| format!("relation {l} has {} roots", v.len()))?;
+                        values.insert(l.clone(), *x);
+                    }
                     _ => unreachable!("checked above"),
                 }
             }
@@ -269,6 +304,8 @@ pub fn run(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Stud
 fn fmt(v: f64) -> String {
     if v.is_nan() {
         "—".into()
+    } else if v != 0.0 && v.abs() < 1e-2 {
+        format!("{v:.4e}") // small magnitudes (torques of a coin) keep their digits
     } else {
         format!("{v:.4}")
     }
@@ -392,6 +429,20 @@ pub fn write_outputs(r: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, String
                 col,
                 &series,
             )?);
+        }
+        for pl in &r.file.plot {
+            let mut series = Vec::new();
+            for col in &pl.columns {
+                if !r.columns.contains(col) {
+                    return Err(format!(
+                        "study {name}: [[plot]] {}: no column `{col}`; the columns are {}",
+                        pl.file,
+                        r.columns.join(", ")
+                    ));
+                }
+                series.push((col.clone(), points(r, col)));
+            }
+            files.extend(crate::simulate::figure(out, &format!("{name}_{}", pl.file), &pl.title, &xl, &pl.ylabel, &series)?);
         }
         // The linear model's nutation frequency next to the simulated peaks (and the thesis's).
         let freq_cols: Vec<&String> = r.columns.iter().filter(|c| c.ends_with("[Hz]")).collect();

@@ -44,7 +44,7 @@ fn every_linear_model_matches_its_snapshot() {
         let b = control::bindings(&sys, &[]).unwrap();
         let mut text = linear_report::linearize_text(&mut sys, &la.linearization, &b);
         text += "\n";
-        text += &linear_report::analyze_text(&mut sys, &la.linearization, &la.analyses, &la.steady, &b);
+        text += &linear_report::analyze_text(&mut sys, &la, &b);
         let name = path.file_stem().unwrap().to_string_lossy().to_string();
         insta::with_settings!({ snapshot_suffix => name.clone(), prepend_module_to_snapshot => false }, {
             insta::assert_snapshot!("linear", text);
@@ -64,7 +64,7 @@ fn linear_analysis_is_deterministic() {
             let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
             let b = control::bindings(&sys, &[]).unwrap();
             outs.push(
-                linear_report::analyze_json(&mut sys, &la.linearization, &la.analyses, &la.steady, &b)
+                linear_report::analyze_json(&mut sys, &la, &b)
                     .to_string(),
             );
         }

@@ -11,7 +11,7 @@
 //! A quantity names what is compared: `M[alpha, beta]`, `N[beta]`, `N[beta] @ alphad*gammad`
 //! (the coefficient of a velocity product in N̄ collected as the report prints it),
 //! `B[gamma, u1]`, `R[beta]`, `velocity[X]`, `T`, `V`, `energy`; for the linear models
-//! `linear.NAME.A[betad, beta]` and the rest listed at [`linear_quantity`]; `steady.NAME`.
+//! `linear.NAME.A[betad, beta]` and the rest listed at [`linear_quantity`]; `steady.NAME`; `relation.NAME` (or `relation.NAME[k]` for the k-th root); `force.NAME`.
 //! A published file may name derived quantities under `[abbreviations]` (the thesis's
 //! a21 … b) and write its forms in them.
 
@@ -104,6 +104,30 @@ pub fn quantity(sys: &mut System, eqs: &Equations, la: &LinearAnalysis, q: &str)
             .find(|s| s.name == name.trim())
             .map(|s| s.solutions[0])
             .ok_or_else(|| format!("`{}` has no [steady.{}]", sys.name, name.trim()));
+    }
+    if let Some(name) = q.strip_prefix("force.") {
+        let forces = crate::forces::constraint_forces(sys, eqs);
+        return forces
+            .iter()
+            .find(|f| f.name.as_deref() == Some(name.trim()))
+            .map(|f| f.value)
+            .ok_or_else(|| format!("`{}` has no constraint force named `{}`", sys.name, name.trim()));
+    }
+    if let Some(name) = q.strip_prefix("relation.") {
+        let (name, k) = match name.split_once('[') {
+            Some((n, rest)) => (n.trim(), rest.trim_end_matches(']').trim().parse::<usize>().map_err(|e| e.to_string())?),
+            None => (name.trim(), 0),
+        };
+        let rel = la
+            .relations
+            .iter()
+            .find(|s| s.name == name)
+            .ok_or_else(|| format!("`{}` has no [relation.{name}]", sys.name))?;
+        return rel
+            .solutions
+            .get(k)
+            .copied()
+            .ok_or_else(|| format!("[relation.{name}] has {} solutions", rel.solutions.len()));
     }
     let coord_index = |name: &str| -> Result<usize, String> {
         let name = name.trim();

@@ -21,6 +21,8 @@ use expr::{ExprId, Matrix, Pool};
 pub struct Row {
     pub coeffs: Vec<ExprId>,
     pub origin: String,
+    /// (index into `System::constraints`, equation or contact component within it).
+    pub tag: (usize, usize),
 }
 
 /// The constraint matrix `A(q)` (rows × all coordinates).
@@ -73,9 +75,9 @@ fn sqrt_assuming(p: &mut Pool, e: ExprId, positive: &[ExprId]) -> ExprId {
 }
 
 pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Vec<Diagnostic>> {
-    let mut raw: Vec<(ExprId, String, Loc)> = Vec::new();
+    let mut raw: Vec<(ExprId, String, Loc, (usize, usize))> = Vec::new();
     let constraints = sys.constraints.clone();
-    for c in &constraints {
+    for (ci, c) in constraints.iter().enumerate() {
         match c {
             Constraint::RollingDisk {
                 body,
@@ -122,6 +124,7 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
                         v,
                         format!("rolling contact of `{bname}`, {} velocity", AXES[k]),
                         at.clone(),
+                        (ci, k),
                     ));
                 }
             }
@@ -138,12 +141,13 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
                         v,
                         format!("rolling contact of sphere `{bname}`, {} velocity", AXES[k]),
                         at.clone(),
+                        (ci, k),
                     ));
                 }
             }
             Constraint::Velocity { equations, at } => {
                 for (k, e) in equations.iter().enumerate() {
-                    raw.push((*e, format!("velocity constraint {}", k + 1), at.clone()));
+                    raw.push((*e, format!("velocity constraint {}", k + 1), at.clone(), (ci, k)));
                 }
             }
             Constraint::Holonomic { equations, at } => {
@@ -154,6 +158,7 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
                         d,
                         format!("holonomic constraint {} (differentiated)", k + 1),
                         at.clone(),
+                        (ci, k),
                     ));
                 }
             }
@@ -167,7 +172,7 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
         .collect();
     let mut rows = Vec::new();
     let mut errors = Vec::new();
-    for (e, origin, at) in raw {
+    for (e, origin, at, tag) in raw {
         if p.is_zero_exact(e) {
             continue;
         }
@@ -198,7 +203,7 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
             );
             continue;
         }
-        rows.push(Row { coeffs, origin });
+        rows.push(Row { coeffs, origin, tag });
     }
     if errors.is_empty() {
         Ok(Constraints { rows })

@@ -56,6 +56,7 @@ pub fn reduce(
     let dep = sys.dependent();
     let mut a = cons.matrix(&mut sys.pool, n);
     let mut origins: Vec<String> = cons.rows.iter().map(|r| r.origin.clone()).collect();
+    let mut tags: Vec<(usize, usize)> = cons.rows.iter().map(|r| r.tag).collect();
     let at = sys.independent_at.clone();
     let err_at = |msg: String| match &at {
         Some((f, s)) => Diagnostic::at(*f, s.clone(), msg).label("independent coordinates"),
@@ -69,6 +70,7 @@ pub fn reduce(
             let cols: Vec<usize> = (0..n).collect();
             a = a.select(&keep, &cols);
             origins = keep.iter().map(|&r| origins[r].clone()).collect();
+            tags = keep.iter().map(|&r| tags[r]).collect();
         }
     }
     if a.rows != dep.len() {
@@ -260,6 +262,7 @@ pub fn reduce(
         potential: en.potential,
         constraint_matrix: a,
         constraint_origins: origins,
+        constraint_tags: tags,
         null_space: cmat,
         known_rates,
         velocity_map: vmap,

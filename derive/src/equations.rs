@@ -36,6 +36,8 @@ pub struct Equations {
     /// Constraint rows A(q) (rows × all coordinates) with a description of each row.
     pub constraint_matrix: Matrix,
     pub constraint_origins: Vec<String>,
+    /// Which spec constraint (index, equation or component) each row comes from.
+    pub constraint_tags: Vec<(usize, usize)>,
     /// C(q): all coordinates × q₂.
     pub null_space: Matrix,
     /// d: the part of q̇ fixed by prescribed rates and kinematic inputs.

@@ -41,6 +41,7 @@ pub mod control;
 pub mod diag;
 pub mod elimination;
 pub mod equations;
+pub mod forces;
 pub mod kinematics;
 pub mod lagrange;
 pub mod linear;
@@ -76,11 +77,13 @@ pub fn derive_file(path: &std::path::Path) -> Result<(System, Equations), Diagno
 }
 
 /// The linear side of a derived model: every `[linear.NAME]` about the operating point, its
-/// exact analysis, and the `[steady.NAME]` relations.
+/// exact analysis, the `[steady.NAME]` relations and the `[relation.NAME]` closed forms.
 pub struct LinearAnalysis {
     pub linearization: linear::Linearization,
     pub analyses: Vec<analysis::Analysis>,
     pub steady: Vec<steady::SteadyRelation>,
+    /// The `[relation.NAME]` closed forms.
+    pub relations: Vec<forces::Relation>,
 }
 
 /// Linearise and analyse a derived model (empty for specs without linear sections).
@@ -92,9 +95,11 @@ pub fn analyze(sys: &mut System, eqs: &Equations) -> Result<LinearAnalysis, Diag
         .map(|m| analysis::analyze(sys, m))
         .collect();
     let steady = steady::steady_relations(sys, eqs);
+    let relations = forces::relations(sys, eqs)?;
     Ok(LinearAnalysis {
         linearization,
         analyses,
         steady,
+        relations,
     })
 }

@@ -5,7 +5,6 @@
 use crate::analysis::Analysis;
 use crate::control::{self, Stability};
 use crate::linear::{LinearModel, Linearization};
-use crate::steady::SteadyRelation;
 use crate::system::{InputRate, System};
 use expr::{Bindings, Matrix};
 use nalgebra::{Complex, DMatrix};
@@ -268,13 +267,8 @@ pub fn numeric_analysis(sys: &System, an: &Analysis, b: &Bindings) -> Result<Num
 }
 
 /// `rollgen analyze` as text.
-pub fn analyze_text(
-    sys: &mut System,
-    lin: &Linearization,
-    analyses: &[Analysis],
-    steady: &[SteadyRelation],
-    b: &Bindings,
-) -> String {
+pub fn analyze_text(sys: &mut System, la: &crate::LinearAnalysis, b: &Bindings) -> String {
+    let (lin, analyses, steady) = (&la.linearization, &la.analyses[..], &la.steady[..]);
     let mut out = String::new();
     let _ = writeln!(out, "analysis of {} ({})", sys.name, sys.title);
     for (m, an) in lin.models.iter().zip(analyses) {
@@ -426,17 +420,30 @@ pub fn analyze_text(
             let _ = writeln!(out, "  {} = {}", st.unknown, sys.pool.to_text(*s));
         }
     }
+    for rel in &la.relations {
+        let _ = writeln!(out, "\n== relation {} ({})", rel.name, rel.source);
+        if !rel.description.is_empty() {
+            let _ = writeln!(out, "{}", rel.description);
+        }
+        let _ = writeln!(
+            out,
+            "the expression with the accelerations from the equations of motion, = 0, solved for {}:",
+            rel.unknown
+        );
+        for s in &rel.solutions {
+            let value = match sys.pool.eval(*s, b) {
+                Ok(v) => format!("  (= {v:.6e} at the spec's values)"),
+                Err(e) => format!("  (cannot evaluate: {e})"),
+            };
+            let _ = writeln!(out, "  {} = {}{value}", rel.unknown, sys.pool.to_text(*s));
+        }
+    }
     out
 }
 
 /// `rollgen analyze --json`.
-pub fn analyze_json(
-    sys: &mut System,
-    lin: &Linearization,
-    analyses: &[Analysis],
-    steady: &[SteadyRelation],
-    b: &Bindings,
-) -> Value {
+pub fn analyze_json(sys: &mut System, la: &crate::LinearAnalysis, b: &Bindings) -> Value {
+    let (lin, analyses, steady) = (&la.linearization, &la.analyses[..], &la.steady[..]);
     let mut models = Vec::new();
     for (m, an) in lin.models.iter().zip(analyses) {
         let tf: Vec<Value> = an
@@ -487,5 +494,16 @@ pub fn analyze_json(
             })
         })
         .collect();
-    json!({ "model": sys.name, "models": models, "steady": steady })
+    let relations: Vec<Value> = la
+        .relations
+        .iter()
+        .map(|r| {
+            json!({
+                "name": r.name, "unknown": r.unknown,
+                "solutions": r.solutions.iter().map(|c| sys.pool.to_text(*c)).collect::<Vec<_>>(),
+                "values": r.solutions.iter().map(|c| sys.pool.eval(*c, b).ok()).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    json!({ "model": sys.name, "models": models, "steady": steady, "relations": relations })
 }

@@ -107,6 +107,11 @@ pub fn report(sys: &mut System, eqs: &Equations, fmt: Format) -> String {
     if !sys.inputs.is_empty() {
         let _ = writeln!(out, "inputs: [{}]", eqs.input_names.join(", "));
     }
+    let forces = if sys.forces.is_empty() {
+        Vec::new()
+    } else {
+        crate::forces::constraint_forces(sys, eqs)
+    };
     let pr = Printer { sys, fmt };
     let _ = writeln!(out, "\nkinetic energy T = {}", pr.show(eqs.kinetic));
     let _ = writeln!(out, "potential energy V = {}", pr.show(eqs.potential));
@@ -166,6 +171,13 @@ pub fn report(sys: &mut System, eqs: &Equations, fmt: Format) -> String {
         let r = eqs.remainder[i];
         if !pr.sys.pool.is_zero(r) {
             let _ = writeln!(out, "  R[{name}] = {}", pr.show(r));
+        }
+    }
+    if !forces.is_empty() {
+        let _ = writeln!(out, "\nconstraint forces, A_D^T lambda = (M q'' + N - B u)_D:");
+        for (k, f) in forces.iter().enumerate() {
+            let name = f.name.clone().unwrap_or_else(|| format!("lambda{}", k + 1));
+            let _ = writeln!(out, "  {name} ({}) = {}", f.origin, pr.show(f.value));
         }
     }
     let _ = writeln!(out, "\nenergy T + V = {}", pr.show(eqs.energy));

@@ -711,9 +711,13 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
 
     // Constraints.
     let mut constraints = Vec::new();
+    // Named constraint forces (declared after everything the equations read, so only
+    // relations can name them): (file, name, span, constraint index, component).
+    let mut force_names: Vec<(FileId, Spanned<String>, usize, usize)> = Vec::new();
     for (f, s) in &layers {
         for c in &s.constraints {
             let at = (*f, c.span());
+            let before = constraints.len();
             let body_of = |r: &mut Resolver, n: &Spanned<String>| -> Option<BodyId> {
                 let i = bodies.iter().position(|b| &b.name == n.get_ref());
                 if i.is_none() {
@@ -771,6 +775,29 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                     let d = r.err(*f, cs.kind.span(), format!("unknown constraint kind `{other}`"));
                     r.errors
                         .push(d.help("use rolling_disk, rolling_sphere, velocity or holonomic"));
+                }
+            }
+            if constraints.len() > before && !cs.forces.is_empty() {
+                let rows = match kind {
+                    "velocity" | "holonomic" => cs.equations.len(),
+                    _ => 3,
+                };
+                if cs.forces.len() > rows {
+                    let what = if rows == 3 && !matches!(kind, "velocity" | "holonomic") {
+                        "contact velocity components (x, y, z)".to_string()
+                    } else {
+                        format!("equations ({rows})")
+                    };
+                    let d = r.err(
+                        *f,
+                        cs.forces[rows].span(),
+                        format!("{} force names for {what}", cs.forces.len()),
+                    );
+                    r.errors.push(d.help("name one force per equation, in order"));
+                } else {
+                    for (k, n) in cs.forces.iter().enumerate() {
+                        force_names.push((*f, n.clone(), before, k));
+                    }
                 }
             }
         }
@@ -837,6 +864,19 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
         inputs: all_inputs,
     };
     let (operating_point, linear, steady) = linear::resolve(&mut r, &layers, &scope);
+    let mut forces = Vec::new();
+    for (f, n, constraint, component) in force_names {
+        let sym = r.pool.sym(n.get_ref());
+        r.declare(n.get_ref(), "constraint force", Binding::Expr(sym), f, n.span());
+        forces.push(ForceName {
+            name: n.get_ref().clone(),
+            sym,
+            constraint,
+            component,
+            at: (f, n.span()),
+        });
+    }
+    let relations = linear::relations(&mut r, &layers, &scope);
 
     let Resolver {
         sources,
@@ -866,5 +906,7 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
         operating_point,
         linear,
         steady,
+        forces,
+        relations,
     })
 }

@@ -41,6 +41,29 @@ pub struct SpecFile {
     /// Steady-motion relations solved from one reduced equation (`[steady.turning_rate]`).
     #[serde(default)]
     pub steady: IndexMap<String, Spanned<SteadySpec>>,
+    /// Closed-form relations solved from the equations of motion and the constraint forces
+    /// (`[relation.slipping_torque]`).
+    #[serde(default)]
+    pub relation: IndexMap<String, Spanned<RelationSpec>>,
+}
+
+/// `[relation.NAME]`: an expression in the coordinates, rates, accelerations, inputs,
+/// parameters and named constraint forces, set to zero and solved for `solve_for` (an input,
+/// a parameter or an expression such as `sin(phi)`), with the accelerations taken from the
+/// equations of motion.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct RelationSpec {
+    #[serde(default)]
+    pub source: String,
+    #[serde(default)]
+    pub description: String,
+    pub expression: Expr,
+    pub solve_for: Expr,
+    #[serde(default)]
+    pub zero: Vec<Spanned<String>>,
+    #[serde(default = "first_order")]
+    pub order: Spanned<u32>,
 }
 
 /// `[operating_point]`: coordinate values, steady rates and steady inputs. Anything not
@@ -233,6 +256,10 @@ pub struct ConstraintSpec {
     pub axle_frame: Option<Spanned<String>>,
     #[serde(default)]
     pub equations: Vec<Expr>,
+    /// Names for the constraint forces (Lagrange multipliers), one per equation, or per
+    /// contact velocity component x, y, z of a rolling contact.
+    #[serde(default)]
+    pub forces: Vec<Spanned<String>>,
 }
 
 #[derive(Debug, Deserialize, Clone)]

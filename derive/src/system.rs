@@ -194,6 +194,31 @@ pub struct SteadyRequest {
     pub at: Loc,
 }
 
+/// A named constraint force: the multiplier of one constraint row (`forces = [..]`).
+#[derive(Clone, Debug)]
+pub struct ForceName {
+    pub name: String,
+    /// The symbol relations use for it.
+    pub sym: ExprId,
+    /// Index into `System::constraints`, and the equation (or contact component) within it.
+    pub constraint: usize,
+    pub component: usize,
+    pub at: Loc,
+}
+
+/// `[relation.NAME]`, resolved.
+#[derive(Clone, Debug)]
+pub struct RelationRequest {
+    pub name: String,
+    pub source: String,
+    pub description: String,
+    pub expression: ExprId,
+    pub unknown: ExprId,
+    pub zero: Vec<ExprId>,
+    pub order: u32,
+    pub at: Loc,
+}
+
 /// A resolved model.
 #[derive(Clone, Debug)]
 pub struct System {
@@ -218,6 +243,8 @@ pub struct System {
     pub operating_point: Option<OperatingPoint>,
     pub linear: Vec<LinearRequest>,
     pub steady: Vec<SteadyRequest>,
+    pub forces: Vec<ForceName>,
+    pub relations: Vec<RelationRequest>,
 }
 
 impl System {

@@ -92,6 +92,54 @@ pub(super) fn resolve(r: &mut Resolver, layers: &[(FileId, SpecFile)], scope: &S
     (op, linear, steady)
 }
 
+/// `[relation.NAME]`: the expression and the unknown are parsed with every name in scope
+/// (constraint forces included); `zero` lists rates and inputs.
+pub(super) fn relations(r: &mut Resolver, layers: &[(FileId, SpecFile)], scope: &Scope) -> Vec<RelationRequest> {
+    let mut out = Vec::new();
+    for (name, (f, s)) in merge(layers, |s| &s.relation) {
+        let spec = s.get_ref();
+        let expression = r.expr(f, &spec.expression);
+        let unknown = r.expr(f, &spec.solve_for);
+        let mut zero = Vec::new();
+        let mut ok = true;
+        for z in &spec.zero {
+            let n = z.get_ref();
+            if let Some(i) = scope.rate_of(r, n) {
+                zero.push(scope.coords[i].qd);
+            } else if let Some(u) = scope.input(n) {
+                zero.push(u);
+            } else {
+                let d = r.err(f, z.span(), format!("`{n}` is neither a rate nor an input"));
+                r.errors.push(d.label("cannot be set to zero"));
+                ok = false;
+            }
+        }
+        if *spec.order.get_ref() == 0 || *spec.order.get_ref() > 2 {
+            let d = r.err(f, spec.order.span(), "order must be 1 or 2");
+            r.errors.push(d);
+            ok = false;
+        }
+        if let (Some(expression), Some(unknown), true) = (expression, unknown, ok) {
+            if r.pool.as_num(unknown).is_some() {
+                let d = r.err(f, spec.solve_for.span(), "`solve_for` must name a symbol or an expression in one");
+                r.errors.push(d.help("an input (`C`), a parameter (`mu_s`) or a function of one (`sin(phi)`)"));
+                continue;
+            }
+            out.push(RelationRequest {
+                name,
+                source: spec.source.clone(),
+                description: spec.description.clone(),
+                expression,
+                unknown,
+                zero,
+                order: *spec.order.get_ref(),
+                at: (f, s.span()),
+            });
+        }
+    }
+    out
+}
+
 fn operating_point(
     r: &mut Resolver,
     f: FileId,
