@@ -37,13 +37,16 @@ fn every_linear_model_matches_its_snapshot() {
     for path in specs() {
         let (mut sys, eqs) = derive(&path);
         let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap_or_else(|d| panic!("{}", d.render()));
-        if la.linearization.models.is_empty() && la.steady.is_empty() {
+        if la.linearization.models.is_empty() && la.steady.is_empty() && la.relations.is_empty() {
             continue;
         }
         n += 1;
         let b = control::bindings(&sys, &[]).unwrap();
-        let mut text = linear_report::linearize_text(&mut sys, &la.linearization, &b);
-        text += "\n";
+        let mut text = String::new();
+        if !la.linearization.models.is_empty() {
+            text += &linear_report::linearize_text(&mut sys, &la.linearization, &b);
+            text += "\n";
+        }
         text += &linear_report::analyze_text(&mut sys, &la, &b);
         let name = path.file_stem().unwrap().to_string_lossy().to_string();
         insta::with_settings!({ snapshot_suffix => name.clone(), prepend_module_to_snapshot => false }, {

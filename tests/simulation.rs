@@ -542,3 +542,196 @@ fn method_i_heading_across_the_slope_lets_a_weak_wheel_climb() {
         assert!((sol.x_end[idx("alpha")] - alpha).abs() < 1e-12);
     }
 }
+
+/// The first root of `[relation.NAME]` of a spec, at the spec's parameters with `values`
+/// overriding parameters and binding inputs.
+fn relation(spec: &str, name: &str, values: &[(&str, f64)]) -> f64 {
+    let (mut sys, eqs) = rollgen_derive::derive_file(&root().join(spec)).unwrap();
+    let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
+    let params: Vec<(String, f64)> = values
+        .iter()
+        .filter(|(n, _)| sys.param(n).is_some())
+        .map(|(n, v)| (n.to_string(), *v))
+        .collect();
+    let mut b = rollgen_derive::control::bindings(&sys, &params).unwrap();
+    for (n, v) in values {
+        if sys.param(n).is_none() {
+            assert!(b.set_name(&sys.pool, n, *v), "`{n}` is neither a parameter nor an input");
+        }
+    }
+    let rel = la.relations.iter().find(|r| r.name == name).unwrap();
+    sys.pool.eval(rel.solutions[0], &b).unwrap()
+}
+
+/// Integrate a generated model with constant inputs from `x0` (by state name) for `t`.
+fn integrate_named(model: &str, params: &[(&str, f64)], x0: &[(&str, f64)], u: &[f64], t: f64) -> (Vec<&'static str>, Vec<f64>) {
+    let m = generated::model(model).unwrap();
+    let mut p = vec![0.0; m.param_names().len()];
+    m.default_params(&mut p).unwrap();
+    for (n, v) in params {
+        p[m.param_names().iter().position(|x| x == n).unwrap()] = *v;
+    }
+    let names = m.state_names().to_vec();
+    let mut x = vec![0.0; names.len()];
+    for (n, v) in x0 {
+        x[names.iter().position(|x| x == n).unwrap()] = *v;
+    }
+    let ud = vec![0.0; u.len()];
+    let mut f = |_t: f64, x: &[f64], dx: &mut [f64]| m.rhs(&p, x, u, &ud, dx).map_err(|e| e.to_string());
+    let sol = Dopri5 { rtol: 1e-12, atol: 1e-15, ..Default::default() }
+        .solve(&mut f, 0.0, &x, t, &[], &mut [], &mut |_| {})
+        .unwrap();
+    (names, sol.x_end)
+}
+
+fn state(names: &[&str], x: &[f64], n: &str) -> f64 {
+    x[names.iter().position(|s| *s == n).unwrap()]
+}
+
+#[test]
+fn the_critical_torque_rolls_the_wheel_up_with_exactly_the_minimum_acceleration() {
+    // §5.1–5.2 on the derived relation of wheel_contact_incline.toml: at C = critical torque
+    // the wheel starts from rest with γ̈ = γ̈_min, so γ̇(T) = γ̈_min T.
+    let (m, r, i, g) = (1.25f64, 0.17f64, 0.036125f64, 9.81f64);
+    for (phi_deg, amin) in [(10.0f64, 0.0f64), (10.0, 3.0), (25.0, 1.5)] {
+        let phi = phi_deg.to_radians();
+        let c = relation("model-specs/wheel_contact_incline.toml", "critical_torque", &[("phi", phi), ("gammadd_min", amin)]);
+        // The thesis's safety-factor form: C = (SF + 1) m g r sin φ, SF = γ̈_min (m r² + I)/(m g r sin φ).
+        let sf = amin * (m * r * r + i) / (m * g * r * phi.sin());
+        assert!((c - (sf + 1.0) * m * g * r * phi.sin()).abs() < 1e-12 * c, "{c}");
+        let t = 2.0;
+        let (n, x) = integrate_named("wheel_contact_incline", &[("phi", phi)], &[], &[c], t);
+        let w = state(&n, &x, "gammad");
+        assert!((w - amin * t).abs() <= 1e-6 * (amin * t).max(1e-3), "{phi_deg}°, γ̈_min {amin}: γ̇ = {w}");
+    }
+    // SF = 1: C = 2 m g r sin φ.
+    let phi = 10f64.to_radians();
+    let amin = m * g * r * phi.sin() / (m * r * r + i);
+    let c = relation("model-specs/wheel_contact_incline.toml", "critical_torque", &[("phi", phi), ("gammadd_min", amin)]);
+    assert!((c - 2.0 * m * g * r * phi.sin()).abs() < 1e-12 * c);
+}
+
+#[test]
+fn at_the_slipping_torque_the_friction_the_rolling_needs_is_mu_s_times_the_normal_force() {
+    // Eq. (5.1) from the derived multipliers; checked on the simulated motion, whose friction
+    // force m ÿ + m g sin φ comes from a difference of the simulated ẏ, not from λ.
+    let (m, g, mu) = (1.25f64, 9.81f64, 0.8f64);
+    for phi_deg in [5.0f64, 20.0, 35.0] {
+        let phi = phi_deg.to_radians();
+        let c = relation("model-specs/wheel_contact_incline.toml", "slipping_torque", &[("phi", phi)]);
+        let (n, x1) = integrate_named("wheel_contact_incline", &[("phi", phi)], &[], &[c], 0.5);
+        let (_, x2) = integrate_named("wheel_contact_incline", &[("phi", phi)], &[], &[c], 1.0);
+        let r = 0.17;
+        let ydd = r * (state(&n, &x2, "gammad") - state(&n, &x1, "gammad")) / 0.5;
+        let friction = m * ydd + m * g * phi.sin();
+        let limit = mu * m * g * phi.cos();
+        assert!((friction - limit).abs() < 1e-6 * limit, "{phi_deg}°: {friction} vs μN {limit}");
+        // The printed form (5.1).
+        let i = 0.036125;
+        let printed = ((m * r * r + i) * mu * phi.cos() - i * phi.sin()) * g / r;
+        assert!((c - printed).abs() < 1e-12 * printed);
+    }
+}
+
+#[test]
+fn the_hk_dollar_coin_climbs_up_to_its_critical_angle_and_not_beyond() {
+    // §5.2's example: C = 0.0005 N m on the HK$1 coin (7.1 g, 25.5 mm: coin_incline.toml).
+    let s = relation("model-specs/coin_incline.toml", "critical_angle", &[("C", 0.0005)]);
+    let crit = s.asin().to_degrees();
+    let (m, r, g) = (0.0071f64, 0.01275f64, 9.81f64);
+    assert!((s - 0.0005 / (m * g * r)).abs() < 1e-12);
+    assert!((crit - 34.26).abs() < 0.01, "{crit}");
+    // The thesis's 33.64° would need m r = C/(g sin 33.64°) = 9.20e-5 kg m (ours 9.05e-5).
+    let mr = 0.0005 / (g * 33.64f64.to_radians().sin());
+    assert!((mr - 9.20e-5).abs() < 0.01e-5, "{mr}");
+    for (deg, climbs) in [(crit - 0.5, true), (crit + 0.5, false)] {
+        let (n, x) = integrate_named("coin_incline", &[("phi", deg.to_radians())], &[], &[0.0005], 1.0);
+        assert_eq!(state(&n, &x, "gammad") > 0.0, climbs, "{deg}°");
+    }
+    // The study's table: below the crossing of the two lines the region is not empty.
+    let study = rollgen::study::run(&root().join("model-specs/studies/guarantee_region.toml"), &|_, _| {}).unwrap();
+    for c in &study.cases {
+        let (lo, hi) = (c.values["critical_torque"], c.values["slipping_torque"]);
+        let phi = c.case.params["phi"];
+        let a = (0.0005 - m * g * r * phi.sin()) / (1.5 * m * r * r);
+        assert!((c.values["gammad final"] - a).abs() < 1e-6 * a.abs().max(1.0), "{}", c.case.name);
+        let climbs = c.values["gammad final"] > 0.0;
+        assert_eq!(climbs, c.case.x.unwrap() < crit, "{}", c.case.name);
+        // μ_s = 0.8: wherever 0.0005 N m climbs it is also below the slipping torque.
+        assert_eq!(lo <= 0.0005 && 0.0005 <= hi, climbs, "{}", c.case.name);
+    }
+}
+
+#[test]
+fn method_i_the_derived_critical_heading_is_where_the_wheel_stops_climbing() {
+    let (c, phi) = (0.2f64, 0.1745329252f64);
+    let s = relation("model-specs/wheel_heading_incline.toml", "critical_heading", &[("C", c)]);
+    let alpha_c = s.asin();
+    for (da, climbs) in [(-0.01f64, true), (0.01, false)] {
+        let (n, x) = integrate_named("wheel_heading_incline", &[], &[("alpha", alpha_c + da)], &[c], 1.0);
+        assert_eq!(state(&n, &x, "gammad") > 0.0, climbs);
+    }
+    assert!((s - c / (1.25 * 9.81 * 0.17 * phi.sin())).abs() < 1e-12);
+}
+
+#[test]
+fn method_ii_on_flat_ground_and_after_hitting_the_slope_heading_across_it() {
+    let (m, r, i, g) = (1.25f64, 0.17f64, 0.036125f64, 9.81f64);
+    // Before the slope (φ = 0): from rest over the distance s, γ̇ = √(2 C s/(I r + m r³)) and
+    // v = √(2 C r s/(I + m r²)). Constant acceleration: s is reached at t = √(2 s/a).
+    let (c, s) = (0.2f64, 1.5f64);
+    let a = r * c / (m * r * r + i);
+    let t = (2.0 * s / a).sqrt();
+    let (n, x) = integrate_named("wheel_up_incline", &[("phi", 0.0)], &[], &[c], t);
+    assert!((state(&n, &x, "y") - s).abs() < 1e-9 * s);
+    let w = (2.0 * c * s / (i * r + m * r.powi(3))).sqrt();
+    assert!((state(&n, &x, "gammad") - w).abs() < 1e-9 * w);
+    assert!((r * state(&n, &x, "gammad") - (2.0 * c * r * s / (i + m * r * r)).sqrt()).abs() < 1e-9 * w);
+    // On the 10° slope with heading α: the wheel keeps v₀ cos φ along the slope at the impact
+    // (the thesis's C_φ) and climbs, along its path, the distance
+    //   l = (m r² + I) ((v₀ C_φ)² − v_min²) / (2 r (m g r sin α sin φ − C))
+    // until its speed is v_min; the height gained is l sin α sin φ.
+    let phi = 0.1745329252f64;
+    let (v0, vmin, alpha, c) = (2.0f64, 0.5f64, 60f64.to_radians(), 0.1f64);
+    let decel = r * (m * g * r * alpha.sin() * phi.sin() - c) / (m * r * r + i);
+    let v_in = v0 * phi.cos();
+    let l = (m * r * r + i) * (v_in * v_in - vmin * vmin) / (2.0 * r * (m * g * r * alpha.sin() * phi.sin() - c));
+    let t = (v_in - vmin) / decel;
+    let (n, x) = integrate_named("wheel_heading_incline", &[], &[("alpha", alpha), ("gammad", v_in / r)], &[c], t);
+    assert!((r * state(&n, &x, "gammad") - vmin).abs() < 1e-9);
+    let dist = r * state(&n, &x, "gamma");
+    assert!((dist - l).abs() < 1e-9 * l, "{dist} vs {l}");
+    assert!((state(&n, &x, "y") - l * alpha.sin()).abs() < 1e-9 * l);
+}
+
+#[test]
+fn rolling_down_with_a_heading_rate_follows_the_closed_forms_of_section_5_4() {
+    // §5.4 in the thesis's frame (x' down the slope, y' across, α' from x'): α' = ω t + z₀ with
+    // z₀ = 0 (released from rest), K = m g r sin φ/(m r² + I):
+    //   γ̇ = K sin(ωt)/ω,  x' = −r K (cos 2ωt − 1)/(4ω²),  y' = r K (t − sin(2ωt)/(2ω))/(2ω).
+    // wheel_heading_incline.toml's frame: α = α' − π/2, x' = −y, y' = −x.
+    let (m, r, i, g, phi) = (1.25f64, 0.17f64, 0.036125f64, 9.81f64, 0.1745329252f64);
+    let k = m * g * r * phi.sin() / (m * r * r + i);
+    for w in [0.8f64, 3.0] {
+        for t in [0.7f64, 2.0] {
+            let (n, x) = integrate_named("wheel_heading_incline", &[], &[("alpha", -std::f64::consts::FRAC_PI_2), ("alphad", w)], &[0.0], t);
+            let gd = k * (w * t).sin() / w;
+            let xd = -r * k * ((2.0 * w * t).cos() - 1.0) / (4.0 * w * w);
+            let yd = r * k * (t - (2.0 * w * t).sin() / (2.0 * w)) / (2.0 * w);
+            assert!((state(&n, &x, "gammad") - gd).abs() < 1e-9 * k * t, "ω {w}, t {t}");
+            assert!((-state(&n, &x, "y") - xd).abs() < 1e-9 * r * k * t * t, "ω {w}, t {t}");
+            assert!((-state(&n, &x, "x") - yd).abs() < 1e-9 * r * k * t * t, "ω {w}, t {t}");
+        }
+    }
+    // The L'Hospital limit ω → 0: straight down, ẋ' = g sin φ t/(1 + I/(m r²)), y' = 0.
+    let t = 1.3;
+    let (n, x) = integrate_named("wheel_heading_incline", &[], &[("alpha", -std::f64::consts::FRAC_PI_2)], &[0.0], t);
+    let a = g * phi.sin() / (1.0 + i / (m * r * r));
+    assert!((-r * state(&n, &x, "gammad") - (-a * t)).abs() < 1e-9 * a * t);
+    assert!((-state(&n, &x, "y") - a * t * t / 2.0).abs() < 1e-9 * a * t * t);
+    assert!(state(&n, &x, "x").abs() < 1e-12);
+    // The small-ω closed form tends to the limit.
+    let w = 1e-4;
+    let xd = -r * k * ((2.0 * w * t).cos() - 1.0) / (4.0 * w * w);
+    assert!((xd - a * t * t / 2.0).abs() < 1e-6 * xd);
+}

@@ -784,9 +784,9 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                 };
                 if cs.forces.len() > rows {
                     let what = if rows == 3 && !matches!(kind, "velocity" | "holonomic") {
-                        "contact velocity components (x, y, z)".to_string()
+                        "the 3 contact velocity components (x, y, z)".to_string()
                     } else {
-                        format!("equations ({rows})")
+                        format!("{rows} equation{}", if rows == 1 { "" } else { "s" })
                     };
                     let d = r.err(
                         *f,
