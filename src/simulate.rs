@@ -36,6 +36,12 @@ pub struct ScenarioFile {
     pub stop: Vec<StopSpec>,
     #[serde(default)]
     pub plot: Vec<PlotSpec>,
+    /// Measurement noise on what the controllers read.
+    #[serde(default)]
+    pub noise: Option<NoiseSpec>,
+    /// Complementary filters: the controllers read the estimate in place of the angle.
+    #[serde(default)]
+    pub filter: Vec<FilterSpec>,
     /// Where the run agrees or disagrees with the source, for `docs/errata.md`.
     #[serde(default)]
     pub finding: Vec<Finding>,
@@ -88,6 +94,43 @@ pub struct Header {
     pub duration: f64,
     #[serde(default = "default_samples")]
     pub samples: usize,
+    /// Run the spec's `[linear.NAME]` (ẋ = A δx + B δu about the operating point) instead of
+    /// the nonlinear model.
+    #[serde(default)]
+    pub linear: Option<String>,
+}
+
+/// `[noise]`: Gaussian measurement noise, held constant over intervals of `hold` seconds and
+/// drawn from a counter-based generator, so a run does not depend on the integrator's steps.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseSpec {
+    #[serde(default)]
+    pub seed: u64,
+    pub hold: f64,
+    /// Standard deviation per state.
+    pub std: BTreeMap<String, f64>,
+}
+
+/// `[[filter]]`: the continuous complementary filter `ẑ' = ω_m + (θ_m − ẑ)/τ` of a measured
+/// angle θ_m and its measured rate ω_m.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilterSpec {
+    pub angle: String,
+    pub rate: String,
+    pub tau: f64,
+}
+
+/// A switching term `−gain · sat(σ/boundary)`, `σ = Σ cᵢ (xᵢ − xᵢ*)` (`sign` when
+/// `boundary = 0`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SwitchingSpec {
+    pub surface: BTreeMap<String, f64>,
+    pub gain: f64,
+    #[serde(default)]
+    pub boundary: f64,
 }
 
 fn default_samples() -> usize {
@@ -131,6 +174,30 @@ pub struct ControlSpec {
     pub chain: Option<[String; 3]>,
     #[serde(default)]
     pub k: Option<[f64; 3]>,
+    /// `design = "sliding_mode"`: the surface σ = S δx over the linear state, the switching
+    /// gain ρ, the boundary layer width (0: sign) and a proportional reaching gain:
+    /// u = u* − (SB)⁻¹ (S A δx + ρ sat(σ/boundary) + reach σ).
+    #[serde(default)]
+    pub surface: Option<Vec<f64>>,
+    #[serde(default)]
+    pub rho: f64,
+    #[serde(default)]
+    pub boundary: f64,
+    #[serde(default)]
+    pub reach: f64,
+    /// Linear designs: states whose integral is added to the model (`ż = x − x*`), the
+    /// design made on the augmented pair (integral state feedback).
+    #[serde(default)]
+    pub integrate: Vec<String>,
+    /// Output feedback: integral gains, `u −= kᵢ ∫ (y − y*)` (a PI law with `feedback`).
+    #[serde(default)]
+    pub integral: BTreeMap<String, f64>,
+    /// Output feedback: a switching term.
+    #[serde(default)]
+    pub switching: Option<SwitchingSpec>,
+    /// Saturation of the input: `[lo, hi]`.
+    #[serde(default)]
+    pub limit: Option<[f64; 2]>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -184,8 +251,45 @@ pub struct PlotSpec {
 struct Law {
     input: usize,
     terms: Vec<(usize, f64, f64)>,
+    /// (measured state, gain, reference, controller state): `u −= k z`, `ż = x − x*`.
+    integral: Vec<(usize, f64, f64, usize)>,
+    switching: Option<Switch>,
     u_ref: f64,
     schedule: Vec<[f64; 3]>,
+    limit: Option<[f64; 2]>,
+}
+
+struct Switch {
+    terms: Vec<(usize, f64, f64)>,
+    gain: f64,
+    boundary: f64,
+}
+
+/// What the model runs: the generated nonlinear equations, or a linear model
+/// `ẋ = A (x − x*) + B (u − u*)`.
+enum Plant {
+    Nonlinear,
+    Linear {
+        a: DMatrix<f64>,
+        b: DMatrix<f64>,
+        xs: Vec<f64>,
+        us: Vec<f64>,
+    },
+}
+
+/// Zero-mean unit Gaussian from a counter: (seed, stream, index) → N(0, 1), by SplitMix64
+/// and Box–Muller.
+fn gaussian(seed: u64, stream: u64, k: i64) -> f64 {
+    fn mix(mut z: u64) -> u64 {
+        z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    let h = mix(seed ^ mix(stream ^ mix(k as u64)));
+    let u1 = ((h >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+    let u2 = ((mix(h) >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
 }
 
 /// The result of a run.
@@ -241,17 +345,41 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
         .iter()
         .map(|n| bind.get(sys.pool.find_sym(n).unwrap()).unwrap())
         .collect();
-    let names: Vec<&str> = model.state_names().to_vec();
-    let index = |n: &str| names.iter().position(|x| *x == n);
-    let inputs: Vec<&str> = model.input_names().to_vec();
-    let nx = names.len();
-    let nu = inputs.len();
     // The operating point, numerically, by state and input name.
     let mut point: BTreeMap<String, f64> = BTreeMap::new();
     for (k, v) in &la.linearization.point {
         point.insert(k.clone(), sys.pool.eval(*v, &bind).map_err(|e| e.to_string())?);
     }
-    let mut x0 = vec![0.0; nx];
+    let (plant, names, inputs): (Plant, Vec<String>, Vec<String>) = match &sc.scenario.linear {
+        None => (
+            Plant::Nonlinear,
+            model.state_names().iter().map(|s| s.to_string()).collect(),
+            model.input_names().iter().map(|s| s.to_string()).collect(),
+        ),
+        Some(lname) => {
+            let k = la.analyses.iter().position(|a| &a.model == lname).ok_or_else(|| {
+                format!(
+                    "{}: [scenario] linear = \"{lname}\": the spec has no [linear.{lname}]",
+                    path.display()
+                )
+            })?;
+            let (an, lm) = (&la.analyses[k], &la.linearization.models[k]);
+            let a = control::numeric(&sys.pool, &an.a, &bind)?;
+            let b = control::numeric(&sys.pool, &an.b, &bind)?;
+            let at = |n: &String| point.get(n).copied().unwrap_or(0.0);
+            let xs: Vec<f64> = lm.state.iter().map(at).collect();
+            let us: Vec<f64> = lm.inputs.iter().map(at).collect();
+            (Plant::Linear { a, b, xs, us }, lm.state.clone(), lm.inputs.clone())
+        }
+    };
+    let index = |n: &str| names.iter().position(|x| x == n);
+    let nx = names.len();
+    let nu = inputs.len();
+    // A linear plant starts at its operating point; the nonlinear one at zero.
+    let mut x0: Vec<f64> = match &plant {
+        Plant::Nonlinear => vec![0.0; nx],
+        Plant::Linear { xs, .. } => xs.clone(),
+    };
     for (k, v) in &sc.initial {
         let i = index(k).ok_or_else(|| {
             format!(
@@ -266,6 +394,9 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
     // Controllers.
     let mut laws: Vec<Law> = Vec::new();
     let mut gains_text = Vec::new();
+    // Controller states (integrators), numbered from 0; placed after the actuators.
+    let mut n_ctrl = 0usize;
+    let mut ctrl_names: Vec<String> = Vec::new();
     for c in &sc.control {
         if let Some(lname) = &c.linear {
             let k = la
@@ -280,10 +411,73 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                 })?;
             let an = &la.analyses[k];
             let lm = &la.linearization.models[k];
-            let a = control::numeric(&sys.pool, &an.a, &bind)?;
-            let b = control::numeric(&sys.pool, &an.b, &bind)?;
-            let n = a.nrows();
+            let a0 = control::numeric(&sys.pool, &an.a, &bind)?;
+            let b0 = control::numeric(&sys.pool, &an.b, &bind)?;
+            let nl = a0.nrows();
+            // Integral state feedback: ż = x_i − x_i* appended to the model for the design.
+            let mut integ_idx = Vec::new();
+            for sname in &c.integrate {
+                let j = lm.state.iter().position(|x| x == sname).ok_or_else(|| {
+                    format!(
+                        "{}: [[control]] {lname}: integrate `{sname}`, which is not in [linear.{lname}] ({})",
+                        path.display(),
+                        lm.state.join(", ")
+                    )
+                })?;
+                integ_idx.push(j);
+            }
+            let ni = integ_idx.len();
+            let n = nl + ni;
+            let (a, b) = if ni == 0 {
+                (a0.clone(), b0.clone())
+            } else {
+                let mut a = DMatrix::zeros(n, n);
+                a.view_mut((0, 0), (nl, nl)).copy_from(&a0);
+                for (k, j) in integ_idx.iter().enumerate() {
+                    a[(nl + k, *j)] = 1.0;
+                }
+                let mut b = DMatrix::zeros(n, b0.ncols());
+                b.view_mut((0, 0), (nl, b0.ncols())).copy_from(&b0);
+                (a, b)
+            };
+            let mut switch: Option<Switch> = None;
             let kmat: DMatrix<f64> = match c.design.as_deref().unwrap_or("lqr") {
+                "sliding_mode" => {
+                    let sv = c
+                        .surface
+                        .clone()
+                        .ok_or("design = \"sliding_mode\" needs surface = [s1, …] over the linear state")?;
+                    if sv.len() != nl || b0.ncols() != 1 || ni > 0 {
+                        return Err(format!(
+                            "{}: [[control]] {lname}: sliding_mode needs one input, no `integrate`, and a surface of {nl} entries ({})",
+                            path.display(),
+                            lm.state.join(", ")
+                        ));
+                    }
+                    let srow = DMatrix::from_row_slice(1, nl, &sv);
+                    let sb = (&srow * &b0)[(0, 0)];
+                    if sb.abs() < 1e-12 * srow.norm() * b0.norm() || !sb.is_finite() {
+                        return Err(format!(
+                            "{}: [[control]] {lname}: S B = {sb:e}: the input does not reach the surface, so the equivalent control does not exist",
+                            path.display()
+                        ));
+                    }
+                    if !(c.rho >= 0.0 && c.boundary >= 0.0) {
+                        return Err(format!("{}: [[control]] {lname}: rho and boundary must be ≥ 0", path.display()));
+                    }
+                    let mut terms = Vec::new();
+                    for (j, sname) in lm.state.iter().enumerate() {
+                        let idx = index(sname).ok_or_else(|| format!("state `{sname}` not in the plant"))?;
+                        let r = c.reference.get(sname).or(point.get(sname)).copied().unwrap_or(0.0);
+                        terms.push((idx, sv[j], r));
+                    }
+                    switch = Some(Switch {
+                        terms,
+                        gain: c.rho / sb,
+                        boundary: c.boundary,
+                    });
+                    (&srow * &a0 + &srow * c.reach) / sb
+                }
                 "lqr" => {
                     let q = DMatrix::from_diagonal(&DVector::from_vec(c.q.clone().unwrap_or(vec![1.0; n])));
                     let r = DMatrix::from_diagonal(&DVector::from_vec(
@@ -342,14 +536,28 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                 }
                 other => {
                     return Err(format!(
-                        "{}: unknown design `{other}` (lqr, poles, gains, backstepping)",
+                        "{}: unknown design `{other}` (lqr, poles, gains, backstepping, sliding_mode)",
                         path.display()
                     ))
                 }
             };
+            if ni > 0 && matches!(c.design.as_deref(), Some("backstepping")) {
+                return Err(format!("{}: [[control]] {lname}: `integrate` does not combine with backstepping", path.display()));
+            }
             for (row, uname) in lm.inputs.iter().enumerate() {
-                let input = inputs.iter().position(|x| x == uname).unwrap();
+                let input = inputs.iter().position(|x| x == uname).ok_or_else(|| {
+                    format!("{}: [[control]] {lname}: `{uname}` is not an input of the plant", path.display())
+                })?;
                 let mut terms = Vec::new();
+                let mut integral = Vec::new();
+                for (k, j) in integ_idx.iter().enumerate() {
+                    let sname = &lm.state[*j];
+                    let idx = index(sname).ok_or_else(|| format!("state `{sname}` not in the plant"))?;
+                    let r = c.reference.get(sname).or(point.get(sname)).copied().unwrap_or(0.0);
+                    integral.push((idx, kmat[(row, nl + k)], r, n_ctrl));
+                    ctrl_names.push(format!("int_{sname}"));
+                    n_ctrl += 1;
+                }
                 for (j, sname) in lm.state.iter().enumerate() {
                     let idx =
                         index(sname).ok_or_else(|| format!("state `{sname}` not in the generated model"))?;
@@ -361,20 +569,32 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                         .unwrap_or(0.0);
                     terms.push((idx, kmat[(row, j)], r));
                 }
+                let mut labels = lm.state.clone();
+                labels.extend(integ_idx.iter().map(|j| format!("∫{}", lm.state[*j])));
                 gains_text.push(format!(
-                    "{uname} = {:.6} − [{}]·δ[{}]",
+                    "{uname} = {:.6} − [{}]·δ[{}]{}",
                     point.get(uname).copied().unwrap_or(0.0),
                     (0..n)
                         .map(|j| format!("{:.6}", kmat[(row, j)]))
                         .collect::<Vec<_>>()
                         .join(", "),
-                    lm.state.join(", ")
+                    labels.join(", "),
+                    switch.as_ref().map_or(String::new(), |sw| format!(
+                        " − {:.6}·sat(σ/{}), σ = [{}]·δ[{}]",
+                        sw.gain,
+                        sw.boundary,
+                        sw.terms.iter().map(|t| format!("{:.6}", t.1)).collect::<Vec<_>>().join(", "),
+                        lm.state.join(", ")
+                    ))
                 ));
                 laws.push(Law {
                     input,
                     terms,
-                    u_ref: point.get(uname).copied().unwrap_or(0.0),
+                    integral,
+                    switching: switch.take(),
+                    u_ref: c.offset.or(point.get(uname).copied()).unwrap_or(0.0),
                     schedule: vec![],
+                    limit: c.limit,
                 });
             }
         } else if let Some(uname) = &c.input {
@@ -398,7 +618,8 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                 terms.push((idx, *k, r));
             }
             for r in c.reference.keys() {
-                if !c.feedback.contains_key(r) {
+                let in_surface = c.switching.as_ref().is_some_and(|sw| sw.surface.contains_key(r));
+                if !c.feedback.contains_key(r) && !c.integral.contains_key(r) && !in_surface {
                     return Err(format!(
                         "{}: reference for `{r}`, which has no feedback gain",
                         path.display()
@@ -406,6 +627,31 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                 }
             }
             let u_ref = c.offset.or(point.get(uname).copied()).unwrap_or(0.0);
+            let mut integral = Vec::new();
+            for (sname, k) in &c.integral {
+                let idx = index(sname)
+                    .ok_or_else(|| format!("{}: integral of unknown state `{sname}`", path.display()))?;
+                let r = c.reference.get(sname).or(point.get(sname)).copied().unwrap_or(0.0);
+                integral.push((idx, *k, r, n_ctrl));
+                ctrl_names.push(format!("int_{sname}"));
+                n_ctrl += 1;
+            }
+            let switching = match &c.switching {
+                None => None,
+                Some(sw) => {
+                    if !(sw.boundary >= 0.0) {
+                        return Err(format!("{}: [[control]] {uname}: switching.boundary must be ≥ 0", path.display()));
+                    }
+                    let mut terms = Vec::new();
+                    for (sname, cf) in &sw.surface {
+                        let idx = index(sname)
+                            .ok_or_else(|| format!("{}: switching surface on unknown state `{sname}`", path.display()))?;
+                        let r = c.reference.get(sname).or(point.get(sname)).copied().unwrap_or(0.0);
+                        terms.push((idx, *cf, r));
+                    }
+                    Some(Switch { terms, gain: sw.gain, boundary: sw.boundary })
+                }
+            };
             for w in &c.schedule {
                 if !(w[1] > w[0] && w.iter().all(|v| v.is_finite())) {
                     return Err(format!(
@@ -426,8 +672,11 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
             laws.push(Law {
                 input,
                 terms,
+                integral,
+                switching,
                 u_ref,
                 schedule: c.schedule.clone(),
+                limit: c.limit,
             });
         } else {
             return Err(format!(
@@ -436,7 +685,10 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
             ));
         }
     }
-    let kinematic: Vec<bool> = model.kinematic_inputs().to_vec();
+    let kinematic: Vec<bool> = match plant {
+        Plant::Nonlinear => model.kinematic_inputs().to_vec(),
+        Plant::Linear { .. } => vec![false; nu],
+    };
     let tau = sc.actuator.as_ref().map_or(0.005, |a| a.tau);
     if tau.is_nan() || tau <= 0.0 {
         return Err(format!("{}: actuator.tau must be positive", path.display()));
@@ -495,7 +747,46 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
             relations.push((rel.name.clone(), v));
         }
     }
+    let ctrl_off = nx + nk;
+    // Measurement noise and complementary filters.
+    let mut noise_std = vec![0.0; nx];
+    let (mut noise_seed, mut noise_hold) = (0u64, 1.0);
+    if let Some(nz) = &sc.noise {
+        if !(nz.hold > 0.0 && nz.hold.is_finite()) {
+            return Err(format!("{}: [noise] hold must be a positive time", path.display()));
+        }
+        noise_seed = nz.seed;
+        noise_hold = nz.hold;
+        for (sname, sd) in &nz.std {
+            let i = index(sname).ok_or_else(|| {
+                format!("{}: [noise] on unknown state `{sname}`; the states are {}", path.display(), names.join(", "))
+            })?;
+            if !(*sd >= 0.0 && sd.is_finite()) {
+                return Err(format!("{}: [noise] std of `{sname}` must be ≥ 0", path.display()));
+            }
+            noise_std[i] = *sd;
+        }
+    }
+    let mut filters = Vec::new();
+    let mut filter_names = Vec::new();
+    for (k, f) in sc.filter.iter().enumerate() {
+        let find = |n: &str| {
+            index(n).ok_or_else(|| format!("{}: [[filter]] on unknown state `{n}`", path.display()))
+        };
+        if !(f.tau > 0.0 && f.tau.is_finite()) {
+            return Err(format!("{}: [[filter]] {}: tau must be positive", path.display(), f.angle));
+        }
+        filters.push((find(&f.angle)?, find(&f.rate)?, f.tau, ctrl_off + n_ctrl + k));
+        filter_names.push(format!("{}_filtered", f.angle));
+    }
     let mut prep = Prepared {
+        plant,
+        noise_std,
+        noise_seed,
+        noise_hold,
+        filters,
+        ctrl_off,
+        n_extra: n_ctrl + filter_names.len(),
         linear_eigenvalues,
         relations,
         label: path.display().to_string(),
@@ -511,6 +802,8 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
             .iter()
             .map(|s| s.to_string())
             .chain(inputs.iter().map(|s| s.to_string()))
+            .chain(ctrl_names)
+            .chain(filter_names)
             .collect(),
         gains: gains_text,
         stops,
@@ -518,15 +811,18 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
         samples: sc.scenario.samples.max(2),
         duration,
     };
-    // Actuators start at their commanded value.
+    // Actuators start at their commanded value, integrators at zero, filters at the angle.
+    xa.extend(std::iter::repeat(0.0).take(nk + prep.n_extra));
+    for f in &prep.filters {
+        xa[f.3] = x0[f.0];
+    }
     let mut u0 = vec![0.0; nu];
-    prep.command(0.0, &x0, &mut u0);
+    prep.command(0.0, &xa, &mut u0);
     for j in 0..nu {
-        if prep.kin_slot[j].is_some() {
-            xa.push(u0[j]);
+        if let Some(s) = prep.kin_slot[j] {
+            xa[s] = u0[j];
         }
     }
-    debug_assert_eq!(xa.len(), nx + nk);
     prep.x0 = xa;
     Ok((sc, prep))
 }
@@ -545,6 +841,17 @@ pub struct Prepared {
     pub relations: Vec<(String, Result<Vec<f64>, String>)>,
     label: String,
     model: &'static dyn runtime::DynModel,
+    plant: Plant,
+    /// Per plant state: the standard deviation of its measurement noise.
+    noise_std: Vec<f64>,
+    noise_seed: u64,
+    noise_hold: f64,
+    /// (angle, rate, τ, filter state) of each complementary filter.
+    filters: Vec<(usize, usize, f64, usize)>,
+    /// Where the controller states start in the integrated vector, and how many controller
+    /// and filter states follow.
+    ctrl_off: usize,
+    n_extra: usize,
     params: Vec<f64>,
     x0: Vec<f64>,
     laws: Vec<Law>,
@@ -562,6 +869,26 @@ pub struct Prepared {
 }
 
 impl Prepared {
+    /// The measurement of plant state `i` the controllers see: the filter's estimate where a
+    /// filter replaces the state, else the state plus its noise.
+    fn measure(&self, t: f64, x: &[f64], i: usize) -> f64 {
+        if let Some(f) = self.filters.iter().find(|f| f.0 == i) {
+            return x[f.3];
+        }
+        self.sensor(t, x, i)
+    }
+
+    fn sensor(&self, t: f64, x: &[f64], i: usize) -> f64 {
+        let sd = self.noise_std[i];
+        if sd == 0.0 {
+            return x[i];
+        }
+        let k = (t / self.noise_hold).floor() as i64;
+        x[i] + sd * gaussian(self.noise_seed, i as u64, k)
+    }
+
+    /// The commanded inputs at time t for the whole integrated vector `x` (plant, actuators,
+    /// controller and filter states).
     fn command(&self, t: f64, x: &[f64], u: &mut [f64]) {
         for v in u.iter_mut() {
             *v = 0.0;
@@ -570,13 +897,32 @@ impl Prepared {
             u[law.input] = law.u_ref;
         }
         for law in &self.laws {
+            let mut v = 0.0;
             for (i, k, r) in &law.terms {
-                u[law.input] -= k * (x[*i] - r);
+                v -= k * (self.measure(t, x, *i) - r);
+            }
+            for (_, k, _, z) in &law.integral {
+                v -= k * x[self.ctrl_off + z];
+            }
+            if let Some(sw) = &law.switching {
+                let sigma: f64 = sw.terms.iter().map(|(i, c, r)| c * (self.measure(t, x, *i) - r)).sum();
+                let s = if sw.boundary > 0.0 {
+                    (sigma / sw.boundary).clamp(-1.0, 1.0)
+                } else {
+                    runtime::math::sign(sigma)
+                };
+                v -= sw.gain * s;
             }
             for w in &law.schedule {
                 if t >= w[0] && t < w[1] {
-                    u[law.input] += w[2];
+                    v += w[2];
                 }
+            }
+            u[law.input] += v;
+        }
+        for law in &self.laws {
+            if let Some([lo, hi]) = law.limit {
+                u[law.input] = u[law.input].clamp(lo, hi);
             }
         }
     }
@@ -588,7 +934,15 @@ impl Prepared {
         let mut u = vec![0.0; nu];
         let mut ud = vec![0.0; nu];
         let mut rhs = |t: f64, x: &[f64], dx: &mut [f64]| -> Result<(), String> {
-            self.command(t, &x[..nx], &mut ucmd);
+            self.command(t, x, &mut ucmd);
+            for law in &self.laws {
+                for (i, _, r, z) in &law.integral {
+                    dx[self.ctrl_off + z] = self.measure(t, x, *i) - r;
+                }
+            }
+            for (angle, rate, tau, slot) in &self.filters {
+                dx[*slot] = self.sensor(t, x, *rate) + (self.sensor(t, x, *angle) - x[*slot]) / tau;
+            }
             for j in 0..nu {
                 match self.kin_slot[j] {
                     Some(s) => {
@@ -602,9 +956,29 @@ impl Prepared {
                     }
                 }
             }
-            self.model
-                .rhs(&self.params, &x[..nx], &u, &ud, &mut dx[..nx])
-                .map_err(|e| e.to_string())
+            match &self.plant {
+                Plant::Nonlinear => self
+                    .model
+                    .rhs(&self.params, &x[..nx], &u, &ud, &mut dx[..nx])
+                    .map_err(|e| e.to_string()),
+                Plant::Linear { a, b, xs, us } => {
+                    for i in 0..nx {
+                        let mut v = 0.0;
+                        for j in 0..nx {
+                            v += a[(i, j)] * (x[j] - xs[j]);
+                        }
+                        for j in 0..nu {
+                            v += b[(i, j)] * (u[j] - us[j]);
+                        }
+                        dx[i] = v;
+                    }
+                    if dx[..nx].iter().all(|v| v.is_finite()) {
+                        Ok(())
+                    } else {
+                        Err("the linear model's rate is not finite".into())
+                    }
+                }
+            }
         };
         let duration = self.duration;
         let ns = self.samples;
@@ -645,13 +1019,14 @@ impl Prepared {
         for (t, x) in sol.t.iter().zip(&sol.x) {
             let mut row = x[..nx].to_vec();
             let mut uc = vec![0.0; nu];
-            self.command(*t, &x[..nx], &mut uc);
+            self.command(*t, x, &mut uc);
             for j in 0..nu {
                 row.push(match self.kin_slot[j] {
                     Some(s) => x[s],
                     None => uc[j],
                 });
             }
+            row.extend_from_slice(&x[self.ctrl_off..self.ctrl_off + self.n_extra]);
             rows.push(row);
         }
         Ok(Run {

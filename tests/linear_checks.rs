@@ -257,7 +257,9 @@ fn the_rolling_disk_is_stable_above_the_classical_critical_speed() {
 fn pole_placement_and_lqr_meet_their_specifications() {
     for (sys, _eqs, la) in linear_specs() {
         for an in &la.analyses {
-            if an.b.cols != 1 {
+            // Placement needs a controllable pair (the sphere's 3-state lateral model is not:
+            // its heading integral is conserved).
+            if an.b.cols != 1 || an.ctrb_rank < an.a.rows {
                 continue;
             }
             let p = control::bindings(&sys, &[]).unwrap();

@@ -222,14 +222,24 @@ fn reduced_forcing_matches_finite_difference_drift() {
 /// Models that conserve energy once inputs and friction are off and prescribed rates are zero
 /// (a rate held at zero is a workless holonomic constraint; a non-zero one is driven by a
 /// motor that does work).
+/// A spec derived with its `[[friction]]` entries removed.
+pub fn frictionless(path: &std::path::Path) -> (System, rollgen_derive::Equations) {
+    let rel = path.strip_prefix(root()).unwrap_or(path).to_path_buf();
+    let mut sys = rollgen_derive::resolve::load(&rel).unwrap_or_else(|d| panic!("{}", d.render()));
+    sys.friction.clear();
+    rollgen_derive::derive(sys).unwrap_or_else(|d| panic!("{}", d.render()))
+}
+
 fn conservative(sys: &System) -> bool {
     sys.coords
         .iter()
         .all(|c| !matches!(c.role, Role::KinematicInput(_)))
 }
 
-/// The start of an energy run: parameters at their defaults, inputs, friction and prescribed
-/// rates zero, a gentle random state (lean near upright, small rates).
+/// The start of an energy run: parameters at their defaults, inputs and prescribed rates
+/// zero, a gentle random state (lean near upright, small rates). Friction is removed from the
+/// spec itself ([`frictionless`]), not by zeroing its symbols, which other terms may share
+/// (a back-EMF coefficient η² k_e k_t / R).
 pub fn energy_start(sys: &System, seed: u64) -> Bindings {
     let mut rng = Lcg(seed);
     let mut b = random_state(sys, &mut rng);
@@ -244,11 +254,6 @@ pub fn energy_start(sys: &System, seed: u64) -> Bindings {
     }
     for i in &sys.inputs {
         b.set(i.sym, 0.0);
-    }
-    for f in &sys.friction {
-        for s in sys.pool.symbols(f.coefficient) {
-            b.set(s, 0.0);
-        }
     }
     for c in &sys.coords {
         if let Role::Prescribed(r) = &c.role {
@@ -311,30 +316,38 @@ pub fn energy_drift(
 fn energy_is_conserved_along_unforced_frictionless_motion() {
     let mut tested = 0;
     for path in specs() {
-        let (sys, eqs) = derive(&path);
+        let (sys, eqs) = frictionless(&path);
         if !conservative(&sys) {
             continue;
         }
         tested += 1;
         let start = energy_start(&sys, 42);
-        // Conserved by the equations, so the only drift is RK4's: it must be small and shrink
-        // like dt⁴ (a wrong term in N̄ would leave a drift that does not converge away).
-        let d1 = energy_drift(&sys, &eqs, &eqs.forcing, &start, 1000);
-        let d2 = energy_drift(&sys, &eqs, &eqs.forcing, &start, 2000);
-        eprintln!(
-            "{}: relative energy drift {d1:e} (1000 steps), {d2:e} (2000 steps)",
-            sys.name
-        );
-        assert!(
-            d2 < 1e-7,
-            "{}: relative energy drift {d2:e} after {DURATION} s",
-            sys.name
-        );
-        assert!(
-            d2 < d1 / 8.0 || d2 < 1e-12,
-            "{}: drift {d1:e} -> {d2:e} does not converge at fourth order",
-            sys.name
-        );
+        // Conserved by the equations, so the only drift is RK4's: it must shrink like dt⁴ (a
+        // wrong term in N̄ would leave a drift that does not converge away) to below 1e-7. The
+        // step is halved from 1000 steps until it is (at most 16000: a model with a fast mode,
+        // the two-body sphere's 14 rad/s pendulum, needs more steps); every halving must cut
+        // the drift by at least 8.
+        let mut steps = 1000;
+        let mut prev = energy_drift(&sys, &eqs, &eqs.forcing, &start, steps);
+        loop {
+            steps *= 2;
+            let d = energy_drift(&sys, &eqs, &eqs.forcing, &start, steps);
+            eprintln!("{}: relative energy drift {prev:e} -> {d:e} ({steps} steps)", sys.name);
+            assert!(
+                d < prev / 8.0 || d < 1e-12,
+                "{}: drift {prev:e} -> {d:e} does not converge at fourth order",
+                sys.name
+            );
+            if d < 1e-7 {
+                break;
+            }
+            assert!(
+                steps < 16000,
+                "{}: relative energy drift {d:e} after {DURATION} s with {steps} steps",
+                sys.name
+            );
+            prev = d;
+        }
     }
     assert!(tested >= 1, "no conservative model was tested");
 }

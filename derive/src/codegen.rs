@@ -433,14 +433,18 @@ impl<'a> Program<'a> {
                     if shared.is_some() && pp.iter().any(|(pb, _)| pb == b) {
                         continue;
                     }
-                    let (target, x) = if x.is_negative() {
+                    let neg = x.is_negative();
+                    let (target, x) = if neg {
                         (&mut den, x.abs())
                     } else {
                         (&mut num, x.clone())
                     };
                     if x.is_integer() {
                         let k = x.to_i64().unwrap_or(1) as u64;
-                        target.push(self.power(*b, k));
+                        let pw = self.power(*b, k);
+                        // `a / (r * r)`: a power written out as a product is one divisor.
+                        let written_out = k >= 2 && pw.to_string().contains('*');
+                        target.push(if neg && written_out { quote!((#pw)) } else { pw });
                     } else if x == Q::frac(1, 2) {
                         let v = self.emit(*b);
                         target.push(quote!(::runtime::math::sqrt(#v)));
