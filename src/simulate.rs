@@ -357,19 +357,27 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
             model.input_names().iter().map(|s| s.to_string()).collect(),
         ),
         Some(lname) => {
-            let k = la.analyses.iter().position(|a| &a.model == lname).ok_or_else(|| {
-                format!(
-                    "{}: [scenario] linear = \"{lname}\": the spec has no [linear.{lname}]",
-                    path.display()
-                )
-            })?;
+            let k = la
+                .analyses
+                .iter()
+                .position(|a| &a.model == lname)
+                .ok_or_else(|| {
+                    format!(
+                        "{}: [scenario] linear = \"{lname}\": the spec has no [linear.{lname}]",
+                        path.display()
+                    )
+                })?;
             let (an, lm) = (&la.analyses[k], &la.linearization.models[k]);
             let a = control::numeric(&sys.pool, &an.a, &bind)?;
             let b = control::numeric(&sys.pool, &an.b, &bind)?;
             let at = |n: &String| point.get(n).copied().unwrap_or(0.0);
             let xs: Vec<f64> = lm.state.iter().map(at).collect();
             let us: Vec<f64> = lm.inputs.iter().map(at).collect();
-            (Plant::Linear { a, b, xs, us }, lm.state.clone(), lm.inputs.clone())
+            (
+                Plant::Linear { a, b, xs, us },
+                lm.state.clone(),
+                lm.inputs.clone(),
+            )
         }
     };
     let index = |n: &str| names.iter().position(|x| x == n);
@@ -463,12 +471,20 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                         ));
                     }
                     if !(c.rho >= 0.0 && c.boundary >= 0.0) {
-                        return Err(format!("{}: [[control]] {lname}: rho and boundary must be ≥ 0", path.display()));
+                        return Err(format!(
+                            "{}: [[control]] {lname}: rho and boundary must be ≥ 0",
+                            path.display()
+                        ));
                     }
                     let mut terms = Vec::new();
                     for (j, sname) in lm.state.iter().enumerate() {
                         let idx = index(sname).ok_or_else(|| format!("state `{sname}` not in the plant"))?;
-                        let r = c.reference.get(sname).or(point.get(sname)).copied().unwrap_or(0.0);
+                        let r = c
+                            .reference
+                            .get(sname)
+                            .or(point.get(sname))
+                            .copied()
+                            .unwrap_or(0.0);
                         terms.push((idx, sv[j], r));
                     }
                     switch = Some(Switch {
@@ -542,18 +558,29 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                 }
             };
             if ni > 0 && matches!(c.design.as_deref(), Some("backstepping")) {
-                return Err(format!("{}: [[control]] {lname}: `integrate` does not combine with backstepping", path.display()));
+                return Err(format!(
+                    "{}: [[control]] {lname}: `integrate` does not combine with backstepping",
+                    path.display()
+                ));
             }
             for (row, uname) in lm.inputs.iter().enumerate() {
                 let input = inputs.iter().position(|x| x == uname).ok_or_else(|| {
-                    format!("{}: [[control]] {lname}: `{uname}` is not an input of the plant", path.display())
+                    format!(
+                        "{}: [[control]] {lname}: `{uname}` is not an input of the plant",
+                        path.display()
+                    )
                 })?;
                 let mut terms = Vec::new();
                 let mut integral = Vec::new();
                 for (k, j) in integ_idx.iter().enumerate() {
                     let sname = &lm.state[*j];
                     let idx = index(sname).ok_or_else(|| format!("state `{sname}` not in the plant"))?;
-                    let r = c.reference.get(sname).or(point.get(sname)).copied().unwrap_or(0.0);
+                    let r = c
+                        .reference
+                        .get(sname)
+                        .or(point.get(sname))
+                        .copied()
+                        .unwrap_or(0.0);
                     integral.push((idx, kmat[(row, nl + k)], r, n_ctrl));
                     ctrl_names.push(format!("int_{sname}"));
                     n_ctrl += 1;
@@ -583,7 +610,11 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                         " − {:.6}·sat(σ/{}), σ = [{}]·δ[{}]",
                         sw.gain,
                         sw.boundary,
-                        sw.terms.iter().map(|t| format!("{:.6}", t.1)).collect::<Vec<_>>().join(", "),
+                        sw.terms
+                            .iter()
+                            .map(|t| format!("{:.6}", t.1))
+                            .collect::<Vec<_>>()
+                            .join(", "),
                         lm.state.join(", ")
                     ))
                 ));
@@ -631,7 +662,12 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
             for (sname, k) in &c.integral {
                 let idx = index(sname)
                     .ok_or_else(|| format!("{}: integral of unknown state `{sname}`", path.display()))?;
-                let r = c.reference.get(sname).or(point.get(sname)).copied().unwrap_or(0.0);
+                let r = c
+                    .reference
+                    .get(sname)
+                    .or(point.get(sname))
+                    .copied()
+                    .unwrap_or(0.0);
                 integral.push((idx, *k, r, n_ctrl));
                 ctrl_names.push(format!("int_{sname}"));
                 n_ctrl += 1;
@@ -640,16 +676,29 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                 None => None,
                 Some(sw) => {
                     if !(sw.boundary >= 0.0) {
-                        return Err(format!("{}: [[control]] {uname}: switching.boundary must be ≥ 0", path.display()));
+                        return Err(format!(
+                            "{}: [[control]] {uname}: switching.boundary must be ≥ 0",
+                            path.display()
+                        ));
                     }
                     let mut terms = Vec::new();
                     for (sname, cf) in &sw.surface {
-                        let idx = index(sname)
-                            .ok_or_else(|| format!("{}: switching surface on unknown state `{sname}`", path.display()))?;
-                        let r = c.reference.get(sname).or(point.get(sname)).copied().unwrap_or(0.0);
+                        let idx = index(sname).ok_or_else(|| {
+                            format!("{}: switching surface on unknown state `{sname}`", path.display())
+                        })?;
+                        let r = c
+                            .reference
+                            .get(sname)
+                            .or(point.get(sname))
+                            .copied()
+                            .unwrap_or(0.0);
                         terms.push((idx, *cf, r));
                     }
-                    Some(Switch { terms, gain: sw.gain, boundary: sw.boundary })
+                    Some(Switch {
+                        terms,
+                        gain: sw.gain,
+                        boundary: sw.boundary,
+                    })
                 }
             };
             for w in &c.schedule {
@@ -753,16 +802,26 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
     let (mut noise_seed, mut noise_hold) = (0u64, 1.0);
     if let Some(nz) = &sc.noise {
         if !(nz.hold > 0.0 && nz.hold.is_finite()) {
-            return Err(format!("{}: [noise] hold must be a positive time", path.display()));
+            return Err(format!(
+                "{}: [noise] hold must be a positive time",
+                path.display()
+            ));
         }
         noise_seed = nz.seed;
         noise_hold = nz.hold;
         for (sname, sd) in &nz.std {
             let i = index(sname).ok_or_else(|| {
-                format!("{}: [noise] on unknown state `{sname}`; the states are {}", path.display(), names.join(", "))
+                format!(
+                    "{}: [noise] on unknown state `{sname}`; the states are {}",
+                    path.display(),
+                    names.join(", ")
+                )
             })?;
             if !(*sd >= 0.0 && sd.is_finite()) {
-                return Err(format!("{}: [noise] std of `{sname}` must be ≥ 0", path.display()));
+                return Err(format!(
+                    "{}: [noise] std of `{sname}` must be ≥ 0",
+                    path.display()
+                ));
             }
             noise_std[i] = *sd;
         }
@@ -774,7 +833,11 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
             index(n).ok_or_else(|| format!("{}: [[filter]] on unknown state `{n}`", path.display()))
         };
         if !(f.tau > 0.0 && f.tau.is_finite()) {
-            return Err(format!("{}: [[filter]] {}: tau must be positive", path.display(), f.angle));
+            return Err(format!(
+                "{}: [[filter]] {}: tau must be positive",
+                path.display(),
+                f.angle
+            ));
         }
         filters.push((find(&f.angle)?, find(&f.rate)?, f.tau, ctrl_off + n_ctrl + k));
         filter_names.push(format!("{}_filtered", f.angle));
@@ -905,7 +968,11 @@ impl Prepared {
                 v -= k * x[self.ctrl_off + z];
             }
             if let Some(sw) = &law.switching {
-                let sigma: f64 = sw.terms.iter().map(|(i, c, r)| c * (self.measure(t, x, *i) - r)).sum();
+                let sigma: f64 = sw
+                    .terms
+                    .iter()
+                    .map(|(i, c, r)| c * (self.measure(t, x, *i) - r))
+                    .sum();
                 let s = if sw.boundary > 0.0 {
                     (sigma / sw.boundary).clamp(-1.0, 1.0)
                 } else {

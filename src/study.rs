@@ -30,6 +30,21 @@ pub struct StudyFile {
     /// Figures of several columns against the cases' `x` (`[[plot]]`).
     #[serde(default)]
     pub plot: Vec<StudyPlot>,
+    /// Time histories of one state, every case a series (`[[overlay]]`).
+    #[serde(default)]
+    pub overlay: Vec<StudyOverlay>,
+}
+
+/// `[[overlay]]`: one state against time for every case.
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct StudyOverlay {
+    pub file: String,
+    #[serde(default)]
+    pub title: String,
+    pub state: String,
+    #[serde(default)]
+    pub ylabel: String,
 }
 
 /// `[[plot]]`: columns drawn together against the cases' abscissa.
@@ -68,6 +83,9 @@ pub struct StudyHeader {
 #[serde(deny_unknown_fields)]
 pub struct Case {
     pub name: String,
+    /// Another base scenario for this case (a different controller), relative to the study.
+    #[serde(default)]
+    pub base: Option<String>,
     #[serde(default)]
     pub params: BTreeMap<String, f64>,
     /// The case's abscissa for trend plots (e.g. the radius ratio).
@@ -96,6 +114,35 @@ pub struct Output {
     /// Which root of the relation (0 for a linear one).
     #[serde(default)]
     pub root: usize,
+    /// `settling`: the band, as a fraction of the step |x(0) − x(end)| (default 0.02).
+    #[serde(default = "default_band")]
+    pub band: f64,
+}
+
+fn default_band() -> f64 {
+    0.02
+}
+
+/// Step-response measures of a history that starts at y(0) and settles at its last value
+/// y_f: the overshoot, the largest excursion beyond y_f away from y(0), in % of |y(0) − y_f|;
+/// and the settling time, the last time |y − y_f| exceeds `band` · |y(0) − y_f|.
+pub fn step_metrics(t: &[f64], y: &[f64], band: f64) -> (f64, f64) {
+    let (Some(&y0), Some(&yf)) = (y.first(), y.last()) else {
+        return (f64::NAN, f64::NAN);
+    };
+    let step = (y0 - yf).abs();
+    if step == 0.0 {
+        return (0.0, 0.0);
+    }
+    let dir = (yf - y0).signum();
+    let over = y.iter().map(|v| (v - yf) * dir).fold(0.0f64, f64::max);
+    let settle = t
+        .iter()
+        .zip(y)
+        .filter(|(_, v)| (**v - yf).abs() > band * step)
+        .map(|(ti, _)| *ti)
+        .fold(0.0f64, f64::max);
+    (100.0 * over / step, settle)
 }
 
 #[derive(Debug, Deserialize, Clone)]
@@ -117,6 +164,8 @@ pub struct CaseResult {
     pub t_end: f64,
     /// (frequency [Hz], magnitude) of each spectrum output, for the plots.
     pub spectra: Vec<(String, Vec<(f64, f64)>)>,
+    /// (t, value) of every state an `[[overlay]]` draws.
+    pub histories: BTreeMap<String, Vec<(f64, f64)>>,
 }
 
 pub struct StudyResult {
@@ -201,9 +250,14 @@ pub fn run(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Stud
                 o.linear.clone().ok_or("linear_frequency needs `linear`")?
             )),
             "relation" => columns.push(o.relation.clone().ok_or("relation needs `relation`")?),
+            "overshoot" => columns.push(format!("{} overshoot [%]", o.state.clone().ok_or("overshoot needs `state`")?)),
+            "settling" => columns.push(format!(
+                "{} settling time [s]",
+                o.state.clone().ok_or("settling needs `state`")?
+            )),
             other => {
                 return Err(format!(
-                    "{}: unknown output kind `{other}` (spectrum_peak, final, linear_frequency, relation)",
+                    "{}: unknown output kind `{other}` (spectrum_peak, final, linear_frequency, relation, overshoot, settling)",
                     path.display()
                 ))
             }
@@ -211,92 +265,117 @@ pub fn run(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Stud
     }
     let done = std::sync::atomic::AtomicUsize::new(0);
     let total = file.cases.len();
-    let results: Vec<Result<CaseResult, String>> = file
-        .cases
-        .par_iter()
-        .map(|case| {
-            let (_, mut prep) = crate::simulate::prepare_with(&base, &case.params)
-                .map_err(|e| format!("case `{}`: {e}", case.name))?;
-            if let Some(d) = file.study.duration {
-                prep.duration = d;
-            }
-            if let Some(n) = file.study.samples {
-                prep.samples = n;
-            }
-            let run = prep
-                .integrate(&mut |_| {})
-                .map_err(|e| format!("case `{}`: {e}", case.name))?;
-            let mut values = BTreeMap::new();
-            let mut spectra = Vec::new();
-            for o in &file.outputs {
-                match o.kind.as_str() {
-                    "spectrum_peak" => {
-                        let s = o.state.as_ref().unwrap();
-                        let y = run
-                            .column(s)
-                            .ok_or_else(|| format!("`{s}` is not a state or input"))?;
-                        let pts: Vec<f64> = run
-                            .t
-                            .iter()
-                            .zip(&y)
-                            .filter(|(t, _)| **t >= o.skip)
-                            .map(|(_, v)| *v)
-                            .collect();
-                        let dt = run.t[1] - run.t[0];
-                        let sp = spectrum(&pts, dt);
-                        let first = sp.iter().position(|(f, _)| *f >= o.fmin).unwrap_or(0).max(1) - 1;
-                        let (f, m) = peak(&sp[first..]).unwrap_or((f64::NAN, f64::NAN));
-                        values.insert(format!("{s} peak magnitude"), m);
-                        values.insert(format!("{s} peak frequency [Hz]"), f);
-                        spectra.push((s.clone(), sp));
-                    }
-                    "final" => {
-                        let s = o.state.as_ref().unwrap();
-                        let y = run
-                            .column(s)
-                            .ok_or_else(|| format!("`{s}` is not a state or input"))?;
-                        values.insert(format!("{s} final"), *y.last().unwrap_or(&f64::NAN));
-                    }
-                    "linear_frequency" => {
-                        let l = o.linear.as_ref().unwrap();
-                        let eig = prep
-                            .linear_eigenvalues
-                            .iter()
-                            .find(|(n, _)| n == l)
-                            .ok_or_else(|| format!("the base scenario's spec has no [linear.{l}]"))?;
-                        let w = eig.1.iter().map(|z| z.im.abs()).fold(0.0, f64::max);
-                        values.insert(
-                            format!("{l} linear frequency [Hz]"),
-                            w / (2.0 * std::f64::consts::PI),
-                        );
-                    }
-                    "relation" => {
-                        let l = o.relation.as_ref().unwrap();
-                        let (_, v) = prep
-                            .relations
-                            .iter()
-                            .find(|(n, _)| n == l)
-                            .ok_or_else(|| format!("the base scenario's spec has no [relation.{l}]"))?;
-                        let v = v.as_ref().map_err(|e| format!("case `{}`: relation {l}: {e}", case.name))?;
-                        let x = v
-                            .get(o.root)
-                            .ok_or_else(|| format!("relation {l} has {} roots", v.len()))?;
-                        values.insert(l.clone(), *x);
-                    }
-                    _ => unreachable!("checked above"),
+    let results: Vec<Result<CaseResult, String>> =
+        file.cases
+            .par_iter()
+            .map(|case| {
+                let base = match &case.base {
+                    Some(b) => path.parent().unwrap_or(Path::new(".")).join(b),
+                    None => base.clone(),
+                };
+                let (_, mut prep) = crate::simulate::prepare_with(&base, &case.params)
+                    .map_err(|e| format!("case `{}`: {e}", case.name))?;
+                if let Some(d) = file.study.duration {
+                    prep.duration = d;
                 }
-            }
-            let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
-            progress(k, total);
-            Ok(CaseResult {
-                case: case.clone(),
-                values,
-                events: run.events.clone(),
-                t_end: run.t_end,
-                spectra,
+                if let Some(n) = file.study.samples {
+                    prep.samples = n;
+                }
+                let run = prep
+                    .integrate(&mut |_| {})
+                    .map_err(|e| format!("case `{}`: {e}", case.name))?;
+                let mut values = BTreeMap::new();
+                let mut spectra = Vec::new();
+                for o in &file.outputs {
+                    match o.kind.as_str() {
+                        "spectrum_peak" => {
+                            let s = o.state.as_ref().unwrap();
+                            let y = run
+                                .column(s)
+                                .ok_or_else(|| format!("`{s}` is not a state or input"))?;
+                            let pts: Vec<f64> = run
+                                .t
+                                .iter()
+                                .zip(&y)
+                                .filter(|(t, _)| **t >= o.skip)
+                                .map(|(_, v)| *v)
+                                .collect();
+                            let dt = run.t[1] - run.t[0];
+                            let sp = spectrum(&pts, dt);
+                            let first = sp.iter().position(|(f, _)| *f >= o.fmin).unwrap_or(0).max(1) - 1;
+                            let (f, m) = peak(&sp[first..]).unwrap_or((f64::NAN, f64::NAN));
+                            values.insert(format!("{s} peak magnitude"), m);
+                            values.insert(format!("{s} peak frequency [Hz]"), f);
+                            spectra.push((s.clone(), sp));
+                        }
+                        "final" => {
+                            let s = o.state.as_ref().unwrap();
+                            let y = run
+                                .column(s)
+                                .ok_or_else(|| format!("`{s}` is not a state or input"))?;
+                            values.insert(format!("{s} final"), *y.last().unwrap_or(&f64::NAN));
+                        }
+                        "linear_frequency" => {
+                            let l = o.linear.as_ref().unwrap();
+                            let eig = prep
+                                .linear_eigenvalues
+                                .iter()
+                                .find(|(n, _)| n == l)
+                                .ok_or_else(|| format!("the base scenario's spec has no [linear.{l}]"))?;
+                            let w = eig.1.iter().map(|z| z.im.abs()).fold(0.0, f64::max);
+                            values.insert(
+                                format!("{l} linear frequency [Hz]"),
+                                w / (2.0 * std::f64::consts::PI),
+                            );
+                        }
+                        "overshoot" | "settling" => {
+                            let s = o.state.as_ref().unwrap();
+                            let y = run
+                                .column(s)
+                                .ok_or_else(|| format!("`{s}` is not a state or input"))?;
+                            let (ov, ts) = step_metrics(&run.t, &y, o.band);
+                            if o.kind == "overshoot" {
+                                values.insert(format!("{s} overshoot [%]"), ov);
+                            } else {
+                                values.insert(format!("{s} settling time [s]"), ts);
+                            }
+                        }
+                        "relation" => {
+                            let l = o.relation.as_ref().unwrap();
+                            let (_, v) =
+                                prep.relations.iter().find(|(n, _)| n == l).ok_or_else(|| {
+                                    format!("the base scenario's spec has no [relation.{l}]")
+                                })?;
+                            let v = v
+                                .as_ref()
+                                .map_err(|e| format!("case `{}`: relation {l}: {e}", case.name))?;
+                            let x = v
+                                .get(o.root)
+                                .ok_or_else(|| format!("relation {l} has {} roots", v.len()))?;
+                            values.insert(l.clone(), *x);
+                        }
+                        _ => unreachable!("checked above"),
+                    }
+                }
+                let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+                progress(k, total);
+                let mut histories = BTreeMap::new();
+                for ov in &file.overlay {
+                    let y = run
+                        .column(&ov.state)
+                        .ok_or_else(|| format!("[[overlay]]: `{}` is not a state or input", ov.state))?;
+                    histories.insert(ov.state.clone(), run.t.iter().copied().zip(y).collect());
+                }
+                Ok(CaseResult {
+                    case: case.clone(),
+                    values,
+                    events: run.events.clone(),
+                    t_end: run.t_end,
+                    spectra,
+                    histories,
+                })
             })
-        })
-        .collect();
+            .collect();
     let cases = results.into_iter().collect::<Result<Vec<_>, _>>()?;
     Ok(StudyResult { file, columns, cases })
 }
@@ -442,7 +521,14 @@ pub fn write_outputs(r: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, String
                 }
                 series.push((col.clone(), points(r, col)));
             }
-            files.extend(crate::simulate::figure(out, &format!("{name}_{}", pl.file), &pl.title, &xl, &pl.ylabel, &series)?);
+            files.extend(crate::simulate::figure(
+                out,
+                &format!("{name}_{}", pl.file),
+                &pl.title,
+                &xl,
+                &pl.ylabel,
+                &series,
+            )?);
         }
         // The linear model's nutation frequency next to the simulated peaks (and the thesis's).
         let freq_cols: Vec<&String> = r.columns.iter().filter(|c| c.ends_with("[Hz]")).collect();
@@ -467,6 +553,26 @@ pub fn write_outputs(r: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, String
                 &series,
             )?);
         }
+    }
+    for ov in &r.file.overlay {
+        let series: Vec<(String, Vec<(f64, f64)>)> = r
+            .cases
+            .iter()
+            .map(|c| {
+                (
+                    c.case.name.clone(),
+                    c.histories.get(&ov.state).cloned().unwrap_or_default(),
+                )
+            })
+            .collect();
+        files.extend(crate::simulate::figure(
+            out,
+            &format!("{name}_{}", ov.file),
+            &ov.title,
+            "t [s]",
+            &ov.ylabel,
+            &series,
+        )?);
     }
     // Spectra: one figure per spectrum output, every case a series (up to 100 Hz).
     let n_spec = r.cases.first().map_or(0, |c| c.spectra.len());

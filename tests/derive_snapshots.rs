@@ -66,10 +66,7 @@ fn linear_analysis_is_deterministic() {
             let (mut sys, eqs) = derive(&path);
             let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
             let b = control::bindings(&sys, &[]).unwrap();
-            outs.push(
-                linear_report::analyze_json(&mut sys, &la, &b)
-                    .to_string(),
-            );
+            outs.push(linear_report::analyze_json(&mut sys, &la, &b).to_string());
         }
         assert_eq!(outs[0], outs[1], "{name}");
     }

@@ -332,7 +332,10 @@ fn energy_is_conserved_along_unforced_frictionless_motion() {
         loop {
             steps *= 2;
             let d = energy_drift(&sys, &eqs, &eqs.forcing, &start, steps);
-            eprintln!("{}: relative energy drift {prev:e} -> {d:e} ({steps} steps)", sys.name);
+            eprintln!(
+                "{}: relative energy drift {prev:e} -> {d:e} ({steps} steps)",
+                sys.name
+            );
             assert!(
                 d < prev / 8.0 || d < 1e-12,
                 "{}: drift {prev:e} -> {d:e} does not converge at fourth order",

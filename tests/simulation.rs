@@ -556,7 +556,10 @@ fn relation(spec: &str, name: &str, values: &[(&str, f64)]) -> f64 {
     let mut b = rollgen_derive::control::bindings(&sys, &params).unwrap();
     for (n, v) in values {
         if sys.param(n).is_none() {
-            assert!(b.set_name(&sys.pool, n, *v), "`{n}` is neither a parameter nor an input");
+            assert!(
+                b.set_name(&sys.pool, n, *v),
+                "`{n}` is neither a parameter nor an input"
+            );
         }
     }
     let rel = la.relations.iter().find(|r| r.name == name).unwrap();
@@ -564,7 +567,13 @@ fn relation(spec: &str, name: &str, values: &[(&str, f64)]) -> f64 {
 }
 
 /// Integrate a generated model with constant inputs from `x0` (by state name) for `t`.
-fn integrate_named(model: &str, params: &[(&str, f64)], x0: &[(&str, f64)], u: &[f64], t: f64) -> (Vec<&'static str>, Vec<f64>) {
+fn integrate_named(
+    model: &str,
+    params: &[(&str, f64)],
+    x0: &[(&str, f64)],
+    u: &[f64],
+    t: f64,
+) -> (Vec<&'static str>, Vec<f64>) {
     let m = generated::model(model).unwrap();
     let mut p = vec![0.0; m.param_names().len()];
     m.default_params(&mut p).unwrap();
@@ -578,9 +587,13 @@ fn integrate_named(model: &str, params: &[(&str, f64)], x0: &[(&str, f64)], u: &
     }
     let ud = vec![0.0; u.len()];
     let mut f = |_t: f64, x: &[f64], dx: &mut [f64]| m.rhs(&p, x, u, &ud, dx).map_err(|e| e.to_string());
-    let sol = Dopri5 { rtol: 1e-12, atol: 1e-15, ..Default::default() }
-        .solve(&mut f, 0.0, &x, t, &[], &mut [], &mut |_| {})
-        .unwrap();
+    let sol = Dopri5 {
+        rtol: 1e-12,
+        atol: 1e-15,
+        ..Default::default()
+    }
+    .solve(&mut f, 0.0, &x, t, &[], &mut [], &mut |_| {})
+    .unwrap();
     (names, sol.x_end)
 }
 
@@ -595,19 +608,30 @@ fn the_critical_torque_rolls_the_wheel_up_with_exactly_the_minimum_acceleration(
     let (m, r, i, g) = (1.25f64, 0.17f64, 0.036125f64, 9.81f64);
     for (phi_deg, amin) in [(10.0f64, 0.0f64), (10.0, 3.0), (25.0, 1.5)] {
         let phi = phi_deg.to_radians();
-        let c = relation("model-specs/wheel_contact_incline.toml", "critical_torque", &[("phi", phi), ("gammadd_min", amin)]);
+        let c = relation(
+            "model-specs/wheel_contact_incline.toml",
+            "critical_torque",
+            &[("phi", phi), ("gammadd_min", amin)],
+        );
         // The thesis's safety-factor form: C = (SF + 1) m g r sin φ, SF = γ̈_min (m r² + I)/(m g r sin φ).
         let sf = amin * (m * r * r + i) / (m * g * r * phi.sin());
         assert!((c - (sf + 1.0) * m * g * r * phi.sin()).abs() < 1e-12 * c, "{c}");
         let t = 2.0;
         let (n, x) = integrate_named("wheel_contact_incline", &[("phi", phi)], &[], &[c], t);
         let w = state(&n, &x, "gammad");
-        assert!((w - amin * t).abs() <= 1e-6 * (amin * t).max(1e-3), "{phi_deg}°, γ̈_min {amin}: γ̇ = {w}");
+        assert!(
+            (w - amin * t).abs() <= 1e-6 * (amin * t).max(1e-3),
+            "{phi_deg}°, γ̈_min {amin}: γ̇ = {w}"
+        );
     }
     // SF = 1: C = 2 m g r sin φ.
     let phi = 10f64.to_radians();
     let amin = m * g * r * phi.sin() / (m * r * r + i);
-    let c = relation("model-specs/wheel_contact_incline.toml", "critical_torque", &[("phi", phi), ("gammadd_min", amin)]);
+    let c = relation(
+        "model-specs/wheel_contact_incline.toml",
+        "critical_torque",
+        &[("phi", phi), ("gammadd_min", amin)],
+    );
     assert!((c - 2.0 * m * g * r * phi.sin()).abs() < 1e-12 * c);
 }
 
@@ -618,14 +642,21 @@ fn at_the_slipping_torque_the_friction_the_rolling_needs_is_mu_s_times_the_norma
     let (m, g, mu) = (1.25f64, 9.81f64, 0.8f64);
     for phi_deg in [5.0f64, 20.0, 35.0] {
         let phi = phi_deg.to_radians();
-        let c = relation("model-specs/wheel_contact_incline.toml", "slipping_torque", &[("phi", phi)]);
+        let c = relation(
+            "model-specs/wheel_contact_incline.toml",
+            "slipping_torque",
+            &[("phi", phi)],
+        );
         let (n, x1) = integrate_named("wheel_contact_incline", &[("phi", phi)], &[], &[c], 0.5);
         let (_, x2) = integrate_named("wheel_contact_incline", &[("phi", phi)], &[], &[c], 1.0);
         let r = 0.17;
         let ydd = r * (state(&n, &x2, "gammad") - state(&n, &x1, "gammad")) / 0.5;
         let friction = m * ydd + m * g * phi.sin();
         let limit = mu * m * g * phi.cos();
-        assert!((friction - limit).abs() < 1e-6 * limit, "{phi_deg}°: {friction} vs μN {limit}");
+        assert!(
+            (friction - limit).abs() < 1e-6 * limit,
+            "{phi_deg}°: {friction} vs μN {limit}"
+        );
         // The printed form (5.1).
         let i = 0.036125;
         let printed = ((m * r * r + i) * mu * phi.cos() - i * phi.sin()) * g / r;
@@ -636,7 +667,11 @@ fn at_the_slipping_torque_the_friction_the_rolling_needs_is_mu_s_times_the_norma
 #[test]
 fn the_hk_dollar_coin_climbs_up_to_its_critical_angle_and_not_beyond() {
     // §5.2's example: C = 0.0005 N m on the HK$1 coin (7.1 g, 25.5 mm: coin_incline.toml).
-    let s = relation("model-specs/coin_incline.toml", "critical_angle", &[("C", 0.0005)]);
+    let s = relation(
+        "model-specs/coin_incline.toml",
+        "critical_angle",
+        &[("C", 0.0005)],
+    );
     let crit = s.asin().to_degrees();
     let (m, r, g) = (0.0071f64, 0.01275f64, 9.81f64);
     assert!((s - 0.0005 / (m * g * r)).abs() < 1e-12);
@@ -649,12 +684,20 @@ fn the_hk_dollar_coin_climbs_up_to_its_critical_angle_and_not_beyond() {
         assert_eq!(state(&n, &x, "gammad") > 0.0, climbs, "{deg}°");
     }
     // The study's table: below the crossing of the two lines the region is not empty.
-    let study = rollgen::study::run(&root().join("model-specs/studies/guarantee_region.toml"), &|_, _| {}).unwrap();
+    let study = rollgen::study::run(
+        &root().join("model-specs/studies/guarantee_region.toml"),
+        &|_, _| {},
+    )
+    .unwrap();
     for c in &study.cases {
         let (lo, hi) = (c.values["critical_torque"], c.values["slipping_torque"]);
         let phi = c.case.params["phi"];
         let a = (0.0005 - m * g * r * phi.sin()) / (1.5 * m * r * r);
-        assert!((c.values["gammad final"] - a).abs() < 1e-6 * a.abs().max(1.0), "{}", c.case.name);
+        assert!(
+            (c.values["gammad final"] - a).abs() < 1e-6 * a.abs().max(1.0),
+            "{}",
+            c.case.name
+        );
         let climbs = c.values["gammad final"] > 0.0;
         assert_eq!(climbs, c.case.x.unwrap() < crit, "{}", c.case.name);
         // μ_s = 0.8: wherever 0.0005 N m climbs it is also below the slipping torque.
@@ -665,10 +708,20 @@ fn the_hk_dollar_coin_climbs_up_to_its_critical_angle_and_not_beyond() {
 #[test]
 fn method_i_the_derived_critical_heading_is_where_the_wheel_stops_climbing() {
     let (c, phi) = (0.2f64, 0.1745329252f64);
-    let s = relation("model-specs/wheel_heading_incline.toml", "critical_heading", &[("C", c)]);
+    let s = relation(
+        "model-specs/wheel_heading_incline.toml",
+        "critical_heading",
+        &[("C", c)],
+    );
     let alpha_c = s.asin();
     for (da, climbs) in [(-0.01f64, true), (0.01, false)] {
-        let (n, x) = integrate_named("wheel_heading_incline", &[], &[("alpha", alpha_c + da)], &[c], 1.0);
+        let (n, x) = integrate_named(
+            "wheel_heading_incline",
+            &[],
+            &[("alpha", alpha_c + da)],
+            &[c],
+            1.0,
+        );
         assert_eq!(state(&n, &x, "gammad") > 0.0, climbs);
     }
     assert!((s - c / (1.25 * 9.81 * 0.17 * phi.sin())).abs() < 1e-12);
@@ -695,9 +748,16 @@ fn method_ii_on_flat_ground_and_after_hitting_the_slope_heading_across_it() {
     let (v0, vmin, alpha, c) = (2.0f64, 0.5f64, 60f64.to_radians(), 0.1f64);
     let decel = r * (m * g * r * alpha.sin() * phi.sin() - c) / (m * r * r + i);
     let v_in = v0 * phi.cos();
-    let l = (m * r * r + i) * (v_in * v_in - vmin * vmin) / (2.0 * r * (m * g * r * alpha.sin() * phi.sin() - c));
+    let l =
+        (m * r * r + i) * (v_in * v_in - vmin * vmin) / (2.0 * r * (m * g * r * alpha.sin() * phi.sin() - c));
     let t = (v_in - vmin) / decel;
-    let (n, x) = integrate_named("wheel_heading_incline", &[], &[("alpha", alpha), ("gammad", v_in / r)], &[c], t);
+    let (n, x) = integrate_named(
+        "wheel_heading_incline",
+        &[],
+        &[("alpha", alpha), ("gammad", v_in / r)],
+        &[c],
+        t,
+    );
     assert!((r * state(&n, &x, "gammad") - vmin).abs() < 1e-9);
     let dist = r * state(&n, &x, "gamma");
     assert!((dist - l).abs() < 1e-9 * l, "{dist} vs {l}");
@@ -714,18 +774,39 @@ fn rolling_down_with_a_heading_rate_follows_the_closed_forms_of_section_5_4() {
     let k = m * g * r * phi.sin() / (m * r * r + i);
     for w in [0.8f64, 3.0] {
         for t in [0.7f64, 2.0] {
-            let (n, x) = integrate_named("wheel_heading_incline", &[], &[("alpha", -std::f64::consts::FRAC_PI_2), ("alphad", w)], &[0.0], t);
+            let (n, x) = integrate_named(
+                "wheel_heading_incline",
+                &[],
+                &[("alpha", -std::f64::consts::FRAC_PI_2), ("alphad", w)],
+                &[0.0],
+                t,
+            );
             let gd = k * (w * t).sin() / w;
             let xd = -r * k * ((2.0 * w * t).cos() - 1.0) / (4.0 * w * w);
             let yd = r * k * (t - (2.0 * w * t).sin() / (2.0 * w)) / (2.0 * w);
-            assert!((state(&n, &x, "gammad") - gd).abs() < 1e-9 * k * t, "ω {w}, t {t}");
-            assert!((-state(&n, &x, "y") - xd).abs() < 1e-9 * r * k * t * t, "ω {w}, t {t}");
-            assert!((-state(&n, &x, "x") - yd).abs() < 1e-9 * r * k * t * t, "ω {w}, t {t}");
+            assert!(
+                (state(&n, &x, "gammad") - gd).abs() < 1e-9 * k * t,
+                "ω {w}, t {t}"
+            );
+            assert!(
+                (-state(&n, &x, "y") - xd).abs() < 1e-9 * r * k * t * t,
+                "ω {w}, t {t}"
+            );
+            assert!(
+                (-state(&n, &x, "x") - yd).abs() < 1e-9 * r * k * t * t,
+                "ω {w}, t {t}"
+            );
         }
     }
     // The L'Hospital limit ω → 0: straight down, ẋ' = g sin φ t/(1 + I/(m r²)), y' = 0.
     let t = 1.3;
-    let (n, x) = integrate_named("wheel_heading_incline", &[], &[("alpha", -std::f64::consts::FRAC_PI_2)], &[0.0], t);
+    let (n, x) = integrate_named(
+        "wheel_heading_incline",
+        &[],
+        &[("alpha", -std::f64::consts::FRAC_PI_2)],
+        &[0.0],
+        t,
+    );
     let a = g * phi.sin() / (1.0 + i / (m * r * r));
     assert!((-r * state(&n, &x, "gammad") - (-a * t)).abs() < 1e-9 * a * t);
     assert!((-state(&n, &x, "y") - a * t * t / 2.0).abs() < 1e-9 * a * t * t);

@@ -115,7 +115,13 @@ pub fn quantity(sys: &mut System, eqs: &Equations, la: &LinearAnalysis, q: &str)
     }
     if let Some(name) = q.strip_prefix("relation.") {
         let (name, k) = match name.split_once('[') {
-            Some((n, rest)) => (n.trim(), rest.trim_end_matches(']').trim().parse::<usize>().map_err(|e| e.to_string())?),
+            Some((n, rest)) => (
+                n.trim(),
+                rest.trim_end_matches(']')
+                    .trim()
+                    .parse::<usize>()
+                    .map_err(|e| e.to_string())?,
+            ),
             None => (name.trim(), 0),
         };
         let rel = la

@@ -173,7 +173,9 @@ pub fn relations(sys: &mut System, eqs: &Equations) -> Result<Vec<Relation>, Dia
     let adj = p.adjugate(&eqs.mass);
     let mut acc = Vec::new();
     for (i, c) in eqs.independent.iter().enumerate() {
-        let parts: Vec<ExprId> = (0..force.len()).map(|j| p.mul2(adj.get(i, j), force[j])).collect();
+        let parts: Vec<ExprId> = (0..force.len())
+            .map(|j| p.mul2(adj.get(i, j), force[j]))
+            .collect();
         let s = p.add(&parts);
         let s = p.div(s, det);
         acc.push((sys.coords[c.index()].qdd, tidy(p, s)));
@@ -231,7 +233,10 @@ pub fn relations(sys: &mut System, eqs: &Equations) -> Result<Vec<Relation>, Dia
         let mut solutions = small_roots(p, &c).unwrap_or_default();
         // Put an expression unknown back where the symbol stands in the solutions.
         if p.as_sym(req.unknown).is_none() {
-            solutions = solutions.iter().map(|s| p.subs(*s, &[(xe, req.unknown)])).collect();
+            solutions = solutions
+                .iter()
+                .map(|s| p.subs(*s, &[(xe, req.unknown)]))
+                .collect();
         }
         out.push(Relation {
             name: req.name.clone(),

@@ -201,7 +201,9 @@ fn numeric_det(m: &[f64], ncols: usize, rows: &[usize], cols: &[usize]) -> f64 {
         .collect();
     let mut det = 1.0;
     for k in 0..n {
-        let p = (k..n).max_by(|x, y| a[x * n + k].abs().total_cmp(&a[y * n + k].abs())).unwrap();
+        let p = (k..n)
+            .max_by(|x, y| a[x * n + k].abs().total_cmp(&a[y * n + k].abs()))
+            .unwrap();
         if a[p * n + k] == 0.0 {
             return 0.0;
         }

@@ -94,7 +94,11 @@ pub(super) fn resolve(r: &mut Resolver, layers: &[(FileId, SpecFile)], scope: &S
 
 /// `[relation.NAME]`: the expression and the unknown are parsed with every name in scope
 /// (constraint forces included); `zero` lists rates and inputs.
-pub(super) fn relations(r: &mut Resolver, layers: &[(FileId, SpecFile)], scope: &Scope) -> Vec<RelationRequest> {
+pub(super) fn relations(
+    r: &mut Resolver,
+    layers: &[(FileId, SpecFile)],
+    scope: &Scope,
+) -> Vec<RelationRequest> {
     let mut out = Vec::new();
     for (name, (f, s)) in merge(layers, |s| &s.relation) {
         let spec = s.get_ref();
@@ -121,8 +125,13 @@ pub(super) fn relations(r: &mut Resolver, layers: &[(FileId, SpecFile)], scope: 
         }
         if let (Some(expression), Some(unknown), true) = (expression, unknown, ok) {
             if r.pool.as_num(unknown).is_some() {
-                let d = r.err(f, spec.solve_for.span(), "`solve_for` must name a symbol or an expression in one");
-                r.errors.push(d.help("an input (`C`), a parameter (`mu_s`) or a function of one (`sin(phi)`)"));
+                let d = r.err(
+                    f,
+                    spec.solve_for.span(),
+                    "`solve_for` must name a symbol or an expression in one",
+                );
+                r.errors
+                    .push(d.help("an input (`C`), a parameter (`mu_s`) or a function of one (`sin(phi)`)"));
                 continue;
             }
             out.push(RelationRequest {
