@@ -261,6 +261,8 @@ struct Law {
 
 struct Switch {
     terms: Vec<(usize, f64, f64)>,
+    /// (controller state, coefficient): the law's own integrals `int_X` in σ.
+    int_terms: Vec<(usize, f64)>,
     gain: f64,
     boundary: f64,
 }
@@ -489,6 +491,7 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                     }
                     switch = Some(Switch {
                         terms,
+                        int_terms: Vec::new(),
                         gain: c.rho / sb,
                         boundary: c.boundary,
                     });
@@ -682,9 +685,20 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                         ));
                     }
                     let mut terms = Vec::new();
+                    let mut int_terms = Vec::new();
                     for (sname, cf) in &sw.surface {
+                        if let Some(of) = sname.strip_prefix("int_") {
+                            if let Some((_, _, _, z)) = integral.iter().find(|(i, ..)| index(of) == Some(*i))
+                            {
+                                int_terms.push((*z, *cf));
+                                continue;
+                            }
+                        }
                         let idx = index(sname).ok_or_else(|| {
-                            format!("{}: switching surface on unknown state `{sname}`", path.display())
+                            format!(
+                                "{}: switching surface on unknown state `{sname}` (a state, or `int_X` for X in this law's `integral`)",
+                                path.display()
+                            )
                         })?;
                         let r = c
                             .reference
@@ -696,6 +710,7 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                     }
                     Some(Switch {
                         terms,
+                        int_terms,
                         gain: sw.gain,
                         boundary: sw.boundary,
                     })
@@ -709,15 +724,20 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                     ));
                 }
             }
-            gains_text.push(format!(
-                "{uname} = {u_ref:.6} − Σ k (y − y*), k = {:?}{}",
-                c.feedback,
-                if c.schedule.is_empty() {
-                    String::new()
-                } else {
-                    format!(", plus the schedule {:?}", c.schedule)
-                }
-            ));
+            let mut text = format!("{uname} = {u_ref:.6} − Σ k (y − y*), k = {:?}", c.feedback);
+            if !c.integral.is_empty() {
+                text += &format!(", − Σ kᵢ ∫ (y − y*), kᵢ = {:?}", c.integral);
+            }
+            if let Some(sw) = &c.switching {
+                text += &format!(
+                    ", − {} sat(σ/{}), σ = Σ c (y − y*), c = {:?}",
+                    sw.gain, sw.boundary, sw.surface
+                );
+            }
+            if !c.schedule.is_empty() {
+                text += &format!(", plus the schedule {:?}", c.schedule);
+            }
+            gains_text.push(text);
             laws.push(Law {
                 input,
                 terms,
@@ -972,7 +992,11 @@ impl Prepared {
                     .terms
                     .iter()
                     .map(|(i, c, r)| c * (self.measure(t, x, *i) - r))
-                    .sum();
+                    .sum::<f64>()
+                    + sw.int_terms
+                        .iter()
+                        .map(|(z, c)| c * x[self.ctrl_off + z])
+                        .sum::<f64>();
                 let s = if sw.boundary > 0.0 {
                     (sigma / sw.boundary).clamp(-1.0, 1.0)
                 } else {

@@ -11,4 +11,5 @@ mod linear_checks;
 mod nonholonomic;
 mod numeric_checks;
 mod published_errata;
+mod seed_models;
 mod simulation;
