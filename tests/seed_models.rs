@@ -178,6 +178,18 @@ fn sphere_lumped_and_two_body_lateral_poles() {
     let ev = control::eigenvalues(&a);
     let w = ev.iter().map(|z| z.im).fold(0.0, f64::max);
     assert!((w - 1.9938).abs() < 1e-3, "{ev:?}");
+    // The pair in closed form (docs/sphere-models.md): gravity stiffness M g l plus the
+    // gyroscopic Ω₀² on the reduced inertia.
+    let (m, r, j, mm, l, g) = (5.089, 0.226, 0.11457, 1.795, 0.065, 9.81);
+    let w2 = (mm * g * l + omega0 * omega0 * (j + m * r * r - mm * l * l - mm * l * r)) / (j + m * r * r - 2.0 * mm * l * r);
+    assert!((w - w2.sqrt()).abs() < 1e-9, "{w} vs {}", w2.sqrt());
+    // The non-minimum-phase zeros ±√(g/(r − l)) of the lean: the transfer numerator
+    // vanishes there (C (sI − A)⁻¹ B at s = 7.81 is 0 up to rounding against its size at 1).
+    let (a, b) = linear_ab("sphere_two_body_servo.toml", "lateral_servo");
+    let c = DMatrix::from_row_slice(1, 4, &[1.0, 0.0, 0.0, 0.0]);
+    let h = |s: f64| (&c * (DMatrix::identity(4, 4) * s - &a).try_inverse().unwrap() * &b)[(0, 0)];
+    let z = (g / (r - l)).sqrt();
+    assert!(h(z).abs() < 1e-9 * h(1.0).abs(), "H({z}) = {}", h(z));
 }
 
 #[test]
