@@ -404,18 +404,22 @@ fn reproduce(out: &Path, specs: &Path) -> Result<(), String> {
     } else {
         vec![]
     };
-    md += "## Simulations\n\nEvery scenario in `model-specs/scenarios/`, run on the generated nonlinear model (`rollgen simulate`). Time histories are in `sim/NAME.csv`.\n\n";
+    md += "## Simulations\n\nEvery scenario in `model-specs/scenarios/`, run on the generated nonlinear model, or on a derived linear model where the scenario says so (`rollgen simulate`). Time histories are in `sim/NAME.csv`.\n\n";
     let sim_out = out.join("sim");
     for (k, f) in scenarios.iter().enumerate() {
         eprintln!("[{}/{}] simulating {}", k + 1, scenarios.len(), f.display());
         let (sc, run) = rollgen::simulate::run(f, &mut |_| {})?;
         let files = rollgen::simulate::write_outputs(&sc, &run, &sim_out)?;
         md += &format!(
-            "### {}\n\n{} ({}). Model `{}`, integrated to t = {:.3} s in {} steps.\n\n",
+            "### {}\n\n{} ({}). Model `{}`{}, integrated to t = {:.3} s in {} steps.\n\n",
             sc.scenario.name,
             sc.scenario.title,
             sc.scenario.source,
             run.model.name(),
+            match &sc.scenario.linear {
+                Some(l) => format!(" (its linear model `[linear.{l}]`)"),
+                None => String::new(),
+            },
             run.t_end,
             run.steps
         );

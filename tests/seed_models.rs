@@ -181,7 +181,8 @@ fn sphere_lumped_and_two_body_lateral_poles() {
     // The pair in closed form (docs/sphere-models.md): gravity stiffness M g l plus the
     // gyroscopic Ω₀² on the reduced inertia.
     let (m, r, j, mm, l, g) = (5.089, 0.226, 0.11457, 1.795, 0.065, 9.81);
-    let w2 = (mm * g * l + omega0 * omega0 * (j + m * r * r - mm * l * l - mm * l * r)) / (j + m * r * r - 2.0 * mm * l * r);
+    let w2 = (mm * g * l + omega0 * omega0 * (j + m * r * r - mm * l * l - mm * l * r))
+        / (j + m * r * r - 2.0 * mm * l * r);
     assert!((w - w2.sqrt()).abs() < 1e-9, "{w} vs {}", w2.sqrt());
     // The non-minimum-phase zeros ±√(g/(r − l)) of the lean: the transfer numerator
     // vanishes there (C (sI − A)⁻¹ B at s = 7.81 is 0 up to rounding against its size at 1).
@@ -308,4 +309,26 @@ fn sphere_speed_smc_reaches_the_surface_at_the_switching_rate_and_slides() {
     }
     // On the surface the speed error decays as e^{−k_v1 t}: at 8 s it is below 1e-3 Ω₀.
     assert!((vd.last().unwrap() - omega0).abs() < 1e-3 * omega0);
+}
+
+#[test]
+fn sphere_speed_smc_through_the_motor_voltage_is_the_same_closed_loop() {
+    let torque = scenario("sphere_speed_smc");
+    let volt = scenario("sphere_speed_smc_voltage");
+    let (a, b) = (torque.column("vd").unwrap(), volt.column("vd").unwrap());
+    let d = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(d < 1e-6, "torque vs voltage input: {d}");
+    // The voltage that drives it: E = (R/(η k_t)) τ_v + η k_e v̇ (eqs. 4.5, 4.10), from the
+    // torque run's τ_v and v̇.
+    let (eta, kt, ke, rm) = (43.26, 0.00638, 0.00638, 0.324);
+    let (tv, e) = (torque.column("tau_v").unwrap(), volt.column("E").unwrap());
+    for k in 0..e.len() {
+        let want = rm / (eta * kt) * tv[k] + eta * ke * a[k];
+        assert!(
+            (e[k] - want).abs() < 1e-6,
+            "t = {}: E = {} vs {want}",
+            torque.t[k],
+            e[k]
+        );
+    }
 }
