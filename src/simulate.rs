@@ -122,13 +122,109 @@ pub struct FilterSpec {
     pub tau: f64,
 }
 
+/// A gain of an output-feedback law: a number, or an expression in the spec's parameters
+/// (`"10*(m*r^2 + J)"`), evaluated at the scenario's (or a study case's) parameter values.
+#[derive(Debug, Clone)]
+pub enum Gain {
+    Number(f64),
+    Expr(String),
+}
+
+impl<'de> Deserialize<'de> for Gain {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Gain;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or an expression in the spec's parameters, as a string")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<Gain, E> {
+                Ok(Gain::Number(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<Gain, E> {
+                Ok(Gain::Number(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<Gain, E> {
+                Ok(Gain::Number(v as f64))
+            }
+            fn visit_str<E>(self, v: &str) -> Result<Gain, E> {
+                Ok(Gain::Expr(v.to_string()))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A number for the run's summary: six decimals, or scientific where that would hide it.
+fn show_number(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e6).contains(&v.abs()) {
+        let t = format!("{v:.6}");
+        let t = t.trim_end_matches('0').trim_end_matches('.');
+        t.to_string()
+    } else {
+        format!("{v:.4e}")
+    }
+}
+
+fn show_gains(m: &BTreeMap<String, f64>) -> String {
+    let parts: Vec<String> = m
+        .iter()
+        .map(|(n, v)| format!("{n}: {}", show_number(*v)))
+        .collect();
+    format!("{{{}}}", parts.join(", "))
+}
+
+/// The value of a gain at the parameter bindings; an expression may name parameters only.
+fn gain_value(
+    sys: &mut rollgen_derive::system::System,
+    bind: &expr::Bindings,
+    g: &Gain,
+) -> Result<f64, String> {
+    let src = match g {
+        Gain::Number(v) => return Ok(*v),
+        Gain::Expr(src) => src,
+    };
+    let params: BTreeMap<String, expr::SymId> = sys.params.iter().map(|p| (p.name.clone(), p.sym)).collect();
+    let ids: BTreeMap<String, expr::ExprId> = params
+        .iter()
+        .map(|(n, s)| (n.clone(), sys.pool.sym_expr(*s)))
+        .collect();
+    let mut unknown = None;
+    let e = expr::parse::parse(&mut sys.pool, src, &mut |n: &str| {
+        let id = ids.get(n).copied();
+        if id.is_none() && unknown.is_none() {
+            unknown = Some(n.to_string());
+        }
+        id
+    });
+    let e = match (e, unknown) {
+        (_, Some(n)) => {
+            return Err(format!(
+                "gain \"{src}\": `{n}` is not a parameter of `{}` (the parameters are {})",
+                sys.name,
+                params.keys().cloned().collect::<Vec<_>>().join(", ")
+            ))
+        }
+        (Err(err), None) => return Err(format!("gain \"{src}\": {err}")),
+        (Ok(e), None) => e,
+    };
+    let v = sys
+        .pool
+        .eval(e, bind)
+        .map_err(|err| format!("gain \"{src}\": {err}"))?;
+    if !v.is_finite() {
+        return Err(format!("gain \"{src}\" is {v} at the scenario's parameters"));
+    }
+    Ok(v)
+}
+
 /// A switching term `−gain · sat(σ/boundary)`, `σ = Σ cᵢ (xᵢ − xᵢ*)` (`sign` when
 /// `boundary = 0`).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SwitchingSpec {
-    pub surface: BTreeMap<String, f64>,
-    pub gain: f64,
+    pub surface: BTreeMap<String, Gain>,
+    pub gain: Gain,
     #[serde(default)]
     pub boundary: f64,
 }
@@ -158,7 +254,7 @@ pub struct ControlSpec {
     #[serde(default)]
     pub input: Option<String>,
     #[serde(default)]
-    pub feedback: BTreeMap<String, f64>,
+    pub feedback: BTreeMap<String, Gain>,
     /// An open-loop schedule added to the input: `[[t_from, t_to, value], ...]`.
     #[serde(default)]
     pub schedule: Vec<[f64; 3]>,
@@ -191,7 +287,7 @@ pub struct ControlSpec {
     pub integrate: Vec<String>,
     /// Output feedback: integral gains, `u −= kᵢ ∫ (y − y*)` (a PI law with `feedback`).
     #[serde(default)]
-    pub integral: BTreeMap<String, f64>,
+    pub integral: BTreeMap<String, Gain>,
     /// Output feedback: a switching term.
     #[serde(default)]
     pub switching: Option<SwitchingSpec>,
@@ -327,6 +423,19 @@ pub fn prepare(path: &Path) -> Result<(ScenarioFile, Prepared), String> {
     prepare_with(path, &BTreeMap::new())
 }
 
+/// The reference of a state in a control law: its own `reference`, else the operating point's.
+fn reference_of(c: &ControlSpec, point: &BTreeMap<String, f64>, name: &str) -> f64 {
+    c.reference.get(name).or(point.get(name)).copied().unwrap_or(0.0)
+}
+
+fn linear_index(la: &rollgen_derive::LinearAnalysis, name: &str) -> Option<usize> {
+    la.analyses.iter().position(|a| a.model == name)
+}
+
+fn no_linear(name: &str) -> String {
+    format!("the spec has no [linear.{name}]")
+}
+
 /// As [`prepare`], with parameter values that override the scenario's `[params]` (a study's
 /// case).
 pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(ScenarioFile, Prepared), String> {
@@ -359,16 +468,13 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
             model.input_names().iter().map(|s| s.to_string()).collect(),
         ),
         Some(lname) => {
-            let k = la
-                .analyses
-                .iter()
-                .position(|a| &a.model == lname)
-                .ok_or_else(|| {
-                    format!(
-                        "{}: [scenario] linear = \"{lname}\": the spec has no [linear.{lname}]",
-                        path.display()
-                    )
-                })?;
+            let k = linear_index(&la, lname).ok_or_else(|| {
+                format!(
+                    "{}: [scenario] linear = \"{lname}\": {}",
+                    path.display(),
+                    no_linear(lname)
+                )
+            })?;
             let (an, lm) = (&la.analyses[k], &la.linearization.models[k]);
             let a = control::numeric(&sys.pool, &an.a, &bind)?;
             let b = control::numeric(&sys.pool, &an.b, &bind)?;
@@ -409,16 +515,8 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
     let mut ctrl_names: Vec<String> = Vec::new();
     for c in &sc.control {
         if let Some(lname) = &c.linear {
-            let k = la
-                .analyses
-                .iter()
-                .position(|a| &a.model == lname)
-                .ok_or_else(|| {
-                    format!(
-                        "{}: [[control]]: the spec has no [linear.{lname}]",
-                        path.display()
-                    )
-                })?;
+            let k = linear_index(&la, lname)
+                .ok_or_else(|| format!("{}: [[control]]: {}", path.display(), no_linear(lname)))?;
             let an = &la.analyses[k];
             let lm = &la.linearization.models[k];
             let a0 = control::numeric(&sys.pool, &an.a, &bind)?;
@@ -481,12 +579,7 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                     let mut terms = Vec::new();
                     for (j, sname) in lm.state.iter().enumerate() {
                         let idx = index(sname).ok_or_else(|| format!("state `{sname}` not in the plant"))?;
-                        let r = c
-                            .reference
-                            .get(sname)
-                            .or(point.get(sname))
-                            .copied()
-                            .unwrap_or(0.0);
+                        let r = reference_of(c, &point, sname);
                         terms.push((idx, sv[j], r));
                     }
                     switch = Some(Switch {
@@ -578,12 +671,7 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                 for (k, j) in integ_idx.iter().enumerate() {
                     let sname = &lm.state[*j];
                     let idx = index(sname).ok_or_else(|| format!("state `{sname}` not in the plant"))?;
-                    let r = c
-                        .reference
-                        .get(sname)
-                        .or(point.get(sname))
-                        .copied()
-                        .unwrap_or(0.0);
+                    let r = reference_of(c, &point, sname);
                     integral.push((idx, kmat[(row, nl + k)], r, n_ctrl));
                     ctrl_names.push(format!("int_{sname}"));
                     n_ctrl += 1;
@@ -591,12 +679,7 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                 for (j, sname) in lm.state.iter().enumerate() {
                     let idx =
                         index(sname).ok_or_else(|| format!("state `{sname}` not in the generated model"))?;
-                    let r = c
-                        .reference
-                        .get(sname)
-                        .or(point.get(sname))
-                        .copied()
-                        .unwrap_or(0.0);
+                    let r = reference_of(c, &point, sname);
                     terms.push((idx, kmat[(row, j)], r));
                 }
                 let mut labels = lm.state.clone();
@@ -639,16 +722,33 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                     inputs.join(", ")
                 )
             })?;
+            let mut values = |m: &BTreeMap<String, Gain>,
+                              what: &str|
+             -> Result<BTreeMap<String, f64>, String> {
+                m.iter()
+                    .map(|(n, g)| {
+                        gain_value(&mut sys, &bind, g)
+                            .map(|v| (n.clone(), v))
+                            .map_err(|e| format!("{}: [[control]] {uname}: {what}.{n}: {e}", path.display()))
+                    })
+                    .collect()
+            };
+            let feedback = values(&c.feedback, "feedback")?;
+            let integral_gains = values(&c.integral, "integral")?;
+            let (surface, switch_gain) = match &c.switching {
+                Some(sw) => (
+                    values(&sw.surface, "switching.surface")?,
+                    gain_value(&mut sys, &bind, &sw.gain).map_err(|e| {
+                        format!("{}: [[control]] {uname}: switching.gain: {e}", path.display())
+                    })?,
+                ),
+                None => (BTreeMap::new(), 0.0),
+            };
             let mut terms = Vec::new();
-            for (sname, k) in &c.feedback {
+            for (sname, k) in &feedback {
                 let idx = index(sname)
                     .ok_or_else(|| format!("{}: feedback on unknown state `{sname}`", path.display()))?;
-                let r = c
-                    .reference
-                    .get(sname)
-                    .or(point.get(sname))
-                    .copied()
-                    .unwrap_or(0.0);
+                let r = reference_of(c, &point, sname);
                 terms.push((idx, *k, r));
             }
             for r in c.reference.keys() {
@@ -662,15 +762,10 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
             }
             let u_ref = c.offset.or(point.get(uname).copied()).unwrap_or(0.0);
             let mut integral = Vec::new();
-            for (sname, k) in &c.integral {
+            for (sname, k) in &integral_gains {
                 let idx = index(sname)
                     .ok_or_else(|| format!("{}: integral of unknown state `{sname}`", path.display()))?;
-                let r = c
-                    .reference
-                    .get(sname)
-                    .or(point.get(sname))
-                    .copied()
-                    .unwrap_or(0.0);
+                let r = reference_of(c, &point, sname);
                 integral.push((idx, *k, r, n_ctrl));
                 ctrl_names.push(format!("int_{sname}"));
                 n_ctrl += 1;
@@ -686,7 +781,7 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                     }
                     let mut terms = Vec::new();
                     let mut int_terms = Vec::new();
-                    for (sname, cf) in &sw.surface {
+                    for (sname, cf) in &surface {
                         if let Some(of) = sname.strip_prefix("int_") {
                             if let Some((_, _, _, z)) = integral.iter().find(|(i, ..)| index(of) == Some(*i))
                             {
@@ -700,18 +795,13 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                                 path.display()
                             )
                         })?;
-                        let r = c
-                            .reference
-                            .get(sname)
-                            .or(point.get(sname))
-                            .copied()
-                            .unwrap_or(0.0);
+                        let r = reference_of(c, &point, sname);
                         terms.push((idx, *cf, r));
                     }
                     Some(Switch {
                         terms,
                         int_terms,
-                        gain: sw.gain,
+                        gain: switch_gain,
                         boundary: sw.boundary,
                     })
                 }
@@ -724,14 +814,19 @@ pub fn prepare_with(path: &Path, extra: &BTreeMap<String, f64>) -> Result<(Scena
                     ));
                 }
             }
-            let mut text = format!("{uname} = {u_ref:.6} − Σ k (y − y*), k = {:?}", c.feedback);
-            if !c.integral.is_empty() {
-                text += &format!(", − Σ kᵢ ∫ (y − y*), kᵢ = {:?}", c.integral);
+            let mut text = format!(
+                "{uname} = {u_ref:.6} − Σ k (y − y*), k = {}",
+                show_gains(&feedback)
+            );
+            if !integral_gains.is_empty() {
+                text += &format!(", − Σ kᵢ ∫ (y − y*), kᵢ = {}", show_gains(&integral_gains));
             }
             if let Some(sw) = &c.switching {
                 text += &format!(
-                    ", − {} sat(σ/{}), σ = Σ c (y − y*), c = {:?}",
-                    sw.gain, sw.boundary, sw.surface
+                    ", − {} sat(σ/{}), σ = Σ c (y − y*), c = {}",
+                    show_number(switch_gain),
+                    sw.boundary,
+                    show_gains(&surface)
                 );
             }
             if !c.schedule.is_empty() {

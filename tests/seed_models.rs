@@ -332,3 +332,51 @@ fn sphere_speed_smc_through_the_motor_voltage_is_the_same_closed_loop() {
         );
     }
 }
+
+#[test]
+fn gains_written_in_the_specs_parameters_follow_a_parameter_change() {
+    // The roll SMC's gains are expressions in m, r, J, Ω₀: with twice the mass, the law still
+    // cancels the gyroscopic coupling and gives the same closed loop ë = τ₁ (the mass enters
+    // only through m r² + J, which the gains carry).
+    let path = root().join("model-specs/scenarios/sphere_roll_smc.toml");
+    let base = rollgen::simulate::run(&path, &mut |_| {}).unwrap().1;
+    let mut heavy = std::collections::BTreeMap::new();
+    heavy.insert("m".to_string(), 2.0 * 5.089);
+    let (_, prep) = rollgen::simulate::prepare_with(&path, &heavy).unwrap();
+    let run = prep.integrate(&mut |_| {}).unwrap();
+    let (a, b) = (base.column("u").unwrap(), run.column("u").unwrap());
+    let d = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(d < 1e-7, "the closed loop changed with m: {d}");
+    // The torque doubles with the inertia it must move: (2 m r² + J)/(m r² + J) times.
+    let (ta, tb) = (base.column("tau_u").unwrap(), run.column("tau_u").unwrap());
+    let (m, r, j) = (5.089, 0.226, 0.11457);
+    let ratio = (2.0 * m * r * r + j) / (m * r * r + j);
+    for k in 0..ta.len() {
+        assert!(
+            (tb[k] - ratio * ta[k]).abs() < 1e-6 * (1.0 + ta[k].abs()),
+            "t = {}",
+            base.t[k]
+        );
+    }
+    // A name that is not a parameter is an error naming the scenario, the gain and the choices.
+    let dir = std::env::temp_dir().join("rollgen-gain-test");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad_gain.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace(
+            "spec = \"../sphere_robot.toml\"",
+            &format!(
+                "spec = \"{}\"",
+                root().join("model-specs/sphere_robot.toml").display()
+            ),
+        )
+        .replace("psid = \"Omega0*(m*r^2 + J)\"", "psid = \"Omega_0*(m*r^2 + J)\"");
+    std::fs::write(&bad, text).unwrap();
+    let err = rollgen::simulate::run(&bad, &mut |_| {}).err().unwrap();
+    assert!(
+        err.contains("bad_gain.toml: [[control]] tau_u: feedback.psid: gain \"Omega_0*(m*r^2 + J)\": `Omega_0` is not a parameter of `sphere_robot`")
+            && err.contains("Omega0"),
+        "{err}"
+    );
+}
