@@ -1276,6 +1276,7 @@ fn draw<DB: plotters::prelude::DrawingBackend>(
     xlabel: &str,
     ylabel: &str,
     series: &[(String, Vec<(f64, f64)>)],
+    equal_aspect: bool,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -1299,7 +1300,19 @@ where
         y0 -= 0.5;
         y1 += 0.5;
     }
-    let pad = 0.05 * (y1 - y0);
+    let mut pad = 0.05 * (y1 - y0);
+    if equal_aspect {
+        // A path on the plane: one metre is as long across as up (the plotting area is about
+        // 806 × 406 pixels of the 900 × 500 figure).
+        let (w, h) = (806.0, 406.0);
+        let per_px = (1.1 * (x1 - x0) / w).max(1.1 * (y1 - y0) / h);
+        let (xm, ym) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        x0 = xm - 0.5 * per_px * w;
+        x1 = xm + 0.5 * per_px * w;
+        y0 = ym - 0.5 * per_px * h;
+        y1 = ym + 0.5 * per_px * h;
+        pad = 0.0;
+    }
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 20))
         .margin(12)
@@ -1373,13 +1386,15 @@ pub fn write_outputs(sc: &ScenarioFile, run: &Run, out: &Path) -> Result<Vec<Pat
         ));
     }
     for (file, title, xl, yl, series) in plots {
-        files.extend(figure(
+        let path = file == "path";
+        files.extend(figure_with(
             out,
             &format!("{}_{file}", sc.scenario.name),
             &title,
             &xl,
             &yl,
             &series,
+            path,
         )?);
     }
     Ok(files)
@@ -1394,6 +1409,19 @@ pub fn figure(
     ylabel: &str,
     series: &[(String, Vec<(f64, f64)>)],
 ) -> Result<Vec<PathBuf>, String> {
+    figure_with(out, stem, title, xlabel, ylabel, series, false)
+}
+
+/// As [`figure`]; `equal_aspect` draws both axes to one scale (a path on the plane).
+pub fn figure_with(
+    out: &Path,
+    stem: &str,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+    equal_aspect: bool,
+) -> Result<Vec<PathBuf>, String> {
     use plotters::prelude::*;
     if !font() {
         eprintln!("warning: no DejaVu Sans font found: figure {stem} skipped");
@@ -1406,6 +1434,7 @@ pub fn figure(
         xlabel,
         ylabel,
         series,
+        equal_aspect,
     )?;
     let png = out.join(format!("{stem}.png"));
     draw(
@@ -1414,6 +1443,7 @@ pub fn figure(
         xlabel,
         ylabel,
         series,
+        equal_aspect,
     )?;
     Ok(vec![svg, png])
 }

@@ -380,3 +380,49 @@ fn gains_written_in_the_specs_parameters_follow_a_parameter_change() {
         "{err}"
     );
 }
+
+#[test]
+fn twip_planar_drives_the_circle_its_heading_loop_and_wheel_rate_predict() {
+    let run = scenario("twip_planar_turn");
+    assert!(run.events.is_empty(), "{:?}", run.events);
+    let (a, b) = linear_ab("twip_planar.toml", "heading");
+    let (a, bl) = (a[(0, 0)], b[(0, 0)]);
+    assert!(
+        (b[(0, 1)] + bl).abs() < 1e-12,
+        "the currents act on ψ̈ with opposite signs"
+    );
+    let (k, psid_ref) = (2.0, 0.5);
+    let droop = 2.0 * k * bl * psid_ref / (2.0 * k * bl - a);
+    let psid = *run.column("psid").unwrap().last().unwrap();
+    assert!(
+        (psid - droop).abs() < 1e-3 * droop,
+        "ψ̇ {psid} vs the linear droop {droop}"
+    );
+    let thetad = *run.column("thetad").unwrap().last().unwrap();
+    assert!((thetad - 4.0).abs() < 1e-6, "integral action: θ̇ = {thetad}");
+    // The circle: centre from the extremes over more than one revolution (t ≥ 7 s).
+    let (xs, ys) = (run.column("X").unwrap(), run.column("Y").unwrap());
+    let late: Vec<usize> = (0..run.t.len()).filter(|&i| run.t[i] >= 7.0).collect();
+    let ext = |v: &[f64]| {
+        let (lo, hi) = late
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), &i| (lo.min(v[i]), hi.max(v[i])));
+        ((lo + hi) / 2.0, (hi - lo) / 2.0)
+    };
+    let ((xc, rx), (yc, ry)) = (ext(&xs), ext(&ys));
+    let (sys, _) = derive(&root().join("model-specs/twip_planar.toml"));
+    let r = sys.params.iter().find(|p| p.name == "r").unwrap().value;
+    let radius = r * thetad / psid;
+    assert!(
+        (rx - radius).abs() < 1e-3 * radius && (ry - radius).abs() < 1e-3 * radius,
+        "{rx} {ry} vs {radius}"
+    );
+    for &i in &late {
+        let d = ((xs[i] - xc).powi(2) + (ys[i] - yc).powi(2)).sqrt();
+        assert!(
+            (d - radius).abs() < 1e-3 * radius,
+            "t = {}: {d} vs {radius}",
+            run.t[i]
+        );
+    }
+}
