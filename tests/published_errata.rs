@@ -60,3 +60,47 @@ fn published_disk_gyroscopic_term_violates_energy_balance() {
         "published drift {bad1:e} -> {bad2:e}"
     );
 }
+
+/// `point(Q)` and `slope(Q, x)` of the published format against a numeric path: Q evaluated
+/// at the operating point, and a central difference of Q in x there.
+#[test]
+fn point_and_slope_quantities_agree_with_numeric_evaluation() {
+    let (mut sys, eqs) = derive(&root().join("model-specs/twip.toml"));
+    let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap_or_else(|d| panic!("{}", d.render()));
+    let q = |sys: &mut rollgen_derive::system::System, s: &str| {
+        rollgen_derive::check::quantity(sys, &eqs, &la, s).unwrap_or_else(|e| panic!("{s}: {e}"))
+    };
+    let mut b = rollgen_derive::control::bindings(&sys, &[]).unwrap();
+    for (n, v) in &la.linearization.point {
+        let x = eval(&sys, *v, &b);
+        b.set_name(&sys.pool, n, x);
+    }
+    let m = q(&mut sys, "M[phi, theta]");
+    let p = q(&mut sys, "point(M[phi, theta])");
+    assert!((eval(&sys, m, &b) - eval(&sys, p, &b)).abs() < 1e-12);
+    assert!(
+        sys.pool
+            .symbols(p)
+            .iter()
+            .all(|s| sys.params.iter().any(|x| x.sym == *s)),
+        "point() leaves only parameters"
+    );
+    let n = q(&mut sys, "N[phi] @ 1");
+    let sl = q(&mut sys, "slope(N[phi] @ 1, phi)");
+    let h = 1e-6;
+    let at = |sys: &rollgen_derive::system::System, b: &expr::Bindings, phi: f64| {
+        let mut b = b.clone();
+        b.set_name(&sys.pool, "phi", phi);
+        eval(sys, n, &b)
+    };
+    let fd = (at(&sys, &b, h) - at(&sys, &b, -h)) / (2.0 * h);
+    let exact = eval(&sys, sl, &b);
+    assert!((fd - exact).abs() < 1e-6 * exact.abs(), "{fd} vs {exact}");
+    // −M_b g l: the pendulum's weight, from the parameter values directly.
+    let val = |n: &str| sys.params.iter().find(|p| p.name == n).unwrap().value;
+    let want = -val("M_b") * val("g") * val("l");
+    assert!((exact - want).abs() < 1e-12 * want.abs(), "{exact} vs {want}");
+    // A name that is not at the operating point is an error.
+    let err = rollgen_derive::check::quantity(&mut sys, &eqs, &la, "slope(N[phi] @ 1, nope)").unwrap_err();
+    assert!(err.contains("`nope` is not a coordinate"), "{err}");
+}

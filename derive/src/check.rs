@@ -94,6 +94,32 @@ pub struct Outcome {
 /// Look up a derived quantity by name.
 pub fn quantity(sys: &mut System, eqs: &Equations, la: &LinearAnalysis, q: &str) -> Result<ExprId, String> {
     let q = q.trim();
+    // `point(Q)`: Q at the operating point; `slope(Q, x)`: ∂Q/∂x there (the coefficient of δx
+    // in a paper's linearised equation).
+    if let Some(inner) = q.strip_prefix("point(").and_then(|r| r.strip_suffix(')')) {
+        let e = quantity(sys, eqs, la, inner)?;
+        let map = point_map(sys, la)?;
+        let e = sys.pool.subs(e, &map);
+        return Ok(sys.pool.cancel(e));
+    }
+    if let Some(inner) = q.strip_prefix("slope(").and_then(|r| r.strip_suffix(')')) {
+        let (inner, var) = inner
+            .rsplit_once(',')
+            .ok_or("slope(Q, x) needs a quantity and a coordinate or rate")?;
+        let e = quantity(sys, eqs, la, inner)?;
+        let var = var.trim();
+        let map = point_map(sys, la)?;
+        let x = map
+            .iter()
+            .find(|(k, _)| sys.pool.to_text(*k) == var)
+            .and_then(|(k, _)| sys.pool.as_sym(*k))
+            .ok_or_else(|| {
+                format!("slope: `{var}` is not a coordinate, rate or input of the operating point")
+            })?;
+        let d = sys.pool.diff(e, x);
+        let d = sys.pool.subs(d, &map);
+        return Ok(sys.pool.cancel(d));
+    }
     if let Some(rest) = q.strip_prefix("linear.") {
         return linear_quantity(sys, la, rest);
     }
@@ -212,6 +238,24 @@ pub fn quantity(sys: &mut System, eqs: &Equations, la: &LinearAnalysis, q: &str)
                 .unwrap_or_else(|| sys.pool.zero()))
         }
     }
+}
+
+/// The substitution of the operating point (every coordinate, independent rate and input).
+fn point_map(sys: &mut System, la: &LinearAnalysis) -> Result<Vec<(ExprId, ExprId)>, String> {
+    if la.linearization.point.is_empty() {
+        return Err(format!("`{}` has no [operating_point]", sys.name));
+    }
+    la.linearization
+        .point
+        .iter()
+        .map(|(name, v)| {
+            let s = sys
+                .pool
+                .find_sym(name)
+                .ok_or_else(|| format!("operating point names an unknown symbol `{name}`"))?;
+            Ok((sys.pool.sym_expr(s), *v))
+        })
+        .collect()
 }
 
 /// Split `head[a, b]` into `("head", ["a", "b"])`.
