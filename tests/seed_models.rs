@@ -426,3 +426,27 @@ fn twip_planar_drives_the_circle_its_heading_loop_and_wheel_rate_predict() {
         );
     }
 }
+
+#[test]
+fn twip_variants_the_planar_robot_straight_is_the_parent_and_the_exact_rotor_costs_under_1_percent() {
+    let (a, b) = linear_ab("twip.toml", "balance");
+    let (ap, bp) = linear_ab("twip_planar.toml", "pitch");
+    assert!((&a - &ap).norm() < 1e-12 * a.norm(), "A: {a} vs {ap}");
+    // Each motor's column is the parent's: u_R = u_L = u₁/2 is the parent's u₁.
+    for j in 0..2 {
+        assert!(
+            (b.column(0) - bp.column(j)).norm() < 1e-12 * b.norm(),
+            "B column {j}"
+        );
+    }
+    // The rotor turning relative to the body (φ̇ + η β̇ instead of η β̇, eq. 3's approximation).
+    let (ar, br) = linear_ab("twip_rotor_on_body.toml", "balance");
+    let rel = (ar[(1, 0)] - a[(1, 0)]) / a[(1, 0)];
+    assert!(rel > 0.0 && rel < 0.01, "a1 changes by {rel}");
+    // The sliding motion of S = [12, 4.6, 1] stays stable on the exact model.
+    let ev = control::eigenvalues(&sliding_matrix(&ar, &br, &[12.0, 4.6, 1.0]));
+    assert!(
+        ev.iter().filter(|z| z.norm() > 1e-9).all(|z| z.re < 0.0),
+        "{ev:?}"
+    );
+}
