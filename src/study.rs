@@ -494,12 +494,7 @@ pub fn write_outputs(r: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, String
             if !thesis.is_empty() {
                 series.push(("thesis".to_string(), thesis));
             }
-            let stem = format!(
-                "{name}_trend_{}",
-                col.chars()
-                    .map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '_' })
-                    .collect::<String>()
-            );
+            let stem = format!("{name}_trend_{}", file_slug(col));
             files.extend(crate::simulate::figure(
                 out,
                 &stem,
@@ -603,4 +598,18 @@ pub fn write_outputs(r: &StudyResult, out: &Path) -> Result<Vec<PathBuf>, String
         )?);
     }
     Ok(files)
+}
+
+/// A column name as a file name: ASCII letters and digits, one `_` for every other run
+/// (`phi overshoot [%]` → `phi_overshoot`).
+fn file_slug(col: &str) -> String {
+    let mut out = String::new();
+    for ch in col.chars() {
+        if ch.is_ascii_alphanumeric() {
+            out.push(ch);
+        } else if !out.ends_with('_') {
+            out.push('_');
+        }
+    }
+    out.trim_matches('_').to_string()
 }
