@@ -184,14 +184,14 @@ fn gain_value(
         Gain::Number(v) => return Ok(*v),
         Gain::Expr(src) => src,
     };
-    let params: BTreeMap<String, expr::SymId> = sys.params.iter().map(|p| (p.name.clone(), p.sym)).collect();
-    let ids: BTreeMap<String, expr::ExprId> = params
+    let params: Vec<(&str, expr::ExprId)> = sys
+        .params
         .iter()
-        .map(|(n, s)| (n.clone(), sys.pool.sym_expr(*s)))
+        .map(|p| (p.name.as_str(), sys.pool.sym_expr(p.sym)))
         .collect();
     let mut unknown = None;
-    let e = expr::parse::parse(&mut sys.pool, src, &mut |n: &str| {
-        let id = ids.get(n).copied();
+    let e = expr::parse(&mut sys.pool, src, &mut |n: &str| {
+        let id = params.iter().find(|(k, _)| *k == n).map(|(_, e)| *e);
         if id.is_none() && unknown.is_none() {
             unknown = Some(n.to_string());
         }
@@ -199,11 +199,12 @@ fn gain_value(
     });
     let e = match (e, unknown) {
         (_, Some(n)) => {
+            let names: Vec<&str> = params.iter().map(|(k, _)| *k).collect();
             return Err(format!(
                 "gain \"{src}\": `{n}` is not a parameter of `{}` (the parameters are {})",
                 sys.name,
-                params.keys().cloned().collect::<Vec<_>>().join(", ")
-            ))
+                names.join(", ")
+            ));
         }
         (Err(err), None) => return Err(format!("gain \"{src}\": {err}")),
         (Ok(e), None) => e,
@@ -337,7 +338,8 @@ pub struct PlotSpec {
     pub file: String,
     #[serde(default)]
     pub title: String,
-    /// State or input names against time; `path` plots Y against X.
+    /// State or input names against time. (The path on the plane, Y against X, is drawn
+    /// on its own as `NAME_path` when the model has X and Y.)
     pub series: Vec<String>,
     #[serde(default)]
     pub ylabel: String,
@@ -1376,25 +1378,32 @@ pub fn write_outputs(sc: &ScenarioFile, run: &Run, out: &Path) -> Result<Vec<Pat
             series,
         ));
     }
-    if let (Some(xs), Some(ys)) = (run.column("X"), run.column("Y")) {
-        plots.push((
-            "path".into(),
-            format!("{}: path on the plane", sc.scenario.name),
-            "X [m]".into(),
-            "Y [m]".into(),
-            vec![("path".into(), xs.into_iter().zip(ys).collect())],
-        ));
-    }
     for (file, title, xl, yl, series) in plots {
-        let path = file == "path";
-        files.extend(figure_with(
+        files.extend(figure(
             out,
             &format!("{}_{file}", sc.scenario.name),
             &title,
             &xl,
             &yl,
             &series,
-            path,
+        )?);
+    }
+    // The path on the plane, to one scale on both axes.
+    if let (Some(xs), Some(ys)) = (run.column("X"), run.column("Y")) {
+        if sc.plot.iter().any(|p| p.file == "path") {
+            return Err(format!(
+                "[[plot]] file = \"path\" would overwrite the path on the plane, {}_path; choose another name",
+                sc.scenario.name
+            ));
+        }
+        files.extend(figure_with(
+            out,
+            &format!("{}_path", sc.scenario.name),
+            &format!("{}: path on the plane", sc.scenario.name),
+            "X [m]",
+            "Y [m]",
+            &[("path".into(), xs.into_iter().zip(ys).collect())],
+            true,
         )?);
     }
     Ok(files)

@@ -123,6 +123,15 @@ fn default_band() -> f64 {
     0.02
 }
 
+/// The column of a step measure: `phi overshoot [%]`, `phi settling time [s]`.
+fn step_column(kind: &str, state: &str) -> String {
+    if kind == "overshoot" {
+        format!("{state} overshoot [%]")
+    } else {
+        format!("{state} settling time [s]")
+    }
+}
+
 /// Step-response measures of a history that starts at y(0) and settles at its last value
 /// y_f: the overshoot, the largest excursion beyond y_f away from y(0), in % of |y(0) − y_f|;
 /// and the settling time, the last time |y − y_f| exceeds `band` · |y(0) − y_f|.
@@ -250,11 +259,10 @@ pub fn run(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Stud
                 o.linear.clone().ok_or("linear_frequency needs `linear`")?
             )),
             "relation" => columns.push(o.relation.clone().ok_or("relation needs `relation`")?),
-            "overshoot" => columns.push(format!("{} overshoot [%]", o.state.clone().ok_or("overshoot needs `state`")?)),
-            "settling" => columns.push(format!(
-                "{} settling time [s]",
-                o.state.clone().ok_or("settling needs `state`")?
-            )),
+            "overshoot" | "settling" => {
+                let s = o.state.as_deref().ok_or_else(|| format!("{} needs `state`", o.kind))?;
+                columns.push(step_column(&o.kind, s));
+            }
             other => {
                 return Err(format!(
                     "{}: unknown output kind `{other}` (spectrum_peak, final, linear_frequency, relation, overshoot, settling)",
@@ -334,11 +342,8 @@ pub fn run(path: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Stud
                                 .column(s)
                                 .ok_or_else(|| format!("`{s}` is not a state or input"))?;
                             let (ov, ts) = step_metrics(&run.t, &y, o.band);
-                            if o.kind == "overshoot" {
-                                values.insert(format!("{s} overshoot [%]"), ov);
-                            } else {
-                                values.insert(format!("{s} settling time [s]"), ts);
-                            }
+                            let v = if o.kind == "overshoot" { ov } else { ts };
+                            values.insert(step_column(&o.kind, s), v);
                         }
                         "relation" => {
                             let l = o.relation.as_ref().unwrap();

@@ -84,3 +84,19 @@ pub fn eval_matrix(sys: &System, m: &expr::Matrix, b: &Bindings) -> Vec<Vec<f64>
 pub fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
 }
+
+/// Run `model-specs/scenarios/NAME.toml`.
+pub fn scenario(name: &str) -> (rollgen::simulate::ScenarioFile, rollgen::simulate::Run) {
+    let p = root().join(format!("model-specs/scenarios/{name}.toml"));
+    rollgen::simulate::run(&p, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Parameters at their defaults and every symbol at the operating point.
+pub fn point_bindings(sys: &System, la: &rollgen_derive::LinearAnalysis) -> Bindings {
+    let mut b = rollgen_derive::control::bindings(sys, &[]).unwrap();
+    for (name, v) in &la.linearization.point {
+        let x = eval(sys, *v, &b);
+        assert!(b.set_name(&sys.pool, name, x), "{name}");
+    }
+    b
+}

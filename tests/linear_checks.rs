@@ -28,16 +28,6 @@ fn linear_specs() -> Vec<(System, Equations, LinearAnalysis)> {
     out
 }
 
-/// Parameters at their defaults and every symbol at the operating point.
-fn point_bindings(sys: &System, la: &LinearAnalysis) -> Bindings {
-    let mut b = control::bindings(sys, &[]).unwrap();
-    for (name, v) in &la.linearization.point {
-        let x = eval(sys, *v, &b);
-        assert!(b.set_name(&sys.pool, name, x), "{name}");
-    }
-    b
-}
-
 struct Nonlinear {
     force: Vec<expr::ExprId>,
     /// M̄ at the point, used for the rows the spec declares unbalanced.

@@ -70,11 +70,7 @@ fn point_and_slope_quantities_agree_with_numeric_evaluation() {
     let q = |sys: &mut rollgen_derive::system::System, s: &str| {
         rollgen_derive::check::quantity(sys, &eqs, &la, s).unwrap_or_else(|e| panic!("{s}: {e}"))
     };
-    let mut b = rollgen_derive::control::bindings(&sys, &[]).unwrap();
-    for (n, v) in &la.linearization.point {
-        let x = eval(&sys, *v, &b);
-        b.set_name(&sys.pool, n, x);
-    }
+    let b = point_bindings(&sys, &la);
     let m = q(&mut sys, "M[phi, theta]");
     let p = q(&mut sys, "point(M[phi, theta])");
     assert!((eval(&sys, m, &b) - eval(&sys, p, &b)).abs() < 1e-12);

@@ -12,11 +12,7 @@ use rollgen_derive::control;
 fn linear_ab(spec: &str, name: &str) -> (DMatrix<f64>, DMatrix<f64>) {
     let (mut sys, eqs) = derive(&root().join("model-specs").join(spec));
     let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap_or_else(|d| panic!("{}", d.render()));
-    let mut b = control::bindings(&sys, &[]).unwrap();
-    for (n, v) in &la.linearization.point {
-        let x = eval(&sys, *v, &b);
-        assert!(b.set_name(&sys.pool, n, x), "{n}");
-    }
+    let b = point_bindings(&sys, &la);
     let an = la
         .analyses
         .iter()
@@ -143,11 +139,8 @@ fn peaks(t: &[f64], y: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-fn scenario(name: &str) -> rollgen::simulate::Run {
-    let p = root().join(format!("model-specs/scenarios/{name}.toml"));
-    rollgen::simulate::run(&p, &mut |_| {})
-        .unwrap_or_else(|e| panic!("{e}"))
-        .1
+fn run_of(name: &str) -> rollgen::simulate::Run {
+    scenario(name).1
 }
 
 #[test]
@@ -200,14 +193,14 @@ fn sphere_open_loop_roll_has_the_10_s_period_and_the_closed_form_amplitude() {
     let theta = 1.0_f64.to_radians();
     // Linear: u(t) = a (1 − cos Ω₀ t), a = M g l θ / ((m r² + J) Ω₀²).
     let amp = mm * g * l * theta / ((m * r * r + j) * omega0 * omega0);
-    let run = scenario("sphere_roll_open_loop");
+    let run = run_of("sphere_roll_open_loop");
     let u = run.column("u").unwrap();
     for (t, y) in run.t.iter().zip(&u) {
         let want = amp * (1.0 - (omega0 * t).cos());
         assert!((y - want).abs() < 1e-7, "t = {t}: {y} vs {want}");
     }
     // Nonlinear: still about 10 s; J (ψ̇ + v̇ sin u) conserved.
-    let run = scenario("sphere_roll_open_loop_nonlinear");
+    let run = run_of("sphere_roll_open_loop_nonlinear");
     let u = run.column("u").unwrap();
     let p = peaks(&run.t, &u);
     assert!(p.len() >= 3, "{p:?}");
@@ -218,12 +211,14 @@ fn sphere_open_loop_roll_has_the_10_s_period_and_the_closed_form_amplitude() {
         let wz = psid[k] + vd[k] * u[k].sin();
         assert!(wz.abs() < 1e-9, "t = {}: ω_Z = {wz}", run.t[k]);
     }
-    // Two bodies with the servo: the period of the linear pair ±1.994j, 3.15 s.
-    let run = scenario("sphere_two_body_open_loop");
+    // Two bodies with the servo: the period of the derived linear pair (±1.994j, 3.15 s).
+    let (a, _) = linear_ab("sphere_two_body_servo.toml", "lateral_servo");
+    let w = control::eigenvalues(&a).iter().map(|z| z.im).fold(0.0, f64::max);
+    let run = run_of("sphere_two_body_open_loop");
     let u = run.column("u").unwrap();
     let p = peaks(&run.t, &u);
     let period = (p[p.len() - 1] - p[0]) / (p.len() - 1) as f64;
-    let want = 2.0 * std::f64::consts::PI / 1.9938;
+    let want = 2.0 * std::f64::consts::PI / w;
     assert!(
         (period - want).abs() < 0.01 * want,
         "two-body period {period} vs {want}"
@@ -238,8 +233,8 @@ fn sphere_open_loop_roll_has_the_10_s_period_and_the_closed_form_amplitude() {
 
 #[test]
 fn sphere_roll_smc_settles_within_a_second_on_both_models() {
-    let lin = scenario("sphere_roll_smc");
-    let nl = scenario("sphere_roll_smc_nonlinear");
+    let lin = run_of("sphere_roll_smc");
+    let nl = run_of("sphere_roll_smc_nonlinear");
     for run in [&lin, &nl] {
         let u = run.column("u").unwrap();
         // Inside the boundary layer the law is linear: ë = −(k_u2 + k_u3 k_u1/φ) e
@@ -270,7 +265,7 @@ fn sphere_roll_smc_settles_within_a_second_on_both_models() {
 
 #[test]
 fn sphere_roll_smc_with_noisy_sensors_and_the_complementary_filter_holds_the_lean() {
-    let run = scenario("sphere_roll_smc_noise");
+    let run = run_of("sphere_roll_smc_noise");
     let u = run.column("u").unwrap();
     let late: Vec<f64> = run
         .t
@@ -292,7 +287,7 @@ fn sphere_roll_smc_with_noisy_sensors_and_the_complementary_filter_holds_the_lea
 
 #[test]
 fn sphere_speed_smc_reaches_the_surface_at_the_switching_rate_and_slides() {
-    let run = scenario("sphere_speed_smc");
+    let run = run_of("sphere_speed_smc");
     let omega0 = 0.6283185307;
     let (vd, z) = (run.column("vd").unwrap(), run.column("int_vd").unwrap());
     // Straight rolling: (m r² + J) v̈ = τ_v − k_f r v̇ exactly, so the law gives ṡ = −k_v2 = −1
@@ -313,8 +308,8 @@ fn sphere_speed_smc_reaches_the_surface_at_the_switching_rate_and_slides() {
 
 #[test]
 fn sphere_speed_smc_through_the_motor_voltage_is_the_same_closed_loop() {
-    let torque = scenario("sphere_speed_smc");
-    let volt = scenario("sphere_speed_smc_voltage");
+    let torque = run_of("sphere_speed_smc");
+    let volt = run_of("sphere_speed_smc_voltage");
     let (a, b) = (torque.column("vd").unwrap(), volt.column("vd").unwrap());
     let d = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
     assert!(d < 1e-6, "torque vs voltage input: {d}");
@@ -383,7 +378,7 @@ fn gains_written_in_the_specs_parameters_follow_a_parameter_change() {
 
 #[test]
 fn twip_planar_drives_the_circle_its_heading_loop_and_wheel_rate_predict() {
-    let run = scenario("twip_planar_turn");
+    let run = run_of("twip_planar_turn");
     assert!(run.events.is_empty(), "{:?}", run.events);
     let (a, b) = linear_ab("twip_planar.toml", "heading");
     let (a, bl) = (a[(0, 0)], b[(0, 0)]);

@@ -4,11 +4,6 @@
 use crate::common::*;
 use runtime::integrate::{rk4, Dopri5};
 
-fn scenario(name: &str) -> (rollgen::simulate::ScenarioFile, rollgen::simulate::Run) {
-    let p = root().join(format!("model-specs/scenarios/{name}.toml"));
-    rollgen::simulate::run(&p, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"))
-}
-
 fn at(run: &rollgen::simulate::Run, name: &str, t: f64) -> f64 {
     let k = run
         .t
