@@ -177,6 +177,22 @@ fn sphere_lumped_and_two_body_lateral_poles() {
     let w2 = (mm * g * l + omega0 * omega0 * (j + m * r * r - mm * l * l - mm * l * r))
         / (j + m * r * r - 2.0 * mm * l * r);
     assert!((w - w2.sqrt()).abs() < 1e-9, "{w} vs {}", w2.sqrt());
+    // The speed pole: the lumped −k_f r/(m r² + J) against the two-body model's real pole
+    // (docs/sphere-models.md: it moves by 2 %).
+    let lumped = -0.57 * r / (m * r * r + j);
+    let (a, _) = linear_ab("sphere_two_body.toml", "longitudinal");
+    let real = control::eigenvalues(&a)
+        .iter()
+        .filter(|z| z.im.abs() < 1e-9 && z.re < -1e-6)
+        .map(|z| z.re)
+        .collect::<Vec<_>>();
+    assert_eq!(real.len(), 1, "{real:?}");
+    let shift = (real[0] - lumped) / lumped;
+    assert!(
+        shift > 0.0 && shift < 0.025,
+        "speed pole {} vs {lumped}: {shift}",
+        real[0]
+    );
     // The non-minimum-phase zeros ±√(g/(r − l)) of the lean: the transfer numerator
     // vanishes there (C (sI − A)⁻¹ B at s = 7.81 is 0 up to rounding against its size at 1).
     let (a, b) = linear_ab("sphere_two_body_servo.toml", "lateral_servo");
