@@ -9,6 +9,7 @@
 
 use crate::num::Q;
 use crate::pool::{ExprId, Func, Node, Pool};
+use crate::sparse::{Atoms, SPARSE_MIN_PRODUCTS};
 use rustc_hash::FxHashMap;
 
 /// Memo table for one expansion run; reuse it across calls that share subexpressions.
@@ -136,11 +137,43 @@ impl Pool {
             }
             return self.add(&parts);
         }
+        if let Some(r) = self.sparse_power(s, &terms, n) {
+            return r;
+        }
         let mut acc = s;
         for _ in 1..n {
             acc = self.distribute(acc, s);
         }
         acc
+    }
+
+    /// `s^n` on sparse polynomials (`crate::sparse`) when the repeated product's last step would
+    /// pair at least `SPARSE_MIN_PRODUCTS` terms by the multinomial count of `s^(n-1)`, and the
+    /// terms are eligible; else `None`.
+    pub(crate) fn sparse_power(&mut self, s: ExprId, terms: &[(ExprId, Q)], n: u32) -> Option<ExprId> {
+        let t = terms.len() as u128;
+        // C(n - 1 + t - 1, t - 1): the terms of a t-term sum to the power n - 1, at most.
+        let mut bound: u128 = 1;
+        for i in 1..t {
+            bound = bound.saturating_mul(u128::from(n) - 1 + i) / i;
+            if bound > 1 << 64 {
+                break;
+            }
+        }
+        if bound.saturating_mul(t) < SPARSE_MIN_PRODUCTS as u128 {
+            return None;
+        }
+        let atoms = Atoms::of(self, &[terms])?;
+        let base = atoms.sparse(self, terms);
+        if !base.fits_power(n) {
+            return None;
+        }
+        let text = self.to_text_short(s, 80);
+        let mut acc = atoms.sparse(self, terms);
+        for _ in 1..n {
+            acc = acc.mul(&base, || format!("expanding `({text})^{n}`"));
+        }
+        Some(atoms.build(self, acc))
     }
 
     /// `s^n` multiplied out (`s` expanded).
@@ -182,14 +215,26 @@ impl Pool {
         let ta = self.terms_of(a);
         let tb = self.terms_of(b);
         let products = ta.len().saturating_mul(tb.len());
+        if products >= SPARSE_MIN_PRODUCTS {
+            if let Some(r) = self.sparse_product(&ta, &tb) {
+                return r;
+            }
+        }
+        self.distribute_terms(&ta, &tb)
+    }
+
+    /// The product of two expanded polynomials given by their terms, node by node: every
+    /// product of two monomials is built by `mul` (roots merge: `√s · √s = s`).
+    pub(crate) fn distribute_terms(&mut self, ta: &[(ExprId, Q)], tb: &[(ExprId, Q)]) -> ExprId {
+        let products = ta.len().saturating_mul(tb.len());
         crate::budget::charge(products as u64);
         crate::budget::check_terms(products / 16, || {
             format!("multiplying out a product of {} by {} terms", ta.len(), tb.len())
         });
         let mut constant = Q::zero();
         let mut out: Vec<(ExprId, Q)> = Vec::with_capacity(ta.len() * tb.len());
-        for (x, cx) in &ta {
-            for (y, cy) in &tb {
+        for (x, cx) in ta {
+            for (y, cy) in tb {
                 let c = cx * cy;
                 let p = self.mul2(*x, *y);
                 match self.node(p) {
@@ -215,6 +260,18 @@ impl Pool {
             });
         }
         r
+    }
+
+    /// The product of two large expanded polynomials on sparse polynomials, if eligible.
+    pub(crate) fn sparse_product(&mut self, ta: &[(ExprId, Q)], tb: &[(ExprId, Q)]) -> Option<ExprId> {
+        let atoms = Atoms::of(self, &[ta, tb])?;
+        let (sa, sb) = (atoms.sparse(self, ta), atoms.sparse(self, tb));
+        if !sa.fits_product(&sb) {
+            return None;
+        }
+        let (na, nb) = (ta.len(), tb.len());
+        let r = sa.mul(&sb, || format!("multiplying out a product of {na} by {nb} terms"));
+        Some(atoms.build(self, r))
     }
 
     /// `f(a)` for f = sin or cos of an expanded argument, expanded by the angle-sum and

@@ -48,6 +48,7 @@ pub mod pool;
 pub mod print;
 pub mod ratfun;
 pub mod series;
+mod sparse;
 pub mod subs;
 pub mod trig;
 

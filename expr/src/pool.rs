@@ -113,7 +113,8 @@ pub struct Symbol {
 #[derive(Clone)]
 pub struct Pool {
     nodes: Vec<Node>,
-    memo: FxHashMap<Node, ExprId>,
+    /// Hash-consing: ids of `nodes` by the node's hash (the node is stored once, in `nodes`).
+    memo: hashbrown::HashTable<ExprId>,
     syms: Vec<Symbol>,
     sym_by_name: FxHashMap<String, SymId>,
     /// `deriv[s]` is the symbol of the time derivative of `s`, if `s` is time-dependent.
@@ -127,6 +128,12 @@ pub struct Pool {
     /// The structural order's degrees and sorted children, kept for the pool's life: a node
     /// never changes, so neither do they (the canonical constructors ask for leading terms).
     pub(crate) order_cache: std::cell::RefCell<crate::print::OrderCache>,
+}
+
+/// The hash the arena's hash-consing table keys a node by.
+fn node_hash(n: &Node) -> u64 {
+    use std::hash::BuildHasher;
+    rustc_hash::FxBuildHasher.hash_one(n)
 }
 
 impl Default for Pool {
@@ -145,7 +152,7 @@ impl Pool {
     pub fn new() -> Pool {
         Pool {
             nodes: Vec::new(),
-            memo: FxHashMap::default(),
+            memo: hashbrown::HashTable::new(),
             syms: Vec::new(),
             sym_by_name: FxHashMap::default(),
             deriv: Vec::new(),
@@ -171,7 +178,9 @@ impl Pool {
     fn intern(&mut self, n: Node) -> ExprId {
         // The budget is charged before anything changes, so an unwind leaves the pool whole.
         crate::budget::charge(1 + node_size(&n));
-        if let Some(&id) = self.memo.get(&n) {
+        let hash = node_hash(&n);
+        let nodes = &self.nodes;
+        if let Some(&id) = self.memo.find(hash, |id| nodes[id.index()] == n) {
             return id;
         }
         crate::budget::check_nodes(self.nodes.len());
@@ -181,8 +190,10 @@ impl Pool {
         let id = ExprId(u32::try_from(self.nodes.len()).expect("expression arena exceeds u32"));
         debug_assert!(self.children(&n).iter().all(|c| *c < id));
         debug_assert!(self.is_canonical(&n), "non-canonical node {n:?}");
-        self.nodes.push(n.clone());
-        self.memo.insert(n, id);
+        self.nodes.push(n);
+        let nodes = &self.nodes;
+        self.memo
+            .insert_unique(hash, id, |id| node_hash(&nodes[id.index()]));
         id
     }
 
@@ -540,7 +551,14 @@ impl Pool {
     /// The canonical product of `args`.
     pub fn mul(&mut self, args: &[ExprId]) -> ExprId {
         let mut coeff = Q::one();
-        let mut factors: Vec<(ExprId, Q)> = Vec::with_capacity(args.len());
+        let n: usize = args
+            .iter()
+            .map(|&a| match self.node(a) {
+                Node::Mul { factors, .. } => factors.len(),
+                _ => 1,
+            })
+            .sum();
+        let mut factors: Vec<(ExprId, Q)> = Vec::with_capacity(n);
         for &a in args {
             match self.node(a) {
                 Node::Num(q) => coeff *= q,
@@ -574,13 +592,20 @@ impl Pool {
             }
         }
         factors.sort_by_key(|f| f.0);
-        let mut merged: Vec<(ExprId, Q)> = Vec::with_capacity(factors.len());
-        for (b, e) in factors {
-            match merged.last_mut() {
-                Some(last) if last.0 == b => last.1 += &e,
-                _ => merged.push((b, e)),
+        // Merge equal bases in place (the vector is exactly the node's storage when nothing
+        // merges, so `into_boxed_slice` below does not reallocate).
+        let mut merged = factors;
+        let mut w = 0;
+        for r in 0..merged.len() {
+            if w > 0 && merged[w - 1].0 == merged[r].0 {
+                let e = std::mem::replace(&mut merged[r].1, Q::zero());
+                merged[w - 1].1 += &e;
+            } else {
+                merged.swap(w, r);
+                w += 1;
             }
         }
+        merged.truncate(w);
         merged.retain(|f| !f.1.is_zero());
         // A product base may only carry a fractional exponent (`sqrt(2 x)`); once merging makes
         // the exponent an integer, distribute it.
@@ -621,6 +646,16 @@ impl Pool {
         self.intern(Node::Mul {
             coeff,
             factors: merged.into_boxed_slice(),
+        })
+    }
+
+    /// A product node from factors already in canonical order (bases sorted by id, exponents
+    /// non-zero, no base a number or a product, more than one factor or an exponent other than
+    /// one) and coefficient one: the sparse expansion's monomials.
+    pub(crate) fn mul_node(&mut self, factors: Vec<(ExprId, Q)>) -> ExprId {
+        self.intern(Node::Mul {
+            coeff: Q::one(),
+            factors: factors.into_boxed_slice(),
         })
     }
 
