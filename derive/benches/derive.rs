@@ -1,5 +1,6 @@
 //! Derivation time of every spec in `model-specs/` (load, kinematics, Lagrange, elimination),
-//! and of the whole directory; then the linearisation and analysis of every linear model.
+//! and of the whole directory; then the linearisation and analysis of every linear model, and
+//! the exact analyses alone on both paths.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::path::PathBuf;
@@ -95,6 +96,37 @@ fn benches(c: &mut Criterion) {
             }
         })
     });
+    g.finish();
+
+    // The exact analyses alone (issue 16), from the linearised models: over common
+    // denominators (`fraction_free`, what `analyze` runs) against the expression path
+    // (`analysis::analyze_by_expressions`) in the same run; the shipped models in the DAG form
+    // (numeric analyses only) are left out.
+    let mut g = c.benchmark_group("analysis");
+    g.sample_size(10);
+    for (sys, eqs) in derived
+        .iter()
+        .filter(|(s, _)| s.form != rollgen_derive::form::Form::Dag)
+    {
+        let mut s0 = sys.clone();
+        let lin = rollgen_derive::linear::linearize(&mut s0, eqs).unwrap();
+        g.bench_function(format!("{}_fraction_free", sys.name), |b| {
+            b.iter(|| {
+                let mut s = s0.clone();
+                for m in &lin.models {
+                    std::hint::black_box(rollgen_derive::analysis::analyze(&mut s, m));
+                }
+            })
+        });
+        g.bench_function(format!("{}_by_expressions", sys.name), |b| {
+            b.iter(|| {
+                let mut s = s0.clone();
+                for m in &lin.models {
+                    std::hint::black_box(rollgen_derive::analysis::analyze_by_expressions(&mut s, m));
+                }
+            })
+        });
+    }
     g.finish();
 }
 

@@ -58,7 +58,7 @@ pub struct Analysis {
 }
 
 /// A symbol for `s` or a gain that does not clash with the model's own names.
-fn fresh(sys: &mut System, base: &str) -> SymId {
+pub(crate) fn fresh(sys: &mut System, base: &str) -> SymId {
     let taken = |sys: &System, n: &str| {
         sys.param(n).is_some()
             || sys.inputs.iter().any(|i| i.name == n)
@@ -210,6 +210,11 @@ impl KnownFactors {
         KnownFactors { basis }
     }
 
+    /// The sums divided out, in order.
+    pub(crate) fn basis(&self) -> &[ExprId] {
+        &self.basis
+    }
+
     /// `p` with every basis factor divided out as often as it divides: (rest, [(f, k)]).
     fn split(&self, pool: &mut Pool, mut p: ExprId) -> (ExprId, Vec<(ExprId, i64)>) {
         let mut found = Vec::new();
@@ -258,20 +263,32 @@ impl KnownFactors {
     }
 }
 
-/// Analyse one linear model.
+/// Analyse one linear model: over common denominators (`crate::fraction_free`) when its
+/// entries allow, else on expressions; both give the same expressions.
 pub fn analyze(sys: &mut System, model: &LinearModel) -> Analysis {
+    if let Some(a) = crate::fraction_free::analyze(sys, model) {
+        return a;
+    }
+    analyze_by_expressions(sys, model)
+}
+
+/// Analyse one linear model on expressions, every intermediate put in lowest terms (`cancel`).
+pub fn analyze_by_expressions(sys: &mut System, model: &LinearModel) -> Analysis {
     let s = fresh(sys, "s");
     let gains: Vec<SymId> = if model.b.cols == 1 {
         (1..=model.a.rows).map(|k| fresh(sys, &format!("k{k}"))).collect()
     } else {
         vec![]
     };
+    let mut stages = crate::trace::Stages::new(sys);
     let pool = &mut sys.pool;
     let (a, b, c, d) = model.realization(pool);
     let n = a.rows;
     let charpoly = charpoly_low_first(pool, &a);
+    stages.done("  characteristic polynomial", pool);
     let ctrb = krylov(pool, &a, &b);
     let (ctrb_det, ctrb_rank) = det_or_rank(pool, &ctrb);
+    stages.done("  controllability", pool);
     let ot = krylov(pool, &a.transpose(), &c.transpose());
     let obsv = ot.transpose();
     let (obsv_det, obsv_rank) = if c.rows == 0 {
@@ -279,6 +296,7 @@ pub fn analyze(sys: &mut System, model: &LinearModel) -> Analysis {
     } else {
         det_or_rank(pool, &obsv)
     };
+    stages.done("  observability", pool);
 
     let mut transfer: Vec<Transfer> = Vec::new();
     for (o, oname) in model.outputs.iter().enumerate() {
@@ -341,6 +359,7 @@ pub fn analyze(sys: &mut System, model: &LinearModel) -> Analysis {
         }
     }
 
+    stages.done("  transfer functions", pool);
     let closed_loop = if b.cols == 1 {
         let krow: Vec<ExprId> = gains.iter().map(|g| pool.sym_expr(*g)).collect();
         let k = Matrix::new(1, n, krow);
@@ -350,6 +369,7 @@ pub fn analyze(sys: &mut System, model: &LinearModel) -> Analysis {
     } else {
         None
     };
+    stages.done("  closed loop", pool);
     // Display forms over the model's own factors (values unchanged).
     let mut entries: Vec<ExprId> = a.data.clone();
     entries.extend(b.data.iter().copied());
@@ -368,6 +388,7 @@ pub fn analyze(sys: &mut System, model: &LinearModel) -> Analysis {
         }
     }
     let closed_loop = closed_loop.map(|c| c.iter().map(|x| kf.tidy(pool, *x)).collect::<Vec<_>>());
+    stages.done("  display over known factors", pool);
     Analysis {
         model: model.name.clone(),
         s,

@@ -43,6 +43,7 @@ pub mod elimination;
 pub mod equations;
 pub mod forces;
 pub mod form;
+pub mod fraction_free;
 pub mod kinematics;
 pub mod lagrange;
 pub mod linear;

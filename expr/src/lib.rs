@@ -65,4 +65,4 @@ pub use parse::{parse, ParseError};
 pub use poly::Poly;
 pub use pool::{ExprId, Func, Node, Pool, SymId, SymKind};
 pub use print::Text;
-pub use ratfun::{reduce_pythagoras, RatFun};
+pub use ratfun::{lowest_terms, reduce_pythagoras, RatFun};

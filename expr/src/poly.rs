@@ -69,6 +69,159 @@ fn mono_div(m: &[u32], d: &[u32]) -> Mono {
     m.iter().zip(d).map(|(x, y)| x - y).collect()
 }
 
+/// The product on packed exponents: each variable gets just the bits its degree in the product
+/// needs, variable 0 in the most significant field, so a key's numeric order is the
+/// lexicographic order of its monomial and adding keys adds exponents without carries. The
+/// products accumulate in a hash map and are sorted once. `None` when the fields exceed 128
+/// bits (then the row merge of `Poly::mul`).
+fn mul_packed(a: &Poly, b: &Poly) -> Option<Poly> {
+    let (da, db) = (a.degrees(), b.degrees());
+    let n = a.nvars;
+    let mut widths = Vec::with_capacity(n);
+    let mut total = 0u32;
+    for i in 0..n {
+        let need = da[i] + db[i];
+        let w = if need == 0 { 0 } else { 32 - need.leading_zeros() };
+        total += w;
+        if total > 128 {
+            return None;
+        }
+        widths.push(w);
+    }
+    let mut shifts = Vec::with_capacity(n);
+    let mut used = 0;
+    for &w in &widths {
+        used += w;
+        shifts.push(total - used);
+    }
+    let pack = |m: &[u32]| -> u128 {
+        m.iter().zip(&shifts).fold(
+            0u128,
+            |k, (&e, &s)| if e == 0 { k } else { k | (u128::from(e) << s) },
+        )
+    };
+    let pb: Vec<u128> = b.terms.iter().map(|t| pack(&t.0)).collect();
+    crate::budget::charge((a.len() * b.len()) as u64);
+    let mut acc: rustc_hash::FxHashMap<u128, Q> =
+        rustc_hash::FxHashMap::with_capacity_and_hasher((a.len() * b.len()).min(1 << 16), Default::default());
+    for (ma, ca) in &a.terms {
+        let ka = pack(ma);
+        for ((_, cb), kb) in b.terms.iter().zip(&pb) {
+            let v = ca * cb;
+            match acc.entry(ka + kb) {
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(v);
+                }
+                std::collections::hash_map::Entry::Occupied(mut e) => {
+                    *e.get_mut() += &v;
+                }
+            }
+        }
+    }
+    let mut keyed: Vec<(u128, Q)> = acc.into_iter().filter(|(_, c)| !c.is_zero()).collect();
+    keyed.sort_unstable_by(|x, y| y.0.cmp(&x.0));
+    let terms: Vec<(Mono, Q)> = keyed
+        .into_iter()
+        .map(|(k, c)| {
+            let m = widths
+                .iter()
+                .zip(&shifts)
+                .map(|(&w, &s)| {
+                    if w == 0 {
+                        0
+                    } else {
+                        ((k >> s) & ((1u128 << w) - 1)) as u32
+                    }
+                })
+                .collect();
+            (m, c)
+        })
+        .collect();
+    crate::budget::check_terms(terms.len(), || {
+        format!("multiplying polynomials of {} and {} terms", a.len(), b.len())
+    });
+    if let (Some(f), Some(l)) = (terms.first(), terms.last()) {
+        crate::budget::check_bits(f.1.bits().max(l.1.bits()));
+    }
+    Some(Poly { nvars: n, terms })
+}
+
+/// Exact division on packed exponents (the layout of `mul_packed`, sized by the dividend's
+/// degrees `ds`): the remainder in an ordered map of `u128` keys. A quotient term whose degree
+/// in some variable exceeds `ds − dd` proves the division inexact (degrees add in a product),
+/// so no field ever carries. `Some(None)` for an inexact division, `None` when the fields
+/// exceed 128 bits.
+fn div_exact_packed(f: &Poly, d: &Poly, dd: &[u32], ds: &[u32]) -> Option<Option<Poly>> {
+    let n = f.nvars;
+    let mut widths = Vec::with_capacity(n);
+    let mut total = 0u32;
+    for &e in ds {
+        let w = if e == 0 { 0 } else { 32 - e.leading_zeros() };
+        total += w;
+        if total > 128 {
+            return None;
+        }
+        widths.push(w);
+    }
+    let mut shifts = Vec::with_capacity(n);
+    let mut used = 0;
+    for &w in &widths {
+        used += w;
+        shifts.push(total - used);
+    }
+    let pack = |m: &[u32]| -> u128 {
+        m.iter().zip(&shifts).fold(
+            0u128,
+            |k, (&e, &s)| if e == 0 { k } else { k | (u128::from(e) << s) },
+        )
+    };
+    let field = |k: u128, i: usize| -> u32 {
+        if widths[i] == 0 {
+            0
+        } else {
+            ((k >> shifts[i]) & ((1u128 << widths[i]) - 1)) as u32
+        }
+    };
+    let (ld, lc) = &d.terms[0];
+    let lk = pack(ld);
+    let rest: Vec<(u128, &Q)> = d.terms[1..].iter().map(|(m, c)| (pack(m), c)).collect();
+    let inv = lc.recip();
+    let mut rem: std::collections::BTreeMap<u128, Q> =
+        f.terms.iter().map(|(m, c)| (pack(m), c.clone())).collect();
+    let mut quo: Vec<(u128, Q)> = Vec::new();
+    while let Some((m, c)) = rem.pop_last() {
+        for i in 0..n {
+            let e = field(m, i);
+            if e < ld[i] || e - ld[i] + dd[i] > ds[i] {
+                return Some(None);
+            }
+        }
+        crate::budget::charge(d.len() as u64);
+        let qk = m - lk;
+        let qc = &c * &inv;
+        for (tk, k) in &rest {
+            let v = -(*k * &qc);
+            match rem.entry(tk + qk) {
+                std::collections::btree_map::Entry::Vacant(e) => {
+                    e.insert(v);
+                }
+                std::collections::btree_map::Entry::Occupied(mut e) => {
+                    *e.get_mut() += &v;
+                    if e.get().is_zero() {
+                        e.remove();
+                    }
+                }
+            }
+        }
+        quo.push((qk, qc));
+    }
+    let terms = quo
+        .into_iter()
+        .map(|(k, c)| ((0..n).map(|i| field(k, i)).collect(), c))
+        .collect();
+    Some(Some(Poly { nvars: n, terms }))
+}
+
 /// Merge two term lists sorted in decreasing order, adding coefficients of equal monomials.
 fn merge(a: Vec<(Mono, Q)>, b: Vec<(Mono, Q)>) -> Vec<(Mono, Q)> {
     crate::budget::charge((a.len() + b.len()) as u64);
@@ -322,6 +475,16 @@ impl Poly {
             1 => return b.mul_term(&a.terms[0].0, &a.terms[0].1),
             _ => {}
         }
+        if let Some(p) = mul_packed(a, b) {
+            return p;
+        }
+        a.mul_rows(b)
+    }
+
+    /// The product by merging one sorted row per term of `self` (the shorter factor) pairwise:
+    /// for any number of variables and degrees.
+    pub(crate) fn mul_rows(&self, b: &Poly) -> Poly {
+        let a = self;
         // One row per term of the shorter factor, each already sorted; merge them pairwise.
         let mut rows: Vec<Vec<(Mono, Q)>> = a.terms.iter().map(|(m, c)| b.mul_term(m, c).terms).collect();
         while rows.len() > 1 {
@@ -400,22 +563,43 @@ impl Poly {
                 terms: out,
             });
         }
+        if let Some(q) = div_exact_packed(self, d, &dd, &ds) {
+            return q;
+        }
+        self.div_exact_map(d)
+    }
+
+    /// The exact division of `div_exact` on unpacked monomials, for any degrees (`d` neither
+    /// zero nor a monomial, its degrees within `self`'s).
+    pub(crate) fn div_exact_map(&self, d: &Poly) -> Option<Poly> {
+        let (ld, lc) = &d.terms[0];
+        // The remainder in an ordered map: each quotient term costs |d| updates of
+        // O(log |rem|), where re-merging the whole remainder cost O(|rem|) per term.
         let inv = lc.recip();
-        let mut rem = self.terms.clone();
+        let mut rem: std::collections::BTreeMap<Mono, Q> = self.terms.iter().cloned().collect();
         let mut quo: Vec<(Mono, Q)> = Vec::new();
-        while let Some((m, c)) = rem.first() {
-            if !mono_divides(ld, m) {
+        while let Some((m, c)) = rem.pop_last() {
+            if !mono_divides(ld, &m) {
                 return None;
             }
-            let qm = mono_div(m, ld);
-            let qc = c * &inv;
+            crate::budget::charge(d.len() as u64);
+            let qm = mono_div(&m, ld);
+            let qc = &c * &inv;
             // rem -= q_term * d; the leading terms cancel exactly.
-            let sub: Vec<(Mono, Q)> = d.terms[1..]
-                .iter()
-                .map(|(t, k)| (mono_mul(t, &qm), -(k * &qc)))
-                .collect();
-            rem.remove(0);
-            rem = merge(rem, sub);
+            for (t, k) in &d.terms[1..] {
+                let v = -(k * &qc);
+                match rem.entry(mono_mul(t, &qm)) {
+                    std::collections::btree_map::Entry::Vacant(e) => {
+                        e.insert(v);
+                    }
+                    std::collections::btree_map::Entry::Occupied(mut e) => {
+                        *e.get_mut() += &v;
+                        if e.get().is_zero() {
+                            e.remove();
+                        }
+                    }
+                }
+            }
             quo.push((qm, qc));
         }
         Some(Poly {
@@ -588,6 +772,23 @@ impl Poly {
         let g = self.gcd(other);
         let a = self.primitive().div_exact(&g).expect("gcd divides");
         a.mul(&other.primitive())
+    }
+
+    /// The same polynomial over `nvars` variables, variable `i` becoming `map[i]`.
+    pub fn embed(&self, map: &[usize], nvars: usize) -> Poly {
+        assert_eq!(map.len(), self.nvars, "one target per variable");
+        let terms = self
+            .terms
+            .iter()
+            .map(|(m, c)| {
+                let mut e = vec![0; nvars];
+                for (i, &k) in m.iter().enumerate() {
+                    e[map[i]] += k;
+                }
+                (e, c.clone())
+            })
+            .collect();
+        Poly::from_terms(nvars, terms)
     }
 
     /// The same polynomial over the variables `keep` (in that order); the others must not occur.

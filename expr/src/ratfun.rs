@@ -441,6 +441,52 @@ impl Pool {
     }
 }
 
+/// `num / den` (`den ≠ 0`) in this module's normal form: divided by their gcd, the denominator
+/// normalised (integer coefficients with gcd one, positive leading coefficient), zero as `0 / 1`.
+pub fn lowest_terms(num: Poly, den: Poly) -> (Poly, Poly) {
+    if num.is_zero() {
+        let n = num.nvars();
+        return (num, Poly::one(n));
+    }
+    let g = num.gcd(&den);
+    let (num, den) = if g.is_one() {
+        (num, den)
+    } else {
+        (
+            num.div_exact(&g).expect("gcd divides"),
+            den.div_exact(&g).expect("gcd divides"),
+        )
+    };
+    let c = den.num_content();
+    if c.is_one() {
+        (num, den)
+    } else {
+        let inv = c.recip();
+        (num.scale(&inv), den.scale(&inv))
+    }
+}
+
+impl Pool {
+    /// `e` as numerator and denominator polynomials over `vars` (plain atoms in structural
+    /// order, as `to_ratfun` orders them), in lowest terms; `None` when `e` has an atom that is
+    /// not in `vars`.
+    pub fn ratfun_over(&mut self, e: ExprId, vars: &[ExprId]) -> Option<(Poly, Poly)> {
+        let r = self.to_ratfun(e);
+        let map: Option<Vec<usize>> = r.vars.iter().map(|v| vars.iter().position(|w| w == v)).collect();
+        let map = map?;
+        Some((r.num.embed(&map, vars.len()), r.den.embed(&map, vars.len())))
+    }
+
+    /// Is `v` an atom of `to_ratfun` that is a plain variable (a symbol, π, a function or
+    /// `atan2`), not a root or the inverse of a zero?
+    pub fn is_plain_atom(&self, v: ExprId) -> bool {
+        matches!(
+            self.node(v),
+            Node::Sym(_) | Node::Pi | Node::Func(..) | Node::Atan2(..)
+        )
+    }
+}
+
 /// Drop the variables that occur in neither polynomial.
 fn compact(vars: Vec<ExprId>, num: Poly, den: Poly) -> RatFun {
     let (dn, dd) = (num.degrees(), den.degrees());
@@ -614,23 +660,7 @@ impl<'a> Conv<'a> {
         if num.is_zero() {
             return (num, self.one());
         }
-        let (num, den) = (self.reduce(num), self.reduce(den));
-        let g = num.gcd(&den);
-        let (num, den) = if g.is_one() {
-            (num, den)
-        } else {
-            (
-                num.div_exact(&g).expect("gcd divides"),
-                den.div_exact(&g).expect("gcd divides"),
-            )
-        };
-        let c = den.num_content();
-        if c.is_one() {
-            (num, den)
-        } else {
-            let inv = c.recip();
-            (num.scale(&inv), den.scale(&inv))
-        }
+        lowest_terms(self.reduce(num), self.reduce(den))
     }
 
     /// After a product: with root relations, reduce by them and cancel again (reduction can

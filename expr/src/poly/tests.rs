@@ -382,3 +382,34 @@ fn gcd_dense_ten_variables() {
         assert_eq!(ga.gcd(&gb), g.mul(&a.gcd(&b)).primitive());
     }
 }
+
+/// The packed product and exact division (`mul_packed`, `div_exact_packed`) against the
+/// unpacked ones (`mul_rows`, `div_exact_map`) on random polynomials: few and many variables,
+/// low and high degrees (beyond 128 bits the packed path declines and `mul` is `mul_rows`).
+#[test]
+fn packed_arithmetic_is_the_unpacked_one() {
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    for (nvars, maxdeg) in [(1, 3), (3, 4), (6, 2), (12, 3), (20, 1), (40, 3), (4, 200)] {
+        for _ in 0..20 {
+            let (na, nb) = (1 + rng.below(30) as usize, 2 + rng.below(20) as usize);
+            let a = random_poly(&mut rng, nvars, na, maxdeg);
+            let b = random_poly(&mut rng, nvars, nb, maxdeg);
+            let p = a.mul(&b);
+            assert_eq!(p, a.mul_rows(&b), "product, {nvars} variables");
+            assert_eq!(p, b.mul_rows(&a));
+            // Exact: both give the cofactor.
+            assert_eq!(p.div_exact(&b).as_ref(), Some(&a), "quotient");
+            if !b.is_monomial() && !b.is_constant() {
+                assert_eq!(p.div_exact_map(&b).as_ref(), Some(&a));
+            }
+            // Inexact: p + 1 is not a multiple of b (b is not constant).
+            if !b.is_constant() {
+                let p1 = p.add(&Poly::one(nvars));
+                assert_eq!(p1.div_exact(&b), None, "inexact");
+                if !b.is_monomial() {
+                    assert_eq!(p1.div_exact_map(&b), None);
+                }
+            }
+        }
+    }
+}
