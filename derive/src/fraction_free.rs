@@ -777,9 +777,9 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
 /// `KnownFactors::tidy` of the expression of `f`, with the divisions by the known factors
 /// taken on the polynomials.
 fn tidy_frac(pool: &mut Pool, cx: &Ctx, basis: &[(ExprId, Poly)], f: &Frac) -> ExprId {
-    let e = cx.expr(pool, f);
-    if pool.is_zero(e) || pool.as_num(e).is_some() {
-        return e;
+    // A number (zero included) is its own display form.
+    if f.num.is_constant() && f.den.is_constant() {
+        return cx.expr(pool, f);
     }
     let split = |mut p: Poly| -> (Poly, Vec<(ExprId, i64)>) {
         let mut found = Vec::new();
@@ -804,6 +804,7 @@ fn tidy_frac(pool: &mut Pool, cx: &Ctx, basis: &[(ExprId, Poly)], f: &Frac) -> E
     let (rn, fnum) = split(f.num.clone());
     let (rd, fden) = split(f.den.clone());
     if fnum.is_empty() && fden.is_empty() {
+        let e = cx.expr(pool, f);
         return pool.factor_common(e);
     }
     let rn = pool.poly_expr(&rn, &cx.vars);
