@@ -101,7 +101,11 @@ fn mul_packed(a: &Poly, b: &Poly) -> Option<Poly> {
         )
     };
     let pb: Vec<u128> = b.terms.iter().map(|t| pack(&t.0)).collect();
-    crate::budget::charge((a.len() * b.len()) as u64);
+    // Charged as the row merge of `mul_rows` is (its rows, then about log2 |a| merge levels of
+    // |a| |b| terms each), so that a budget stops a computation at the same point whichever
+    // path multiplies.
+    let levels = u64::from(usize::BITS - (a.len().max(1) - 1).leading_zeros());
+    crate::budget::charge((a.len() * b.len()) as u64 * (1 + levels));
     let mut acc: rustc_hash::FxHashMap<u128, Q> =
         rustc_hash::FxHashMap::with_capacity_and_hasher((a.len() * b.len()).min(1 << 16), Default::default());
     for (ma, ca) in &a.terms {
@@ -196,7 +200,9 @@ fn div_exact_packed(f: &Poly, d: &Poly, dd: &[u32], ds: &[u32]) -> Option<Option
                 return Some(None);
             }
         }
-        crate::budget::charge(d.len() as u64);
+        // Charged as the merge of the remainder was (|rem| + |d| per quotient term), so that a
+        // budget stops at the same point as before this division got faster.
+        crate::budget::charge((rem.len() + d.len()) as u64);
         let qk = m - lk;
         let qc = &c * &inv;
         for (tk, k) in &rest {
@@ -582,7 +588,7 @@ impl Poly {
             if !mono_divides(ld, &m) {
                 return None;
             }
-            crate::budget::charge(d.len() as u64);
+            crate::budget::charge((rem.len() + d.len()) as u64);
             let qm = mono_div(&m, ld);
             let qc = &c * &inv;
             // rem -= q_term * d; the leading terms cancel exactly.
