@@ -315,14 +315,16 @@ pub struct Solution {
     pub x_end: Vec<f64>,
 }
 
-struct Step {
+/// One accepted step's dense output, borrowing the step's state and stages (nothing is
+/// copied or allocated per step).
+struct Step<'a> {
     t: f64,
     h: f64,
-    x: Vec<f64>,
-    k: [Vec<f64>; 7],
+    x: &'a [f64],
+    k: &'a [Vec<f64>; 7],
 }
 
-impl Step {
+impl Step<'_> {
     fn dense(&self, t: f64, out: &mut [f64]) {
         let th = (t - self.t) / self.h;
         let pw = [th, th * th, th * th * th, th * th * th * th];
@@ -443,12 +445,7 @@ impl Dopri5 {
             }
             // Accepted.
             sol.steps += 1;
-            let step = Step {
-                t,
-                h,
-                x: x.clone(),
-                k: k.clone(),
-            };
+            let step = Step { t, h, x: &x, k: &k };
             let t_new = t + h;
             // Events on the dense output.
             let mut stop: Option<(f64, usize)> = None;
@@ -466,17 +463,18 @@ impl Dopri5 {
                 g_prev[ie] = g1;
             }
             let t_stop = stop.map_or(t_new, |(ts, _)| ts);
-            let mut buf = vec![0.0; d];
             while next_sample < times.len() && times[next_sample] <= t_stop {
-                step.dense(times[next_sample], &mut buf);
+                let mut row = vec![0.0; d];
+                step.dense(times[next_sample], &mut row);
                 sol.t.push(times[next_sample]);
-                sol.x.push(buf.clone());
+                sol.x.push(row);
                 next_sample += 1;
             }
             if let Some((ts, _)) = stop {
-                step.dense(ts, &mut buf);
+                let mut end = vec![0.0; d];
+                step.dense(ts, &mut end);
                 sol.t_end = ts;
-                sol.x_end = buf;
+                sol.x_end = end;
                 return Ok(sol);
             }
             if !finite(&x_new) {
@@ -487,8 +485,8 @@ impl Dopri5 {
             }
             t = t_new;
             x.copy_from_slice(&x_new);
-            let last = k[6].clone();
-            k[0] = last;
+            // First same as last: the last stage is the next step's first.
+            k.swap(0, 6);
             progress(t);
             // Step size for the next step (no increase right after a rejection).
             let fac = if err == 0.0 {

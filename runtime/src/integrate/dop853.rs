@@ -316,8 +316,9 @@ impl Dop853 {
             }
             t = t_new;
             x.copy_from_slice(&x_new);
-            let last = k[N_STAGES].clone();
-            k[0] = last;
+            // First same as last: the last stage is the next step's first (a swap, no copy; the
+            // slot swapped out is recomputed before it is read).
+            k.swap(0, N_STAGES);
             progress(t);
         }
         sol.t_end = t;
