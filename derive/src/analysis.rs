@@ -136,6 +136,21 @@ fn det_or_rank(pool: &mut Pool, m: &Matrix) -> (Option<ExprId>, usize) {
     }
 }
 
+/// The zeros of a transfer function's numerator (coefficients low order first): none for the
+/// zero numerator, those at the origin first, then the rest by formula when its degree allows.
+pub(crate) fn transfer_zeros(pool: &mut Pool, numc: &[ExprId]) -> Option<Vec<ExprId>> {
+    if numc.len() == 1 && pool.is_zero(numc[0]) {
+        return Some(vec![]);
+    }
+    let at_origin = numc.iter().take_while(|c| pool.is_zero(**c)).count();
+    let zero = pool.zero();
+    small_roots(pool, &numc[at_origin..]).map(|mut r| {
+        let mut z = vec![zero; at_origin];
+        z.append(&mut r);
+        z
+    })
+}
+
 /// Roots of a polynomial of degree 1 or 2 (low order first).
 pub(crate) fn small_roots(pool: &mut Pool, c: &[ExprId]) -> Option<Vec<ExprId>> {
     match c.len() {
@@ -332,18 +347,7 @@ pub fn analyze_by_expressions(sys: &mut System, model: &LinearModel) -> Analysis
                 numc = vec![pool.zero()];
             }
             let cancelled = n + 1 - denc.len();
-            let zeros = if numc.len() == 1 && pool.is_zero(numc[0]) {
-                Some(vec![])
-            } else {
-                // Zeros at the origin first, then the rest by formula when its degree allows.
-                let at_origin = numc.iter().take_while(|c| pool.is_zero(**c)).count();
-                let zero = pool.zero();
-                small_roots(pool, &numc[at_origin..]).map(|mut r| {
-                    let mut z = vec![zero; at_origin];
-                    z.append(&mut r);
-                    z
-                })
-            };
+            let zeros = transfer_zeros(pool, &numc);
             let ne = poly_in(pool, &numc, s);
             let de = poly_in(pool, &denc, s);
             let h = pool.div(ne, de);

@@ -13,7 +13,7 @@
 //! one pool and compares the ids. Models whose entries have roots (or other atoms that carry
 //! relations) go the expression way.
 
-use crate::analysis::{fresh, poly_in, small_roots, Analysis, KnownFactors, Transfer};
+use crate::analysis::{fresh, poly_in, transfer_zeros, Analysis, KnownFactors, Transfer};
 use crate::linear::LinearModel;
 use crate::system::System;
 use expr::{lowest_terms, ExprId, Matrix, Poly, Pool, RatFun, Q};
@@ -438,7 +438,7 @@ fn det(data: &[Poly], n: usize, nv: usize) -> Poly {
 }
 
 /// `a − u v` for a column `u` (over `du`) and a row `v` (over `dv`), over one denominator.
-fn minus_outer(cx: &Ctx, a: &PMat, u: &[Poly], du: &Poly, v: &[Poly], dv: &Poly) -> PMat {
+fn minus_outer(a: &PMat, u: &[Poly], du: &Poly, v: &[Poly], dv: &Poly) -> PMat {
     let duv = du.mul(dv);
     let den = if a.den == duv {
         a.den.clone()
@@ -455,7 +455,6 @@ fn minus_outer(cx: &Ctx, a: &PMat, u: &[Poly], du: &Poly, v: &[Poly], dv: &Poly)
             data.push(if y.is_zero() { x } else { x.sub(&y.mul(&fuv)) });
         }
     }
-    let _ = cx;
     PMat {
         rows: a.rows,
         cols: a.cols,
@@ -631,7 +630,7 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
         for (i, iname) in model.inputs.iter().enumerate() {
             let u: Vec<Poly> = (0..n).map(|r| bm.get(r, i).clone()).collect();
             let v: Vec<Poly> = (0..n).map(|col| cm.get(o, col).clone()).collect();
-            let shifted = minus_outer(&cx, &am, &u, &bm.den, &v, &cm.den);
+            let shifted = minus_outer(&am, &u, &bm.den, &v, &cm.den);
             let cp2 = cx.charpoly(&shifted);
             let (dn, dd) = pool.ratfun_over(d.get(o, i), &cx.vars).expect("atoms collected");
             let dk = cx.frac(dn, dd);
@@ -686,17 +685,7 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
             let cancelled = n + 1 - denc.len();
             let numc_e: Vec<ExprId> = numc.iter().map(|f| cx.expr(pool, f)).collect();
             let denc_e: Vec<ExprId> = denc.iter().map(|f| cx.expr(pool, f)).collect();
-            let zeros = if numc_e.len() == 1 && pool.is_zero(numc_e[0]) {
-                Some(vec![])
-            } else {
-                let at_origin = numc_e.iter().take_while(|c| pool.is_zero(**c)).count();
-                let zero = pool.zero();
-                small_roots(pool, &numc_e[at_origin..]).map(|mut r| {
-                    let mut z = vec![zero; at_origin];
-                    z.append(&mut r);
-                    z
-                })
-            };
+            let zeros = transfer_zeros(pool, &numc_e);
             let ne = poly_in(pool, &numc_e, s);
             let de = poly_in(pool, &denc_e, s);
             let h = pool.div(ne, de);
@@ -716,7 +705,7 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
     let closed_loop = if b.cols == 1 {
         let k: Vec<Poly> = gains.iter().map(|g| cx.var(pool.sym_expr(*g))).collect();
         let u: Vec<Poly> = (0..n).map(|r| bm.get(r, 0).clone()).collect();
-        let acl = minus_outer(&cx, &am, &u, &bm.den, &k, &cx.one());
+        let acl = minus_outer(&am, &u, &bm.den, &k, &cx.one());
         Some(cx.charpoly(&acl))
     } else {
         None

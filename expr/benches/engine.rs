@@ -8,6 +8,10 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use expr::{ExprId, Pool, Q};
 
+#[path = "common/workloads.rs"]
+mod workloads;
+use workloads::workload;
+
 fn rot_z(p: &mut Pool, a: ExprId) -> [[ExprId; 3]; 3] {
     let (c, s, z, o) = (p.cos(a), p.sin(a), p.zero(), p.one());
     let ns = p.neg(s);
@@ -139,39 +143,6 @@ fn pow10(p: &mut Pool) -> ExprId {
     let s = p.add(&[x, y, z, sa, cb]);
     let e = p.powi(s, 10);
     p.expand(e)
-}
-
-/// The three classic expansion workloads of issue 16 (the SymEngine comparison), each built
-/// unexpanded in a fresh pool before the clock starts: `(x + y + z + sin(a) + cos(b))^10`
-/// (1001 terms), `(x + y + z + w)^30 (x + y + z + w + 1)` (11,440 terms) and
-/// `e = (x + y + z + w)^10; e (e + w)` (2,057 terms).
-fn workload(k: usize) -> (Pool, ExprId) {
-    let mut p = Pool::new();
-    let (x, y, z, w) = (p.sym("x"), p.sym("y"), p.sym("z"), p.sym("w"));
-    let e = match k {
-        0 => {
-            let (a, b) = (p.sym("a"), p.sym("b"));
-            let sa = p.sin(a);
-            let cb = p.cos(b);
-            let s = p.add(&[x, y, z, sa, cb]);
-            p.powi(s, 10)
-        }
-        1 => {
-            let s = p.add(&[x, y, z, w]);
-            let one = p.one();
-            let s1 = p.add(&[x, y, z, w, one]);
-            let s30 = p.powi(s, 30);
-            p.mul2(s30, s1)
-        }
-        _ => {
-            let s = p.add(&[x, y, z, w]);
-            let s10 = p.powi(s, 10);
-            let e = p.expand(s10);
-            let ew = p.add2(e, w);
-            p.mul2(e, ew)
-        }
-    };
-    (p, e)
 }
 
 fn benches(c: &mut Criterion) {

@@ -69,6 +69,58 @@ fn mono_div(m: &[u32], d: &[u32]) -> Mono {
     m.iter().zip(d).map(|(x, y)| x - y).collect()
 }
 
+/// A packed layout of exponent vectors in a `u128`: each variable gets just the bits its
+/// largest exponent needs, variable 0 in the most significant field, so a key's numeric order
+/// is the lexicographic order of its monomial, and keys add as exponent vectors while no
+/// field exceeds its bound.
+struct Packing {
+    widths: Vec<u32>,
+    shifts: Vec<u32>,
+}
+
+impl Packing {
+    /// The layout for exponents up to `bound[i]` in variable `i`; `None` beyond 128 bits.
+    fn new(bound: impl Iterator<Item = u32>) -> Option<Packing> {
+        let mut widths = Vec::new();
+        let mut total = 0u32;
+        for need in bound {
+            let w = if need == 0 { 0 } else { 32 - need.leading_zeros() };
+            total += w;
+            if total > 128 {
+                return None;
+            }
+            widths.push(w);
+        }
+        let mut shifts = Vec::with_capacity(widths.len());
+        let mut used = 0;
+        for &w in &widths {
+            used += w;
+            shifts.push(total - used);
+        }
+        Some(Packing { widths, shifts })
+    }
+
+    fn pack(&self, m: &[u32]) -> u128 {
+        m.iter().zip(&self.shifts).fold(
+            0u128,
+            |k, (&e, &s)| if e == 0 { k } else { k | (u128::from(e) << s) },
+        )
+    }
+
+    fn field(&self, k: u128, i: usize) -> u32 {
+        let w = self.widths[i];
+        if w == 0 {
+            0
+        } else {
+            ((k >> self.shifts[i]) & ((1u128 << w) - 1)) as u32
+        }
+    }
+
+    fn unpack(&self, k: u128) -> Mono {
+        (0..self.widths.len()).map(|i| self.field(k, i)).collect()
+    }
+}
+
 /// The product on packed exponents: each variable gets just the bits its degree in the product
 /// needs, variable 0 in the most significant field, so a key's numeric order is the
 /// lexicographic order of its monomial and adding keys adds exponents without carries. The
@@ -77,29 +129,8 @@ fn mono_div(m: &[u32], d: &[u32]) -> Mono {
 fn mul_packed(a: &Poly, b: &Poly) -> Option<Poly> {
     let (da, db) = (a.degrees(), b.degrees());
     let n = a.nvars;
-    let mut widths = Vec::with_capacity(n);
-    let mut total = 0u32;
-    for i in 0..n {
-        let need = da[i] + db[i];
-        let w = if need == 0 { 0 } else { 32 - need.leading_zeros() };
-        total += w;
-        if total > 128 {
-            return None;
-        }
-        widths.push(w);
-    }
-    let mut shifts = Vec::with_capacity(n);
-    let mut used = 0;
-    for &w in &widths {
-        used += w;
-        shifts.push(total - used);
-    }
-    let pack = |m: &[u32]| -> u128 {
-        m.iter().zip(&shifts).fold(
-            0u128,
-            |k, (&e, &s)| if e == 0 { k } else { k | (u128::from(e) << s) },
-        )
-    };
+    let lay = Packing::new(da.iter().zip(&db).map(|(x, y)| x + y))?;
+    let pack = |m: &[u32]| lay.pack(m);
     let pb: Vec<u128> = b.terms.iter().map(|t| pack(&t.0)).collect();
     // Charged as the row merge of `mul_rows` is (its rows, then about log2 |a| merge levels of
     // |a| |b| terms each), so that a budget stops a computation at the same point whichever
@@ -124,23 +155,7 @@ fn mul_packed(a: &Poly, b: &Poly) -> Option<Poly> {
     }
     let mut keyed: Vec<(u128, Q)> = acc.into_iter().filter(|(_, c)| !c.is_zero()).collect();
     keyed.sort_unstable_by(|x, y| y.0.cmp(&x.0));
-    let terms: Vec<(Mono, Q)> = keyed
-        .into_iter()
-        .map(|(k, c)| {
-            let m = widths
-                .iter()
-                .zip(&shifts)
-                .map(|(&w, &s)| {
-                    if w == 0 {
-                        0
-                    } else {
-                        ((k >> s) & ((1u128 << w) - 1)) as u32
-                    }
-                })
-                .collect();
-            (m, c)
-        })
-        .collect();
+    let terms: Vec<(Mono, Q)> = keyed.into_iter().map(|(k, c)| (lay.unpack(k), c)).collect();
     crate::budget::check_terms(terms.len(), || {
         format!("multiplying polynomials of {} and {} terms", a.len(), b.len())
     });
@@ -157,35 +172,9 @@ fn mul_packed(a: &Poly, b: &Poly) -> Option<Poly> {
 /// exceed 128 bits.
 fn div_exact_packed(f: &Poly, d: &Poly, dd: &[u32], ds: &[u32]) -> Option<Option<Poly>> {
     let n = f.nvars;
-    let mut widths = Vec::with_capacity(n);
-    let mut total = 0u32;
-    for &e in ds {
-        let w = if e == 0 { 0 } else { 32 - e.leading_zeros() };
-        total += w;
-        if total > 128 {
-            return None;
-        }
-        widths.push(w);
-    }
-    let mut shifts = Vec::with_capacity(n);
-    let mut used = 0;
-    for &w in &widths {
-        used += w;
-        shifts.push(total - used);
-    }
-    let pack = |m: &[u32]| -> u128 {
-        m.iter().zip(&shifts).fold(
-            0u128,
-            |k, (&e, &s)| if e == 0 { k } else { k | (u128::from(e) << s) },
-        )
-    };
-    let field = |k: u128, i: usize| -> u32 {
-        if widths[i] == 0 {
-            0
-        } else {
-            ((k >> shifts[i]) & ((1u128 << widths[i]) - 1)) as u32
-        }
-    };
+    let lay = Packing::new(ds.iter().copied())?;
+    let pack = |m: &[u32]| lay.pack(m);
+    let field = |k: u128, i: usize| lay.field(k, i);
     let (ld, lc) = &d.terms[0];
     let lk = pack(ld);
     let rest: Vec<(u128, &Q)> = d.terms[1..].iter().map(|(m, c)| (pack(m), c)).collect();
@@ -221,10 +210,7 @@ fn div_exact_packed(f: &Poly, d: &Poly, dd: &[u32], ds: &[u32]) -> Option<Option
         }
         quo.push((qk, qc));
     }
-    let terms = quo
-        .into_iter()
-        .map(|(k, c)| ((0..n).map(|i| field(k, i)).collect(), c))
-        .collect();
+    let terms = quo.into_iter().map(|(k, c)| (lay.unpack(k), c)).collect();
     Some(Some(Poly { nvars: n, terms }))
 }
 
