@@ -82,6 +82,41 @@ impl<F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), String>> Rhs for F {
     }
 }
 
+/// Up to this many stages enter one linear combination (DOP853's 16).
+pub(crate) const MAX_TERMS: usize = 16;
+
+/// `out[i] = init[i] + Σ c k_r[i]` over `terms = [(r, c)]`, summed in the order of `terms`
+/// for every component (`init` absent: from +0). Each component sees exactly the operations
+/// of the scalar loop `acc += c * k[r][i]`, one multiplication and one addition (no fused
+/// multiply-add), so the result is that loop's to the bit; the components go four at a time
+/// with the accumulators in registers.
+#[inline]
+pub(crate) fn lincomb(out: &mut [f64], init: Option<&[f64]>, k: &[Vec<f64>], terms: &[(usize, f64)]) {
+    let d = out.len();
+    let mut j = 0;
+    while j + 4 <= d {
+        let mut acc = match init {
+            Some(x) => [x[j], x[j + 1], x[j + 2], x[j + 3]],
+            None => [0.0; 4],
+        };
+        for &(r, c) in terms {
+            let kr = &k[r][j..j + 4];
+            for l in 0..4 {
+                acc[l] += c * kr[l];
+            }
+        }
+        out[j..j + 4].copy_from_slice(&acc);
+        j += 4;
+    }
+    for i in j..d {
+        let mut acc = init.map_or(0.0, |x| x[i]);
+        for &(r, c) in terms {
+            acc += c * k[r][i];
+        }
+        out[i] = acc;
+    }
+}
+
 fn finite(x: &[f64]) -> bool {
     x.iter().all(|v| v.is_finite())
 }
@@ -189,6 +224,16 @@ const E: [f64; 7] = [
     -17253.0 / 339200.0,
     22.0 / 525.0,
     -1.0 / 40.0,
+];
+/// The error combination as terms of [`lincomb`].
+const E_TERMS: [(usize, f64); 7] = [
+    (0, E[0]),
+    (1, E[1]),
+    (2, E[2]),
+    (3, E[3]),
+    (4, E[4]),
+    (5, E[5]),
+    (6, E[6]),
 ];
 /// Dense output: y(t + θh) = y + h Σᵢ kᵢ Σⱼ P[i][j] θ^(j+1) (Hairer's order-4 extension, as
 /// in Shampine's and SciPy's RK45).
@@ -328,13 +373,16 @@ impl Step<'_> {
     fn dense(&self, t: f64, out: &mut [f64]) {
         let th = (t - self.t) / self.h;
         let pw = [th, th * th, th * th * th, th * th * th * th];
-        for (j, o) in out.iter_mut().enumerate() {
-            let mut s = 0.0;
-            for i in 0..7 {
-                let q = P[i][0] * pw[0] + P[i][1] * pw[1] + P[i][2] * pw[2] + P[i][3] * pw[3];
-                s += self.k[i][j] * q;
-            }
-            *o = self.x[j] + self.h * s;
+        let mut terms = [(0, 0.0); 7];
+        for (i, t) in terms.iter_mut().enumerate() {
+            *t = (
+                i,
+                P[i][0] * pw[0] + P[i][1] * pw[1] + P[i][2] * pw[2] + P[i][3] * pw[3],
+            );
+        }
+        lincomb(out, None, self.k, &terms);
+        for (o, xj) in out.iter_mut().zip(self.x) {
+            *o = xj + self.h * *o;
         }
     }
 }
@@ -393,6 +441,7 @@ impl Dopri5 {
         }
         let mut xs = vec![0.0; d];
         let mut x_new = vec![0.0; d];
+        let mut es = vec![0.0; d];
         let mut err_fail = false;
         while t < t_end {
             if sol.steps + sol.rejected >= self.max_steps {
@@ -407,27 +456,25 @@ impl Dopri5 {
             if h < hmin {
                 return Err(IntegrationError::StepSizeUnderflow { t, h, x });
             }
+            // Each stage state x + h Σ a_sr k_r is accumulated stage by stage over the whole
+            // vector (the same operations, in the same order, per component as a sum per
+            // component: the loops vectorise).
             for s in 1..7 {
-                for j in 0..d {
-                    let mut acc = x[j];
-                    for (r, a) in A[s].iter().take(s).enumerate() {
-                        acc += h * a * k[r][j];
-                    }
-                    xs[j] = acc;
+                let mut terms = [(0, 0.0); 6];
+                for (r, a) in A[s].iter().take(s).enumerate() {
+                    terms[r] = (r, h * a);
                 }
+                lincomb(&mut xs, Some(&x), &k, &terms[..s]);
                 call(f, t + C[s] * h, &xs, &mut k[s])?;
                 sol.evaluations += 1;
             }
             // The 7th stage is evaluated at the 5th-order solution (FSAL).
             x_new.copy_from_slice(&xs);
+            lincomb(&mut es, None, &k, &E_TERMS);
             let mut err = 0.0;
             for j in 0..d {
-                let mut e = 0.0;
-                for (i, ei) in E.iter().enumerate() {
-                    e += ei * k[i][j];
-                }
                 let sc = self.atol + self.rtol * x[j].abs().max(x_new[j].abs());
-                err += (h * e / sc).powi(2);
+                err += (h * es[j] / sc).powi(2);
             }
             let err = (err / d as f64).sqrt();
             if !err.is_finite() {

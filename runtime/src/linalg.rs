@@ -11,8 +11,36 @@ pub enum SolveError {
     NonFinite,
 }
 
+/// `s − a b`, leaving out the product where that gives the same bits: a factor is zero, the
+/// other finite (so the product is ±0) and `s` is not zero (so `s ∓ 0 = s`). The branch, once
+/// predicted, also frees `s` from waiting for the other factor: the zeros of a sparse mass
+/// matrix shorten the factorisation's chain of divisions and square roots without changing
+/// a bit of its result.
+#[inline(always)]
+fn sub_product(s: f64, a: f64, b: f64) -> f64 {
+    if s != 0.0 && ((a == 0.0 && b.is_finite()) || (b == 0.0 && a.is_finite())) {
+        s
+    } else {
+        s - a * b
+    }
+}
+
+/// `s / d` for a positive `d`, without the division when `s` is ±0 (the quotient is `s`).
+#[inline(always)]
+fn div_pos(s: f64, d: f64) -> f64 {
+    if s == 0.0 {
+        s
+    } else {
+        s / d
+    }
+}
+
 /// Solve `M x = b` for a symmetric positive definite `M` by Cholesky (`M = L Lᵀ`), in place:
 /// `b` becomes `x`; `m` is overwritten by the factor. Only the lower triangle of `m` is read.
+/// Products with a zero factor and divisions of zero are skipped where that leaves every bit
+/// of the result as the full loops give it ([`sub_product`], [`div_pos`]), so structural
+/// zeros of M̄ (and of its factor) cost nothing on the critical path.
+#[inline]
 pub fn solve_spd<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> Result<(), SolveError> {
     // Scale for the positivity test: the largest diagonal entry.
     let mut scale = 0.0f64;
@@ -28,7 +56,7 @@ pub fn solve_spd<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> Res
     for j in 0..N {
         let mut d = m[j][j];
         for k in 0..j {
-            d -= m[j][k] * m[j][k];
+            d = sub_product(d, m[j][k], m[j][k]);
         }
         if d.is_nan() || d <= 1e-14 * scale {
             return Err(SolveError::Singular { pivot: j, value: d });
@@ -38,25 +66,25 @@ pub fn solve_spd<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> Res
         for i in j + 1..N {
             let mut s = m[i][j];
             for k in 0..j {
-                s -= m[i][k] * m[j][k];
+                s = sub_product(s, m[i][k], m[j][k]);
             }
-            m[i][j] = s / d;
+            m[i][j] = div_pos(s, d);
         }
     }
     // L y = b, then Lᵀ x = y.
     for i in 0..N {
         let mut s = b[i];
         for k in 0..i {
-            s -= m[i][k] * b[k];
+            s = sub_product(s, m[i][k], b[k]);
         }
-        b[i] = s / m[i][i];
+        b[i] = div_pos(s, m[i][i]);
     }
     for i in (0..N).rev() {
         let mut s = b[i];
         for k in i + 1..N {
-            s -= m[k][i] * b[k];
+            s = sub_product(s, m[k][i], b[k]);
         }
-        b[i] = s / m[i][i];
+        b[i] = div_pos(s, m[i][i]);
     }
     Ok(())
 }
@@ -104,7 +132,7 @@ fn solve_spd_dyn(n: usize, m: &mut [f64], b: &mut [f64]) -> Result<(), SolveErro
     for j in 0..n {
         let mut d = m[j * n + j];
         for k in 0..j {
-            d -= m[j * n + k] * m[j * n + k];
+            d = sub_product(d, m[j * n + k], m[j * n + k]);
         }
         if d.is_nan() || d <= 1e-14 * scale {
             return Err(SolveError::Singular { pivot: j, value: d });
@@ -114,24 +142,24 @@ fn solve_spd_dyn(n: usize, m: &mut [f64], b: &mut [f64]) -> Result<(), SolveErro
         for i in j + 1..n {
             let mut s = m[i * n + j];
             for k in 0..j {
-                s -= m[i * n + k] * m[j * n + k];
+                s = sub_product(s, m[i * n + k], m[j * n + k]);
             }
-            m[i * n + j] = s / d;
+            m[i * n + j] = div_pos(s, d);
         }
     }
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
-            s -= m[i * n + k] * b[k];
+            s = sub_product(s, m[i * n + k], b[k]);
         }
-        b[i] = s / m[i * n + i];
+        b[i] = div_pos(s, m[i * n + i]);
     }
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in i + 1..n {
-            s -= m[k * n + i] * b[k];
+            s = sub_product(s, m[k * n + i], b[k]);
         }
-        b[i] = s / m[i * n + i];
+        b[i] = div_pos(s, m[i * n + i]);
     }
     Ok(())
 }
@@ -156,6 +184,112 @@ mod tests {
     }
 
     use super::*;
+
+    /// The factorisation and solves as plain loops, every product and division done.
+    fn reference<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) {
+        for j in 0..N {
+            let mut d = m[j][j];
+            for k in 0..j {
+                d -= m[j][k] * m[j][k];
+            }
+            let d = d.sqrt();
+            m[j][j] = d;
+            for i in j + 1..N {
+                let mut s = m[i][j];
+                for k in 0..j {
+                    s -= m[i][k] * m[j][k];
+                }
+                m[i][j] = s / d;
+            }
+        }
+        for i in 0..N {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= m[i][k] * b[k];
+            }
+            b[i] = s / m[i][i];
+        }
+        for i in (0..N).rev() {
+            let mut s = b[i];
+            for k in i + 1..N {
+                s -= m[k][i] * b[k];
+            }
+            b[i] = s / m[i][i];
+        }
+    }
+
+    fn sparse_case<const N: usize>(seed: &mut u64) -> ([[f64; N]; N], [f64; N]) {
+        let mut next = || {
+            *seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (*seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // Diagonally dominant, so positive definite; off-diagonals exactly +0, −0 or random,
+        // right-hand sides with zeros of both signs.
+        let mut m = [[0.0; N]; N];
+        for i in 0..N {
+            for j in 0..i {
+                let r = next();
+                let v = if r < 0.35 {
+                    0.0
+                } else if r < 0.45 {
+                    -0.0
+                } else {
+                    2.0 * next() - 1.0
+                };
+                m[i][j] = v;
+                m[j][i] = v;
+            }
+            m[i][i] = N as f64 + 1.0 + next();
+        }
+        let mut b = [0.0; N];
+        for v in b.iter_mut() {
+            let r = next();
+            *v = if r < 0.3 {
+                0.0
+            } else if r < 0.4 {
+                -0.0
+            } else {
+                2.0 * next() - 1.0
+            };
+        }
+        (m, b)
+    }
+
+    #[test]
+    fn skipping_zero_products_and_quotients_leaves_every_bit() {
+        fn run<const N: usize>(seed: &mut u64) {
+            for _ in 0..400 {
+                let (m, b) = sparse_case::<N>(seed);
+                let (mut m1, mut b1) = (m, b);
+                solve_spd(&mut m1, &mut b1).unwrap();
+                let (mut m2, mut b2) = (m, b);
+                reference(&mut m2, &mut b2);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&b1), bits(&b2), "{m:?} {b:?}");
+                for (r1, r2) in m1.iter().zip(&m2) {
+                    assert_eq!(bits(r1), bits(r2), "factor of {m:?}");
+                }
+                // The slice solver (fixed sizes and the loops beyond them) gives the same bits.
+                let mut m3: Vec<f64> = m.iter().flatten().copied().collect();
+                let mut b3 = b.to_vec();
+                solve_spd_dyn(N, &mut m3, &mut b3).unwrap();
+                assert_eq!(bits(&b1), bits(&b3));
+            }
+        }
+        let mut seed = 7;
+        run::<2>(&mut seed);
+        run::<3>(&mut seed);
+        run::<5>(&mut seed);
+        run::<9>(&mut seed);
+        // A product with an infinite factor is never left out.
+        assert!(sub_product(1.0, 0.0, f64::INFINITY).is_nan());
+        assert_eq!(
+            sub_product(-0.0, -0.0, 1.0).to_bits(),
+            (-0.0f64 - (-0.0 * 1.0)).to_bits()
+        );
+    }
 
     #[test]
     fn cholesky_solves_and_detects_singularity() {

@@ -139,27 +139,46 @@ pub struct Prepared {
 }
 
 impl Prepared {
-    /// The measurement of plant state `i` the controllers see: the filter's estimate where a
-    /// filter replaces the state, else the state plus its noise.
-    fn measure(&self, t: f64, x: &[f64], i: usize) -> f64 {
-        if let Some(f) = self.filters.iter().find(|f| f.0 == i) {
-            return x[f.3];
-        }
-        self.sensor(t, x, i)
+    /// Where the controllers' measurement of each plant state comes from: a filter's
+    /// estimate where a filter replaces the state, else the state, plus its noise where it
+    /// has some. Looked up once per run instead of once per term and evaluation.
+    pub(crate) fn sources(&self) -> Vec<Source> {
+        (0..self.nx)
+            .map(|i| match self.filters.iter().find(|f| f.0 == i) {
+                Some(f) => Source::Filter(f.3),
+                None if self.noise_std[i] == 0.0 => Source::State,
+                None => Source::Noisy(self.noise_std[i]),
+            })
+            .collect()
     }
 
+    /// The measurement of plant state `i` the controllers see.
+    #[inline]
+    fn measure(&self, src: &[Source], t: f64, x: &[f64], i: usize) -> f64 {
+        match src[i] {
+            Source::State => x[i],
+            Source::Filter(slot) => x[slot],
+            Source::Noisy(sd) => self.noisy(sd, t, x, i),
+        }
+    }
+
+    /// State `i` as its sensor reads it (the filters' inputs).
     fn sensor(&self, t: f64, x: &[f64], i: usize) -> f64 {
         let sd = self.noise_std[i];
         if sd == 0.0 {
             return x[i];
         }
+        self.noisy(sd, t, x, i)
+    }
+
+    fn noisy(&self, sd: f64, t: f64, x: &[f64], i: usize) -> f64 {
         let k = (t / self.noise_hold).floor() as i64;
         x[i] + sd * gaussian(self.noise_seed, i as u64, k)
     }
 
     /// The commanded inputs at time t for the whole integrated vector `x` (plant, actuators,
     /// controller and filter states).
-    pub(crate) fn command(&self, t: f64, x: &[f64], u: &mut [f64]) {
+    pub(crate) fn command(&self, src: &[Source], t: f64, x: &[f64], u: &mut [f64]) {
         for v in u.iter_mut() {
             *v = 0.0;
         }
@@ -169,7 +188,7 @@ impl Prepared {
         for law in &self.laws {
             let mut v = 0.0;
             for (i, k, r) in &law.terms {
-                v -= k * (self.measure(t, x, *i) - r);
+                v -= k * (self.measure(src, t, x, *i) - r);
             }
             for (_, k, _, z) in &law.integral {
                 v -= k * x[self.ctrl_off + z];
@@ -178,7 +197,7 @@ impl Prepared {
                 let sigma: f64 = sw
                     .terms
                     .iter()
-                    .map(|(i, c, r)| c * (self.measure(t, x, *i) - r))
+                    .map(|(i, c, r)| c * (self.measure(src, t, x, *i) - r))
                     .sum::<f64>()
                     + sw.int_terms
                         .iter()
@@ -209,11 +228,11 @@ impl Prepared {
     /// The vector field of the closed loop at (t, x).
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64], scratch: &mut Scratch) -> Result<(), String> {
         let nu = self.nu;
-        let Scratch { ucmd, u, ud } = scratch;
-        self.command(t, x, ucmd);
+        let Scratch { ucmd, u, ud, src } = scratch;
+        self.command(src, t, x, ucmd);
         for law in &self.laws {
             for (i, _, r, z) in &law.integral {
-                dx[self.ctrl_off + z] = self.measure(t, x, *i) - r;
+                dx[self.ctrl_off + z] = self.measure(src, t, x, *i) - r;
             }
         }
         for (angle, rate, tau, slot) in &self.filters {
@@ -243,6 +262,7 @@ impl Prepared {
             ucmd: vec![0.0; nu],
             u: vec![0.0; nu],
             ud: vec![0.0; nu],
+            src: self.sources(),
         };
         let mut rhs =
             |t: f64, x: &[f64], dx: &mut [f64]| -> Result<(), String> { self.rhs(t, x, dx, &mut scratch) };
@@ -303,11 +323,13 @@ impl Prepared {
             ),
         }
         .map_err(|e: IntegrationError| format!("{}: the integration failed {e}", self.label))?;
+        let src = self.sources();
         let mut rows = Vec::with_capacity(sol.t.len());
+        let mut uc = vec![0.0; nu];
         for (t, x) in sol.t.iter().zip(&sol.x) {
-            let mut row = x[..nx].to_vec();
-            let mut uc = vec![0.0; nu];
-            self.command(*t, x, &mut uc);
+            let mut row = Vec::with_capacity(nx + nu + self.n_extra);
+            row.extend_from_slice(&x[..nx]);
+            self.command(&src, *t, x, &mut uc);
             for j in 0..nu {
                 row.push(match self.kin_slot[j] {
                     Some(s) => x[s],
@@ -342,9 +364,22 @@ impl Prepared {
     }
 }
 
-/// The inputs of one evaluation, kept between calls so the vector field allocates nothing.
+/// The inputs of one evaluation, kept between calls so the vector field allocates nothing,
+/// and the measurement sources of the run.
 struct Scratch {
     ucmd: Vec<f64>,
     u: Vec<f64>,
     ud: Vec<f64>,
+    src: Vec<Source>,
+}
+
+/// Where a controller's measurement of a plant state comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Source {
+    /// The state itself.
+    State,
+    /// The state plus its measurement noise of this standard deviation.
+    Noisy(f64),
+    /// The estimate of a complementary filter, at this slot of the integrated vector.
+    Filter(usize),
 }

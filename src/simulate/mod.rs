@@ -481,7 +481,7 @@ fn prepare_on(
         xa[f.3] = x0[f.0];
     }
     let mut u0 = vec![0.0; nu];
-    prep.command(0.0, &xa, &mut u0);
+    prep.command(&prep.sources(), 0.0, &xa, &mut u0);
     for j in 0..nu {
         if let Some(s) = prep.kin_slot[j] {
             xa[s] = u0[j];

@@ -8,7 +8,7 @@
 #![allow(clippy::needless_range_loop)] // stage and tableau indices read like the method
 
 use super::dop853_coeffs::{A, B, C, D, E3, E5, N_STAGES, N_STAGES_EXTENDED};
-use super::{call, finite, Event, IntegrationError, Rhs, Solution};
+use super::{call, finite, lincomb, Event, IntegrationError, Rhs, Solution, MAX_TERMS};
 
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
@@ -61,6 +61,31 @@ impl Dense {
             }
             out[i] = y + self.y_old[i];
         }
+    }
+}
+
+/// `acc = Σ_j w_j k_j` over the stages given, in stage order, leaving out the zero weights:
+/// the accumulator starts at +0 and a sum of two numbers is −0 only when both are, so it is
+/// never −0 and adding the ±0 of a zero weight would change nothing (the stages are finite).
+#[inline]
+fn combine(acc: &mut [f64], k: &[Vec<f64>], w: &[f64]) {
+    let mut terms = [(0, 0.0); MAX_TERMS];
+    let mut n = 0;
+    for (j, &wj) in w.iter().enumerate().take(k.len()) {
+        if wj != 0.0 {
+            terms[n] = (j, wj);
+            n += 1;
+        }
+    }
+    lincomb(acc, None, k, &terms[..n]);
+}
+
+/// A stage's state `ys = x + (Σ_j a_j k_j) h`.
+#[inline]
+fn stage_state(ys: &mut [f64], acc: &mut [f64], x: &[f64], k: &[Vec<f64>], a: &[f64], h: f64) {
+    combine(acc, k, a);
+    for ((y, xi), ai) in ys.iter_mut().zip(x).zip(acc.iter()) {
+        *y = xi + ai * h;
     }
 }
 
@@ -144,6 +169,13 @@ impl Dop853 {
         }
         let mut ys = vec![0.0; d];
         let mut x_new = vec![0.0; d];
+        let (mut acc, mut acc3, mut buf) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
+        let mut dense = Dense {
+            t_old: t,
+            h: 0.0,
+            y_old: vec![0.0; d],
+            f: std::array::from_fn(|_| vec![0.0; d]),
+        };
         while t < t_end {
             let mut rejected = false;
             // Attempt steps until one is accepted.
@@ -166,24 +198,14 @@ impl Dop853 {
                 }
                 let hs = t_new - t;
                 for s in 1..N_STAGES {
-                    for i in 0..d {
-                        let mut acc = 0.0;
-                        for j in 0..s {
-                            acc += k[j][i] * A[s][j];
-                        }
-                        ys[i] = x[i] + acc * hs;
-                    }
-                    let (done, rest) = k.split_at_mut(s);
-                    let _ = done;
+                    stage_state(&mut ys, &mut acc, &x, &k[..s], &A[s], hs);
+                    let (_, rest) = k.split_at_mut(s);
                     call(f, t + C[s] * hs, &ys, &mut rest[0])?;
                     sol.evaluations += 1;
                 }
+                combine(&mut acc, &k[..N_STAGES], &B);
                 for i in 0..d {
-                    let mut acc = 0.0;
-                    for j in 0..N_STAGES {
-                        acc += k[j][i] * B[j];
-                    }
-                    x_new[i] = x[i] + hs * acc;
+                    x_new[i] = x[i] + hs * acc[i];
                 }
                 // The FSAL stage, f(t + h, y_new).
                 {
@@ -192,14 +214,12 @@ impl Dop853 {
                     sol.evaluations += 1;
                 }
                 // The error: the 5th-order estimate, tempered by the 3rd-order one.
+                combine(&mut acc, &k[..=N_STAGES], &E5);
+                combine(&mut acc3, &k[..=N_STAGES], &E3);
                 let (mut e5, mut e3) = (0.0, 0.0);
                 for i in 0..d {
                     let sc = self.atol + x[i].abs().max(x_new[i].abs()) * self.rtol;
-                    let (mut a5, mut a3) = (0.0, 0.0);
-                    for j in 0..=N_STAGES {
-                        a5 += k[j][i] * E5[j];
-                        a3 += k[j][i] * E3[j];
-                    }
+                    let (a5, a3) = (acc[i], acc3[i]);
                     e5 += (a5 / sc) * (a5 / sc);
                     e3 += (a3 / sc) * (a3 / sc);
                 }
@@ -238,53 +258,47 @@ impl Dop853 {
                     x: x_new.clone(),
                 });
             }
-            // Events, then samples: both need the dense output, built only when asked.
-            let mut dense: Option<Dense> = None;
-            let mut build =
-                |k: &mut Vec<Vec<f64>>, evaluations: &mut usize| -> Result<Dense, IntegrationError> {
-                    for s in N_STAGES + 1..N_STAGES_EXTENDED {
-                        for i in 0..d {
-                            let mut acc = 0.0;
-                            for j in 0..s {
-                                acc += k[j][i] * A[s][j];
-                            }
-                            ys[i] = x[i] + acc * hs;
-                        }
-                        let (_, rest) = k.split_at_mut(s);
-                        call(f, t + C[s] * hs, &ys, &mut rest[0])?;
-                        *evaluations += 1;
+            // Events, then samples: both need the dense output, built (into the buffers kept
+            // between steps) only when asked.
+            let mut built = false;
+            let mut build = |k: &mut Vec<Vec<f64>>,
+                             dense: &mut Dense,
+                             evaluations: &mut usize|
+             -> Result<(), IntegrationError> {
+                for s in N_STAGES + 1..N_STAGES_EXTENDED {
+                    stage_state(&mut ys, &mut acc, &x, &k[..s], &A[s], hs);
+                    let (_, rest) = k.split_at_mut(s);
+                    call(f, t + C[s] * hs, &ys, &mut rest[0])?;
+                    *evaluations += 1;
+                }
+                let fv = &mut dense.f;
+                for i in 0..d {
+                    let dy = x_new[i] - x[i];
+                    fv[0][i] = dy;
+                    fv[1][i] = hs * k[0][i] - dy;
+                    fv[2][i] = 2.0 * dy - hs * (k[N_STAGES][i] + k[0][i]);
+                }
+                for r in 0..4 {
+                    combine(&mut fv[3 + r], k, &D[r]);
+                    for v in fv[3 + r].iter_mut() {
+                        *v *= hs;
                     }
-                    let mut fv: [Vec<f64>; 7] = std::array::from_fn(|_| vec![0.0; d]);
-                    for i in 0..d {
-                        let dy = x_new[i] - x[i];
-                        fv[0][i] = dy;
-                        fv[1][i] = hs * k[0][i] - dy;
-                        fv[2][i] = 2.0 * dy - hs * (k[N_STAGES][i] + k[0][i]);
-                        for r in 0..4 {
-                            let mut acc = 0.0;
-                            for j in 0..N_STAGES_EXTENDED {
-                                acc += D[r][j] * k[j][i];
-                            }
-                            fv[3 + r][i] = hs * acc;
-                        }
-                    }
-                    Ok(Dense {
-                        t_old: t,
-                        h: hs,
-                        y_old: x.clone(),
-                        f: fv,
-                    })
-                };
+                }
+                dense.t_old = t;
+                dense.h = hs;
+                dense.y_old.copy_from_slice(&x);
+                Ok(())
+            };
             let mut stop: Option<(f64, usize)> = None;
-            let mut buf = vec![0.0; d];
             for (ie, ev) in events.iter_mut().enumerate() {
                 let g1 = (ev.g)(t_new, &x_new);
                 let g0 = g_prev[ie];
                 if (g0 < 0.0 && g1 >= 0.0) || (g0 > 0.0 && g1 <= 0.0) {
-                    if dense.is_none() {
-                        dense = Some(build(&mut k, &mut sol.evaluations)?);
+                    if !built {
+                        build(&mut k, &mut dense, &mut sol.evaluations)?;
+                        built = true;
                     }
-                    let dn = dense.as_ref().expect("built above");
+                    let dn = &dense;
                     let b = super::locate_event(ev, t, t_new, g0, &mut buf, &mut |m, y| dn.eval(m, y));
                     sol.events.push((ev.name.clone(), b, buf.clone()));
                     if ev.terminal && stop.is_none_or(|(ts, _)| b < ts) {
@@ -299,17 +313,19 @@ impl Dop853 {
                 if ts == t_new {
                     buf.copy_from_slice(&x_new);
                 } else {
-                    if dense.is_none() {
-                        dense = Some(build(&mut k, &mut sol.evaluations)?);
+                    if !built {
+                        build(&mut k, &mut dense, &mut sol.evaluations)?;
+                        built = true;
                     }
-                    dense.as_ref().expect("built above").eval(ts, &mut buf);
+                    dense.eval(ts, &mut buf);
                 }
                 sol.t.push(ts);
                 sol.x.push(buf.clone());
                 next_sample += 1;
             }
             if let Some((ts, _)) = stop {
-                dense.as_ref().expect("an event built it").eval(ts, &mut buf);
+                debug_assert!(built, "an event built it");
+                dense.eval(ts, &mut buf);
                 sol.t_end = ts;
                 sol.x_end = buf;
                 return Ok(sol);
