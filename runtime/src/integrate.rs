@@ -82,6 +82,11 @@ impl<F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), String>> Rhs for F {
     }
 }
 
+/// The length of a vector of `d` entries padded with zeros to whole blocks of [`lincomb`].
+pub(crate) fn padded(d: usize) -> usize {
+    d.div_ceil(4) * 4
+}
+
 /// Up to this many stages enter one linear combination (DOP853's 16).
 pub(crate) const MAX_TERMS: usize = 16;
 
@@ -409,10 +414,14 @@ impl Dopri5 {
                 x: x0.to_vec(),
             });
         }
+        // The stages and states are kept padded with zeros to whole blocks of `lincomb`; the
+        // right-hand side, the error norm, events and samples see the first `d` entries.
+        let dp = padded(d);
         let mut x = x0.to_vec();
+        x.resize(dp, 0.0);
         let mut t = t0;
-        let mut k: [Vec<f64>; 7] = std::array::from_fn(|_| vec![0.0; d]);
-        call(f, t, &x, &mut k[0])?;
+        let mut k: [Vec<f64>; 7] = std::array::from_fn(|_| vec![0.0; dp]);
+        call(f, t, &x[..d], &mut k[0][..d])?;
         sol.evaluations += 1;
         let scale = |x: &[f64], i: usize| self.atol + self.rtol * x[i].abs();
         // Initial step (Hairer's heuristic, simplified).
@@ -433,28 +442,32 @@ impl Dopri5 {
             h.min(t_end - t0).min(self.hmax)
         };
         let mut next_sample = 0usize;
-        let mut g_prev: Vec<f64> = events.iter_mut().map(|e| (e.g)(t, &x)).collect();
+        let mut g_prev: Vec<f64> = events.iter_mut().map(|e| (e.g)(t, &x[..d])).collect();
         while next_sample < times.len() && times[next_sample] <= t0 {
             sol.t.push(times[next_sample]);
-            sol.x.push(x.clone());
+            sol.x.push(x[..d].to_vec());
             next_sample += 1;
         }
-        let mut xs = vec![0.0; d];
-        let mut x_new = vec![0.0; d];
-        let mut es = vec![0.0; d];
+        let mut xs = vec![0.0; dp];
+        let mut x_new = vec![0.0; dp];
+        let mut es = vec![0.0; dp];
         let mut err_fail = false;
         while t < t_end {
             if sol.steps + sol.rejected >= self.max_steps {
                 return Err(IntegrationError::TooManySteps {
                     t,
                     steps: sol.steps,
-                    x,
+                    x: x[..d].to_vec(),
                 });
             }
             h = h.min(t_end - t).min(self.hmax);
             let hmin = self.hmin_rel * t.abs().max(1.0);
             if h < hmin {
-                return Err(IntegrationError::StepSizeUnderflow { t, h, x });
+                return Err(IntegrationError::StepSizeUnderflow {
+                    t,
+                    h,
+                    x: x[..d].to_vec(),
+                });
             }
             // Each stage state x + h Σ a_sr k_r is accumulated stage by stage over the whole
             // vector (the same operations, in the same order, per component as a sum per
@@ -465,7 +478,7 @@ impl Dopri5 {
                     terms[r] = (r, h * a);
                 }
                 lincomb(&mut xs, Some(&x), &k, &terms[..s]);
-                call(f, t + C[s] * h, &xs, &mut k[s])?;
+                call(f, t + C[s] * h, &xs[..d], &mut k[s][..d])?;
                 sol.evaluations += 1;
             }
             // The 7th stage is evaluated at the 5th-order solution (FSAL).
@@ -492,12 +505,17 @@ impl Dopri5 {
             }
             // Accepted.
             sol.steps += 1;
-            let step = Step { t, h, x: &x, k: &k };
+            let step = Step {
+                t,
+                h,
+                x: &x[..d],
+                k: &k,
+            };
             let t_new = t + h;
             // Events on the dense output.
             let mut stop: Option<(f64, usize)> = None;
             for (ie, ev) in events.iter_mut().enumerate() {
-                let g1 = (ev.g)(t_new, &x_new);
+                let g1 = (ev.g)(t_new, &x_new[..d]);
                 let g0 = g_prev[ie];
                 if (g0 < 0.0 && g1 >= 0.0) || (g0 > 0.0 && g1 <= 0.0) {
                     let mut buf = vec![0.0; d];
@@ -524,10 +542,10 @@ impl Dopri5 {
                 sol.x_end = end;
                 return Ok(sol);
             }
-            if !finite(&x_new) {
+            if !finite(&x_new[..d]) {
                 return Err(IntegrationError::NonFinite {
                     t: t_new,
-                    x: x_new.clone(),
+                    x: x_new[..d].to_vec(),
                 });
             }
             t = t_new;
@@ -545,6 +563,7 @@ impl Dopri5 {
             err_fail = false;
         }
         sol.t_end = t;
+        x.truncate(d);
         sol.x_end = x;
         Ok(sol)
     }

@@ -150,31 +150,34 @@ impl Dop853 {
                 x: x0.to_vec(),
             });
         }
+        // Stages and states padded with zeros to whole blocks of `lincomb` (as in Dopri5).
+        let dp = super::padded(d);
         let mut x = x0.to_vec();
+        x.resize(dp, 0.0);
         let mut t = t0;
-        let mut k: Vec<Vec<f64>> = vec![vec![0.0; d]; N_STAGES_EXTENDED];
-        call(f, t, &x, &mut k[0])?;
+        let mut k: Vec<Vec<f64>> = vec![vec![0.0; dp]; N_STAGES_EXTENDED];
+        call(f, t, &x[..d], &mut k[0][..d])?;
         sol.evaluations += 1;
         let mut h = if self.h0 > 0.0 {
             self.h0.min(t_end - t0)
         } else {
-            self.initial_step(f, t0, &x, &k[0].clone(), t_end, &mut sol.evaluations)?
+            self.initial_step(f, t0, &x[..d], &k[0][..d], t_end, &mut sol.evaluations)?
         };
         let mut next_sample = 0usize;
-        let mut g_prev: Vec<f64> = events.iter_mut().map(|e| (e.g)(t, &x)).collect();
+        let mut g_prev: Vec<f64> = events.iter_mut().map(|e| (e.g)(t, &x[..d])).collect();
         while next_sample < times.len() && times[next_sample] <= t0 {
             sol.t.push(times[next_sample]);
-            sol.x.push(x.clone());
+            sol.x.push(x[..d].to_vec());
             next_sample += 1;
         }
-        let mut ys = vec![0.0; d];
-        let mut x_new = vec![0.0; d];
-        let (mut acc, mut acc3, mut buf) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
+        let mut ys = vec![0.0; dp];
+        let mut x_new = vec![0.0; dp];
+        let (mut acc, mut acc3, mut buf) = (vec![0.0; dp], vec![0.0; dp], vec![0.0; d]);
         let mut dense = Dense {
             t_old: t,
             h: 0.0,
-            y_old: vec![0.0; d],
-            f: std::array::from_fn(|_| vec![0.0; d]),
+            y_old: vec![0.0; dp],
+            f: std::array::from_fn(|_| vec![0.0; dp]),
         };
         while t < t_end {
             let mut rejected = false;
@@ -184,13 +187,17 @@ impl Dop853 {
                     return Err(IntegrationError::TooManySteps {
                         t,
                         steps: sol.steps,
-                        x,
+                        x: x[..d].to_vec(),
                     });
                 }
                 h = h.min(self.hmax);
                 let hmin = self.hmin_rel * t.abs().max(1.0);
                 if h < hmin {
-                    return Err(IntegrationError::StepSizeUnderflow { t, h, x });
+                    return Err(IntegrationError::StepSizeUnderflow {
+                        t,
+                        h,
+                        x: x[..d].to_vec(),
+                    });
                 }
                 let mut t_new = t + h;
                 if t_new > t_end {
@@ -200,7 +207,7 @@ impl Dop853 {
                 for s in 1..N_STAGES {
                     stage_state(&mut ys, &mut acc, &x, &k[..s], &A[s], hs);
                     let (_, rest) = k.split_at_mut(s);
-                    call(f, t + C[s] * hs, &ys, &mut rest[0])?;
+                    call(f, t + C[s] * hs, &ys[..d], &mut rest[0][..d])?;
                     sol.evaluations += 1;
                 }
                 combine(&mut acc, &k[..N_STAGES], &B);
@@ -210,7 +217,7 @@ impl Dop853 {
                 // The FSAL stage, f(t + h, y_new).
                 {
                     let (_, rest) = k.split_at_mut(N_STAGES);
-                    call(f, t + hs, &x_new, &mut rest[0])?;
+                    call(f, t + hs, &x_new[..d], &mut rest[0][..d])?;
                     sol.evaluations += 1;
                 }
                 // The error: the 5th-order estimate, tempered by the 3rd-order one.
@@ -252,10 +259,10 @@ impl Dop853 {
                 rejected = true;
             };
             sol.steps += 1;
-            if !finite(&x_new) {
+            if !finite(&x_new[..d]) {
                 return Err(IntegrationError::NonFinite {
                     t: t_new,
-                    x: x_new.clone(),
+                    x: x_new[..d].to_vec(),
                 });
             }
             // Events, then samples: both need the dense output, built (into the buffers kept
@@ -268,7 +275,7 @@ impl Dop853 {
                 for s in N_STAGES + 1..N_STAGES_EXTENDED {
                     stage_state(&mut ys, &mut acc, &x, &k[..s], &A[s], hs);
                     let (_, rest) = k.split_at_mut(s);
-                    call(f, t + C[s] * hs, &ys, &mut rest[0])?;
+                    call(f, t + C[s] * hs, &ys[..d], &mut rest[0][..d])?;
                     *evaluations += 1;
                 }
                 let fv = &mut dense.f;
@@ -291,7 +298,7 @@ impl Dop853 {
             };
             let mut stop: Option<(f64, usize)> = None;
             for (ie, ev) in events.iter_mut().enumerate() {
-                let g1 = (ev.g)(t_new, &x_new);
+                let g1 = (ev.g)(t_new, &x_new[..d]);
                 let g0 = g_prev[ie];
                 if (g0 < 0.0 && g1 >= 0.0) || (g0 > 0.0 && g1 <= 0.0) {
                     if !built {
@@ -311,7 +318,7 @@ impl Dop853 {
             while next_sample < times.len() && times[next_sample] <= t_stop {
                 let ts = times[next_sample];
                 if ts == t_new {
-                    buf.copy_from_slice(&x_new);
+                    buf.copy_from_slice(&x_new[..d]);
                 } else {
                     if !built {
                         build(&mut k, &mut dense, &mut sol.evaluations)?;
@@ -338,6 +345,7 @@ impl Dop853 {
             progress(t);
         }
         sol.t_end = t;
+        x.truncate(d);
         sol.x_end = x;
         Ok(sol)
     }
