@@ -160,6 +160,13 @@ fn generated_code_agrees_with_the_symbolic_equations_at_1000_random_states() {
                     acc[i]
                 );
             }
+            // With the parameters bound (their terms computed once, the slices not copied)
+            // the right-hand side is the same to the bit.
+            let bound = m.bind_rhs(&params).unwrap();
+            let mut dxb = vec![0.0; x.len()];
+            bound(&x, &u, &ud, &mut dxb).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&dx), bits(&dxb), "{what}: the bound right-hand side");
         }
     }
     assert_eq!(
@@ -255,6 +262,19 @@ fn bad_inputs_to_generated_models_are_errors_not_panics() {
         matches!(e, runtime::ModelError::Length { what: "state", .. }),
         "{e}"
     );
+    let bound = m.bind_rhs(&params).unwrap();
+    for (what, e) in [
+        ("state", bound(&x[1..], &u, &u, &mut dx)),
+        ("inputs", bound(&x, &u[1..], &u, &mut dx)),
+        ("input rates", bound(&x, &u, &u[1..], &mut dx)),
+        ("state derivative", bound(&x, &u, &u, &mut dx[1..])),
+    ] {
+        assert!(
+            matches!(e, Err(runtime::ModelError::Length { what: w, .. }) if w == what),
+            "{what}: {e:?}"
+        );
+    }
+    assert!(m.bind_rhs(&params[1..]).is_err(), "a short parameter slice");
     // β = 0 (lying flat): M̄ is singular; the error names it.
     let e = m.rhs(&params, &x, &u, &u, &mut dx).unwrap_err();
     assert!(matches!(e, runtime::ModelError::Singular { .. }), "{e}");

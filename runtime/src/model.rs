@@ -75,6 +75,28 @@ pub fn to_array<const K: usize>(what: &'static str, s: &[f64]) -> Result<[f64; K
     Ok(a)
 }
 
+/// A slice as a reference to a fixed-size array, without copying (a length error otherwise).
+pub fn as_array<'a, const K: usize>(what: &'static str, s: &'a [f64]) -> Result<&'a [f64; K], ModelError> {
+    s.try_into().map_err(|_| ModelError::Length {
+        what,
+        expected: K,
+        got: s.len(),
+    })
+}
+
+/// A mutable slice as a reference to a fixed-size array (a length error otherwise).
+pub fn as_array_mut<'a, const K: usize>(
+    what: &'static str,
+    s: &'a mut [f64],
+) -> Result<&'a mut [f64; K], ModelError> {
+    let got = s.len();
+    s.try_into().map_err(|_| ModelError::Length {
+        what,
+        expected: K,
+        got,
+    })
+}
+
 /// A matrix into a row-major slice of the right length (checked by the caller).
 pub fn flatten<const R: usize, const C: usize>(m: &[[f64; C]; R], out: &mut [f64]) {
     for (row, chunk) in m.iter().zip(out.chunks_exact_mut(C.max(1))) {
@@ -122,6 +144,20 @@ pub trait Model {
         -> Result<(), ModelError>;
     /// `ẋ`: the coordinate rates from the velocity map and ν̇ from `M̄ ν̇ = forcing`.
     fn rhs(p: &Self::Params, x: &[f64], u: &[f64], ud: &[f64], dx: &mut [f64]) -> Result<(), ModelError>;
+    /// The parameters with what the right-hand side computes from them alone.
+    type Prepared: Clone + core::fmt::Debug + 'static;
+    /// [`Model::Prepared`] of these parameters.
+    fn prepare(p: &Self::Params) -> Self::Prepared;
+    /// [`Model::rhs`] on prepared parameters: the same operations, so the same bits, without
+    /// recomputing the parameter-only terms or copying the slices (`dx` may be partly written
+    /// when it fails).
+    fn rhs_prepared(
+        pp: &Self::Prepared,
+        x: &[f64],
+        u: &[f64],
+        ud: &[f64],
+        dx: &mut [f64],
+    ) -> Result<(), ModelError>;
     /// The total energy T + V.
     fn energy(p: &Self::Params, x: &[f64], u: &[f64]) -> Result<f64, ModelError>;
     /// q̇ of every coordinate (`N_COORDS` entries) from the velocity map.
@@ -219,6 +255,16 @@ pub trait DynModel: Send + Sync {
     ) -> Result<(), ModelError>;
     fn rhs(&self, params: &[f64], x: &[f64], u: &[f64], ud: &[f64], dx: &mut [f64])
         -> Result<(), ModelError>;
+    /// [`DynModel::rhs`] with the parameters fixed, for an integrator's many evaluations: a
+    /// compiled model reads the parameter slice and computes its parameter-only terms once
+    /// ([`Model::rhs_prepared`]); the results are the same bits as `rhs`'s.
+    #[cfg(feature = "alloc")]
+    fn bind_rhs<'a>(&'a self, params: &[f64]) -> Result<BoundRhs<'a>, ModelError> {
+        let p = params.to_vec();
+        Ok(alloc::boxed::Box::new(move |x, u, ud, dx| {
+            self.rhs(&p, x, u, ud, dx)
+        }))
+    }
     fn energy(&self, params: &[f64], x: &[f64], u: &[f64]) -> Result<f64, ModelError>;
     fn velocities(&self, params: &[f64], x: &[f64], u: &[f64], out: &mut [f64]) -> Result<(), ModelError>;
     fn linear(
@@ -231,6 +277,11 @@ pub trait DynModel: Send + Sync {
         d: &mut [f64],
     ) -> Result<bool, ModelError>;
 }
+
+/// A right-hand side `(x, u, u̇, ẋ)` with its parameters bound ([`DynModel::bind_rhs`]).
+#[cfg(feature = "alloc")]
+pub type BoundRhs<'a> =
+    alloc::boxed::Box<dyn Fn(&[f64], &[f64], &[f64], &mut [f64]) -> Result<(), ModelError> + 'a>;
 
 /// The [`DynModel`] of a [`Model`] type.
 pub struct Erased<M: Model>(pub core::marker::PhantomData<M>);
@@ -288,6 +339,13 @@ impl<M: Model + Send + Sync> DynModel for Erased<M> {
         dx: &mut [f64],
     ) -> Result<(), ModelError> {
         M::rhs(&M::params_from_slice(params)?, x, u, ud, dx)
+    }
+    #[cfg(feature = "alloc")]
+    fn bind_rhs<'a>(&'a self, params: &[f64]) -> Result<BoundRhs<'a>, ModelError> {
+        let pp = M::prepare(&M::params_from_slice(params)?);
+        Ok(alloc::boxed::Box::new(move |x, u, ud, dx| {
+            M::rhs_prepared(&pp, x, u, ud, dx)
+        }))
     }
     fn energy(&self, params: &[f64], x: &[f64], u: &[f64]) -> Result<f64, ModelError> {
         M::energy(&M::params_from_slice(params)?, x, u)
@@ -363,6 +421,10 @@ impl<M: DynModel + ?Sized> DynModel for &M {
         dx: &mut [f64],
     ) -> Result<(), ModelError> {
         (**self).rhs(params, x, u, ud, dx)
+    }
+    #[cfg(feature = "alloc")]
+    fn bind_rhs<'a>(&'a self, params: &[f64]) -> Result<BoundRhs<'a>, ModelError> {
+        (**self).bind_rhs(params)
     }
     fn energy(&self, params: &[f64], x: &[f64], u: &[f64]) -> Result<f64, ModelError> {
         (**self).energy(params, x, u)

@@ -226,9 +226,15 @@ impl Prepared {
     }
 
     /// The vector field of the closed loop at (t, x).
-    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64], scratch: &mut Scratch) -> Result<(), String> {
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64], scratch: &mut Scratch<'_>) -> Result<(), String> {
         let nu = self.nu;
-        let Scratch { ucmd, u, ud, src } = scratch;
+        let Scratch {
+            ucmd,
+            u,
+            ud,
+            src,
+            plant,
+        } = scratch;
         self.command(src, t, x, ucmd);
         for law in &self.laws {
             for (i, _, r, z) in &law.integral {
@@ -252,7 +258,7 @@ impl Prepared {
             }
         }
         let nx = self.nx;
-        self.plant.rhs(&x[..nx], u, ud, &mut dx[..nx])
+        plant.rhs(&x[..nx], u, ud, &mut dx[..nx])
     }
 
     /// Integrate over `[0, duration]`.
@@ -263,6 +269,10 @@ impl Prepared {
             u: vec![0.0; nu],
             ud: vec![0.0; nu],
             src: self.sources(),
+            plant: self
+                .plant
+                .bind()
+                .map_err(|e| format!("{}: the model's parameters are not usable: {e}", self.label))?,
         };
         let mut rhs =
             |t: f64, x: &[f64], dx: &mut [f64]| -> Result<(), String> { self.rhs(t, x, dx, &mut scratch) };
@@ -365,12 +375,14 @@ impl Prepared {
 }
 
 /// The inputs of one evaluation, kept between calls so the vector field allocates nothing,
-/// and the measurement sources of the run.
-struct Scratch {
+/// the measurement sources of the run and its bound plant.
+struct Scratch<'a> {
     ucmd: Vec<f64>,
     u: Vec<f64>,
     ud: Vec<f64>,
     src: Vec<Source>,
+    /// The plant with its parameters bound for the run.
+    plant: super::plant::Bound<'a>,
 }
 
 /// Where a controller's measurement of a plant state comes from.

@@ -24,6 +24,23 @@ pub enum Plant {
     },
 }
 
+/// A plant's vector field with its parameters bound ([`Plant::bind`]).
+pub enum Bound<'a> {
+    Model(runtime::model::BoundRhs<'a>),
+    Linear(&'a Plant),
+}
+
+impl Bound<'_> {
+    /// `dx = f(x, u, u̇)`, as [`Plant::rhs`].
+    #[inline]
+    pub fn rhs(&self, x: &[f64], u: &[f64], ud: &[f64], dx: &mut [f64]) -> Result<(), String> {
+        match self {
+            Bound::Model(f) => f(x, u, ud, dx).map_err(|e| e.to_string()),
+            Bound::Linear(p) => p.rhs(x, u, ud, dx),
+        }
+    }
+}
+
 /// Where a nonlinear model's code came from.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum ModelPath {
@@ -71,6 +88,18 @@ impl Plant {
                     Err("the linear model's rate is not finite".into())
                 }
             }
+        }
+    }
+
+    /// The vector field with the parameters bound, for a run's many evaluations (a compiled
+    /// model computes its parameter-only terms once: [`runtime::DynModel::bind_rhs`]); the
+    /// same numbers as [`Plant::rhs`].
+    pub fn bind(&self) -> Result<Bound<'_>, String> {
+        match self {
+            Plant::Nonlinear { model, params, .. } => {
+                Ok(Bound::Model(model.bind_rhs(params).map_err(|e| e.to_string())?))
+            }
+            Plant::Linear { .. } => Ok(Bound::Linear(self)),
         }
     }
 

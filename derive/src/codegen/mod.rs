@@ -16,7 +16,7 @@ use crate::system::System;
 use expr::{ExprId, Func, Node, Pool, SymId, Q};
 use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 
 pub mod tape;
 
@@ -101,6 +101,22 @@ impl Layout {
         }
     }
 
+    /// `let` bindings for the parameters `outs` use (what the parameter-only temporaries read).
+    fn param_bindings(&self, pool: &Pool, outs: &[ExprId]) -> TokenStream {
+        let mut used = std::collections::BTreeSet::new();
+        for &o in outs {
+            used.extend(pool.symbols(o));
+        }
+        let mut ts = TokenStream::new();
+        for s in used {
+            if let Some((Var::Param(i), id)) = self.vars.get(&s) {
+                let f = ident(&self.params[*i].0);
+                ts.extend(quote!(let #id = p.#f;));
+            }
+        }
+        ts
+    }
+
     /// `let` bindings for the symbols `outs` use (parameters from `p`, state from `x`, …).
     fn bindings(&self, pool: &Pool, outs: &[ExprId]) -> Result<TokenStream, String> {
         let mut used = std::collections::BTreeSet::new();
@@ -151,6 +167,73 @@ fn q_lit(q: &Q) -> TokenStream {
 }
 
 /// A straight-line program for a list of outputs.
+/// The `let` statements of a program: all of them in order (`all`), and the same statements
+/// split into those that read parameters and constants only (`pre`, naming `hoisted`: what a
+/// prepared right-hand side computes once per parameter set) and the others (`rest`), each
+/// part in the original order.
+#[derive(Default)]
+struct Lets {
+    all: TokenStream,
+    pre: TokenStream,
+    rest: TokenStream,
+    hoisted: Vec<Ident>,
+}
+
+impl Lets {
+    fn push(&mut self, names: &[&Ident], stmt: TokenStream, param_only: bool) {
+        self.all.extend(stmt.clone());
+        if param_only {
+            self.pre.extend(stmt);
+            self.hoisted.extend(names.iter().map(|n| (*n).clone()));
+        } else {
+            self.rest.extend(stmt);
+        }
+    }
+}
+
+/// Whether an expression reads parameters and constants only, memoised over the nodes seen.
+struct ParamOnly<'p> {
+    params: &'p std::collections::BTreeSet<ExprId>,
+    memo: HashMap<ExprId, bool>,
+}
+
+impl<'p> ParamOnly<'p> {
+    fn new(params: &'p std::collections::BTreeSet<ExprId>) -> Self {
+        ParamOnly {
+            params,
+            memo: HashMap::new(),
+        }
+    }
+
+    /// Iteratively (a derived DAG can be deep): a node is parameter-only when it is a
+    /// parameter, has no symbol below it, or all its arguments are.
+    fn test(&mut self, pool: &Pool, e: ExprId) -> bool {
+        let mut stack = vec![(e, false)];
+        while let Some((x, expanded)) = stack.pop() {
+            if self.memo.contains_key(&x) {
+                continue;
+            }
+            if let Node::Sym(_) = pool.node(x) {
+                self.memo.insert(x, self.params.contains(&x));
+                continue;
+            }
+            let args = pool.args(x);
+            if expanded {
+                let v = args.iter().all(|a| self.memo[a]);
+                self.memo.insert(x, v);
+            } else {
+                stack.push((x, true));
+                stack.extend(
+                    args.into_iter()
+                        .filter(|a| !self.memo.contains_key(a))
+                        .map(|a| (a, false)),
+                );
+            }
+        }
+        self.memo[&e]
+    }
+}
+
 struct Program<'a> {
     pool: &'a Pool,
     names: BTreeMap<ExprId, TokenStream>,
@@ -187,7 +270,7 @@ impl<'a> Program<'a> {
     /// powers shared by several products (`par1 = m R²`, `cos_theta_2 = cos θ²`); one
     /// `sin_cos` per angle; `tmpN` for the rest (in id order). Interning the partner of a
     /// sine or cosine may add a node to the pool; nothing else is created.
-    fn new(pool: &'a mut Pool, layout: &Layout, outs: &[ExprId]) -> (Program<'a>, TokenStream) {
+    fn new(pool: &'a mut Pool, layout: &Layout, outs: &[ExprId]) -> (Program<'a>, Lets) {
         let cse = pool.cse(outs);
         let mut names = BTreeMap::new();
         let mut params = std::collections::BTreeSet::new();
@@ -236,7 +319,8 @@ impl<'a> Program<'a> {
             powers: BTreeMap::new(),
             params: params.clone(),
         };
-        let mut body = TokenStream::new();
+        let mut body = Lets::default();
+        let mut fixed = ParamOnly::new(&params);
         let mut k = 0;
         for (pp, c) in pp_count {
             if c < 2 {
@@ -245,7 +329,7 @@ impl<'a> Program<'a> {
             k += 1;
             let name = format_ident!("par{}", k as usize);
             let v = p.product(&pp);
-            body.extend(quote!(let #name = #v;));
+            body.push(&[&name], quote!(let #name = #v;), true);
             p.param_products.insert(pp, quote!(#name));
         }
         let shared: Vec<(ExprId, u64)> = pw_count
@@ -257,7 +341,8 @@ impl<'a> Program<'a> {
         let mut pending: Vec<(ExprId, u64)> = Vec::new();
         for &(b, kk) in &shared {
             if p.names.contains_key(&b) {
-                p.name_power(&mut body, b, kk);
+                let only = fixed.test(pool, b);
+                p.name_power(&mut body, b, kk, only);
             } else {
                 pending.push((b, kk));
             }
@@ -281,12 +366,17 @@ impl<'a> Program<'a> {
                     }
                 };
                 let a = p.emit(arg);
-                body.extend(quote!(let (#sn, #cn) = ::runtime::math::sin_cos(#a);));
+                let only = fixed.test(pool, arg);
+                body.push(
+                    &[&sn, &cn],
+                    quote!(let (#sn, #cn) = ::runtime::math::sin_cos(#a);),
+                    only,
+                );
                 p.names.insert(se, quote!(#sn));
                 p.names.insert(ce, quote!(#cn));
                 for &(b, kk) in &pending {
                     if b == se || b == ce {
-                        p.name_power(&mut body, b, kk);
+                        p.name_power(&mut body, b, kk, only);
                     }
                 }
                 continue;
@@ -294,11 +384,12 @@ impl<'a> Program<'a> {
             k += 1;
             let name = format_ident!("tmp{}", k);
             let v = p.emit_node(t);
-            body.extend(quote!(let #name = #v;));
+            let only = fixed.test(pool, t);
+            body.push(&[&name], quote!(let #name = #v;), only);
             p.names.insert(t, quote!(#name));
             for &(b, kk) in &pending {
                 if b == t {
-                    p.name_power(&mut body, b, kk);
+                    p.name_power(&mut body, b, kk, only);
                 }
             }
         }
@@ -306,11 +397,11 @@ impl<'a> Program<'a> {
     }
 
     /// `let NAME_k = b * b …;` for a shared power of a named base.
-    fn name_power(&mut self, body: &mut TokenStream, b: ExprId, k: u64) {
+    fn name_power(&mut self, body: &mut Lets, b: ExprId, k: u64, param_only: bool) {
         let base = self.names[&b].to_string().replace(' ', "");
         let name = format_ident!("{}_{}", base, k);
         let v = self.power(b, k);
-        body.extend(quote!(let #name = #v;));
+        body.push(&[&name], quote!(let #name = #v;), param_only);
         self.powers.insert((b, k), quote!(#name));
     }
 
@@ -503,14 +594,39 @@ fn straight_line(
     outs: &[ExprId],
     places: &[TokenStream],
 ) -> Result<TokenStream, String> {
+    Ok(program(pool, layout, outs, places)?.whole())
+}
+
+/// A straight-line program: the bindings of its symbols, its temporaries (split as
+/// [`Lets`]) and the assignments of its outputs.
+pub struct Straight {
+    bind: TokenStream,
+    lets: Lets,
+    assigns: TokenStream,
+}
+
+impl Straight {
+    /// Everything in one body, in order.
+    fn whole(&self) -> TokenStream {
+        let (bind, temps, assigns) = (&self.bind, &self.lets.all, &self.assigns);
+        quote!(#bind #temps #assigns)
+    }
+}
+
+fn program(
+    pool: &mut Pool,
+    layout: &Layout,
+    outs: &[ExprId],
+    places: &[TokenStream],
+) -> Result<Straight, String> {
     let bind = layout.bindings(pool, outs)?;
-    let (prog, temps) = Program::new(pool, layout, outs);
+    let (prog, lets) = Program::new(pool, layout, outs);
     let mut assigns = TokenStream::new();
     for (o, place) in outs.iter().zip(places) {
         let v = prog.emit(*o);
         assigns.extend(quote!(#place = #v;));
     }
-    Ok(quote!(#bind #temps #assigns))
+    Ok(Straight { bind, lets, assigns })
 }
 
 fn ix(i: usize) -> Literal {
@@ -607,6 +723,11 @@ pub struct Bodies {
     pub energy: TokenStream,
     /// The fused right-hand side: q̇ into `dx`, M̄ into `mm`, the forcing into `f`.
     pub rhs: TokenStream,
+    /// The same program for a prepared right-hand side: the parameter bindings and the
+    /// parameter-only temporaries (computed once), their names, and the rest of the body.
+    pub rhs_pre: TokenStream,
+    pub rhs_hoisted: Vec<Ident>,
+    pub rhs_rest: TokenStream,
     /// Per linear model: A, B, C, D into `a`, `b`, `c`, `d`.
     pub linear: Vec<TokenStream>,
 }
@@ -664,7 +785,18 @@ pub fn bodies(
     places.extend(matrix_places(&mm, n, n));
     outs.extend(&force);
     places.extend(vector_places(&f, n, 0));
-    let rhs = straight_line(pool, &layout, &outs, &places)?;
+    let rhs_prog = program(pool, &layout, &outs, &places)?;
+    let rhs = rhs_prog.whole();
+    let rhs_pre = {
+        let (bind, pre) = (layout.param_bindings(pool, &outs), &rhs_prog.lets.pre);
+        quote!(#bind #pre)
+    };
+    let rhs_rest = {
+        let Straight { bind, lets, assigns } = &rhs_prog;
+        let rest = &lets.rest;
+        quote!(#bind #rest #assigns)
+    };
+    let rhs_hoisted = rhs_prog.lets.hoisted.clone();
     let mut lin = Vec::new();
     for an in analyses.iter().take(linear.len()) {
         let (k, ni, no) = (an.a.rows, an.b.cols, an.c.rows);
@@ -690,6 +822,9 @@ pub fn bodies(
         velocities,
         energy,
         rhs,
+        rhs_pre,
+        rhs_hoisted,
+        rhs_rest,
         linear: lin,
     })
 }
@@ -709,7 +844,10 @@ pub fn generate(
         forcing: force_body,
         velocities: vel_body,
         energy: energy_body,
-        rhs: rhs_body,
+        rhs: _,
+        rhs_pre,
+        rhs_hoisted,
+        rhs_rest,
         linear: linear_bodies,
     } = bodies(sys, eqs, linear, analyses)?;
     let n = layout.n_independent;
@@ -870,7 +1008,7 @@ pub fn generate(
     let model_doc = doc(&format!("`{}` as a `runtime::Model`: {}", layout.model, title));
     let name = &layout.model;
     let file = quote! {
-        use ::runtime::model::{check_len, to_array as arr, ModelError};
+        use ::runtime::model::{as_array, as_array_mut, check_len, to_array as arr, ModelError};
 
         #params_doc
         #[derive(Clone, Debug, PartialEq)]
@@ -932,12 +1070,39 @@ pub fn generate(
             energy
         }
 
+        /// The parameters with what the right-hand side computes from them alone (products
+        /// of parameters, sines and cosines of parameter angles): [`rhs_prepared`] reads them
+        /// instead of computing them on every evaluation.
+        #[derive(Clone, Debug, PartialEq)]
+        #[allow(non_snake_case)]
+        pub struct Prepared {
+            pub p: Params,
+            #(#rhs_hoisted: f64,)*
+        }
+
+        impl Prepared {
+            #[allow(non_snake_case, unused_variables, clippy::all)]
+            pub fn new(p: &Params) -> Prepared {
+                #rhs_pre
+                Prepared { p: p.clone(), #(#rhs_hoisted,)* }
+            }
+        }
+
         /// ẋ = [q̇, ν̇]: the velocity map, and M̄ ν̇ = B̄ u + R − N̄ solved by Cholesky.
         #[allow(non_snake_case, unused_variables, clippy::all)]
         pub fn rhs(p: &Params, x: &State, u: &Inputs, ud: &Inputs, dx: &mut State) -> Result<(), ModelError> {
+            rhs_prepared(&Prepared::new(p), x, u, ud, dx)
+        }
+
+        /// [`rhs`] with the parameter-only terms of [`Prepared`]: the same operations, so
+        /// the same bits.
+        #[allow(non_snake_case, unused_variables, clippy::all)]
+        pub fn rhs_prepared(pp: &Prepared, x: &State, u: &Inputs, ud: &Inputs, dx: &mut State) -> Result<(), ModelError> {
+            let p = &pp.p;
+            #(let #rhs_hoisted = pp.#rhs_hoisted;)*
             let mut mm = [[0.0f64; #n_l]; #n_l];
             let mut f = [0.0f64; #n_l];
-            #rhs_body
+            #rhs_rest
             ::runtime::linalg::solve_spd(&mut mm, &mut f)?;
             dx[#nc_l..].copy_from_slice(&f);
             Ok(())
@@ -1031,6 +1196,18 @@ pub fn generate(
                 rhs(p, &x, &u, &ud, &mut d)?;
                 dx.copy_from_slice(&d);
                 Ok(())
+            }
+
+            type Prepared = Prepared;
+            fn prepare(p: &Params) -> Prepared {
+                Prepared::new(p)
+            }
+            fn rhs_prepared(pp: &Prepared, x: &[f64], u: &[f64], ud: &[f64], dx: &mut [f64]) -> Result<(), ModelError> {
+                let x: &State = as_array("state", x)?;
+                let u: &Inputs = as_array("inputs", u)?;
+                let ud: &Inputs = as_array("input rates", ud)?;
+                let dx: &mut State = as_array_mut("state derivative", dx)?;
+                rhs_prepared(pp, x, u, ud, dx)
             }
 
             fn energy(p: &Params, x: &[f64], u: &[f64]) -> Result<f64, ModelError> {
