@@ -40,6 +40,31 @@ fn benches(c: &mut Criterion) {
         g.bench_function(format!("{name}_dop853"), |b| {
             b.iter(|| prep.integrate(&mut |_| {}).unwrap())
         });
+        // The fastest of 15 batches of 30 runs per method, the two methods alternating: on a
+        // shared machine whose speed drifts by tens of percent within seconds, the least
+        // disturbed batch is the steadier figure of what the code costs.
+        let mut best = [f64::INFINITY; 2];
+        for _ in 0..15 {
+            for (k, m) in [
+                rollgen::simulate::Method::Dopri5,
+                rollgen::simulate::Method::Dop853,
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                prep.method = m;
+                let t0 = std::time::Instant::now();
+                for _ in 0..30 {
+                    std::hint::black_box(prep.integrate(&mut |_| {}).unwrap());
+                }
+                best[k] = best[k].min(t0.elapsed().as_secs_f64() / 30.0);
+            }
+        }
+        eprintln!(
+            "{name}: fastest batch: dopri5 {:.3} ms, dop853 {:.3} ms per run",
+            best[0] * 1e3,
+            best[1] * 1e3
+        );
     }
     let path = root.join("model-specs/scenarios/incline_state_feedback.toml");
     g.bench_function("prepare_baseline", |b| {

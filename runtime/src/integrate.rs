@@ -469,9 +469,8 @@ impl Dopri5 {
                     x: x[..d].to_vec(),
                 });
             }
-            // Each stage state x + h Σ a_sr k_r is accumulated stage by stage over the whole
-            // vector (the same operations, in the same order, per component as a sum per
-            // component: the loops vectorise).
+            // Each stage state x + Σ (h a_sr) k_r: `lincomb` does per component exactly the
+            // scalar loop's operations, in its order.
             for s in 1..7 {
                 let mut terms = [(0, 0.0); 6];
                 for (r, a) in A[s].iter().take(s).enumerate() {
