@@ -43,11 +43,16 @@ pub struct Layout {
 pub(crate) fn ident(name: &str) -> Ident {
     // Keywords and the generated code's own names get a trailing underscore.
     const TAKEN: &[&str] = &[
-        "p", "x", "u", "ud", "out", "dx", "mm", "f", "qd", "a", "b", "c", "d",
+        "p", "pp", "x", "u", "ud", "out", "dx", "mm", "f", "qd", "a", "b", "c", "d",
     ];
+    // `parN` names the shared parameter products.
+    let product_name = name
+        .strip_prefix("par")
+        .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()));
     match syn::parse_str::<Ident>(name) {
         Ok(i)
             if !TAKEN.contains(&name)
+                && !product_name
                 && !name.starts_with("tmp")
                 && !name.starts_with("sin_")
                 && !name.starts_with("cos_") =>
@@ -1230,4 +1235,30 @@ pub fn generate_file(path: &std::path::Path, spec_label: &str) -> Result<String,
     let (mut sys, eqs) = crate::derive_file(path).map_err(|d| d.render())?;
     let la = crate::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
     generate(&mut sys, &eqs, &la.linearization.models, &la.analyses, spec_label)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ident;
+
+    #[test]
+    fn names_the_generated_code_uses_itself_are_renamed() {
+        // A parameter `par1` would be shadowed by the shared product `par1`, one named `pp` by
+        // the prepared parameters of `rhs_prepared`; keywords cannot be names at all.
+        for (name, want) in [
+            ("par1", "par1_"),
+            ("par12", "par12_"),
+            ("pp", "pp_"),
+            ("p", "p_"),
+            ("tmp3", "tmp3_"),
+            ("sin_a", "sin_a_"),
+            ("type", "type_"),
+            ("par", "par"),
+            ("party", "party"),
+            ("par1x", "par1x"),
+            ("m_a", "m_a"),
+        ] {
+            assert_eq!(ident(name).to_string(), want, "{name}");
+        }
+    }
 }
