@@ -178,3 +178,68 @@ fn a_changed_spec_with_a_shipped_name_simulates_its_own_equations() {
         }
     }
 }
+
+/// `text` with every whole word `from` (not part of a longer name) replaced by `to`.
+fn rename_word(text: &str, from: &str, to: &str) -> String {
+    let is_name = |c: char| c.is_alphanumeric() || c == '_';
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(i) = rest.find(from) {
+        let before = rest[..i].chars().next_back();
+        let after = rest[i + from.len()..].chars().next();
+        out.push_str(&rest[..i]);
+        if before.is_some_and(is_name) || after.is_some_and(is_name) {
+            out.push_str(from);
+        } else {
+            out.push_str(to);
+        }
+        rest = &rest[i + from.len()..];
+    }
+    out.push_str(rest);
+    out
+}
+
+#[test]
+fn a_parameter_named_like_a_shared_power_is_not_shadowed_by_it() {
+    // disk_ground's energy names α̇² `alphad_2`; the same spec with its gravity parameter
+    // called `alphad_2` (and the model renamed) must compute the original's energy, with g
+    // in the potential and not α̇² in its place.
+    let scenario = copy_with(
+        "power-name",
+        "disk_ground.toml",
+        &|t| {
+            rename_word(&t, "g", "alphad_2")
+                .replace("name = \"disk_ground\"", "name = \"disk_ground_renamed\"")
+        },
+        "disk_wobble.toml",
+    );
+    let (mut sys, eqs) = derive(&scenario.with_file_name("spec.toml"));
+    assert!(sys.params.iter().any(|p| p.name == "alphad_2"));
+    let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
+    let compiled = generated::model("disk_ground").unwrap();
+    let mut params = vec![0.0; compiled.param_names().len()];
+    compiled.default_params(&mut params).unwrap();
+    for backend in [Backend::Tape, Backend::Best] {
+        let (m, _) = runtime_model_with(&mut sys, &eqs, &la, backend).unwrap();
+        assert!(
+            m.param_names()
+                == compiled
+                    .param_names()
+                    .iter()
+                    .map(|n| if n == "g" { "alphad_2" } else { n })
+                    .collect::<Vec<_>>()[..]
+        );
+        let mut rng = Lcg(0x90e4);
+        for _ in 0..100 {
+            let x: Vec<f64> = (0..compiled.state_names().len())
+                .map(|_| rng.range(-2.0, 2.0))
+                .collect();
+            let u = vec![0.0; compiled.input_names().len()];
+            let (a, b) = (
+                compiled.energy(&params, &x, &u).unwrap(),
+                m.energy(&params, &x, &u).unwrap(),
+            );
+            assert!(close(a, b, 1e-12), "energy {a} (compiled) vs {b} (renamed spec)");
+        }
+    }
+}

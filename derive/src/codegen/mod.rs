@@ -248,6 +248,8 @@ struct Program<'a> {
     powers: BTreeMap<(ExprId, u64), TokenStream>,
     /// The parameter symbols' nodes.
     params: std::collections::BTreeSet<ExprId>,
+    /// The names of the spec's symbols: a shared power's name (`theta_2`) must not shadow one.
+    symbol_names: std::collections::BTreeSet<String>,
 }
 
 /// A product's parameter factors, and its integer powers (k ≥ 2) of other bases.
@@ -323,6 +325,7 @@ impl<'a> Program<'a> {
             param_products: BTreeMap::new(),
             powers: BTreeMap::new(),
             params: params.clone(),
+            symbol_names: layout.vars.values().map(|(_, id)| id.to_string()).collect(),
         };
         let mut body = Lets::default();
         let mut fixed = ParamOnly::new(&params);
@@ -404,7 +407,12 @@ impl<'a> Program<'a> {
     /// `let NAME_k = b * b …;` for a shared power of a named base.
     fn name_power(&mut self, body: &mut Lets, b: ExprId, k: u64, param_only: bool) {
         let base = self.names[&b].to_string().replace(' ', "");
-        let name = format_ident!("{}_{}", base, k);
+        // `theta_2` is θ² unless the spec has a symbol of that name; then `theta_2_`.
+        let mut text = format!("{base}_{k}");
+        while self.symbol_names.contains(&text) {
+            text.push('_');
+        }
+        let name = format_ident!("{}", text);
         let v = self.power(b, k);
         body.push(&[&name], quote!(let #name = #v;), param_only);
         self.powers.insert((b, k), quote!(#name));
