@@ -13,8 +13,11 @@ fn main() {
     // Released from rest with the mass a quarter turn up: it rocks about the bottom.
     let mut x0 = [0.0; hoop::N_STATE];
     x0[1] = std::f64::consts::FRAC_PI_2;
+    // What the right-hand side computes from the parameters alone, computed once and read
+    // on every evaluation (the same numbers as `hoop::Model::rhs(&p, …)`).
+    let pp = hoop::Model::prepare(&p);
     let mut f = |_t: f64, x: &[f64], dx: &mut [f64]| {
-        hoop::Model::rhs(&p, x, &[], &[], dx).map_err(|e| e.to_string())
+        hoop::Model::rhs_prepared(&pp, x, &[], &[], dx).map_err(|e| e.to_string())
     };
     let sol = Dopri5::default()
         .solve(&mut f, 0.0, &x0, 2.0, &[], &mut [], &mut |_| {})
