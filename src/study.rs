@@ -197,7 +197,8 @@ pub struct Published {
 }
 
 /// One case's results: column name → value. A column is absent when the case has no value
-/// for it (the run ended before the output's window): shown as "—", an empty CSV field.
+/// for it (the run ended before the output's window, or the signal there does not
+/// oscillate): shown as "—", an empty CSV field.
 #[derive(Clone, Debug)]
 pub struct CaseResult {
     pub case: Case,
@@ -580,14 +581,8 @@ fn run_case(l: &Loaded, bases: &BTreeMap<String, Base>, case: &CaseSpec) -> Resu
                     .map(|(_, v)| *v)
                     .collect();
                 let dt = run.t[1] - run.t[0];
-                // Too short a window (the run ended early, at a terminal event): no value.
-                let sp = if pts.len() >= 8 {
-                    spectrum(&pts, dt)
-                } else {
-                    vec![]
-                };
-                let first = sp.iter().position(|(f, _)| *f >= o.fmin()).unwrap_or(0).max(1) - 1;
-                if let Some((f, m)) = sp.get(first..).and_then(peak) {
+                let (sp, pk) = spectrum_peak(&pts, dt, o.fmin());
+                if let Some((f, m)) = pk {
                     values.insert(format!("{} peak magnitude", o.state()), m);
                     values.insert(format!("{} peak frequency [Hz]", o.state()), f);
                 }
@@ -697,6 +692,21 @@ pub fn spectrum(y: &[f64], dt: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The amplitude spectrum of a window of samples and its largest peak at or above `fmin`.
+/// No peak when the window is too short (a run that ended early at a terminal event) or the
+/// signal does not oscillate: a peak no larger than 1e-12 of the signal's magnitude is the
+/// rounding of a constant, and its "frequency" would be an arbitrary bin.
+pub fn spectrum_peak(pts: &[f64], dt: f64, fmin: f64) -> (Vec<(f64, f64)>, Option<(f64, f64)>) {
+    if pts.len() < 8 {
+        return (vec![], None);
+    }
+    let sp = spectrum(pts, dt);
+    let first = sp.iter().position(|(f, _)| *f >= fmin).unwrap_or(0).max(1) - 1;
+    let scale = pts.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let pk = sp.get(first..).and_then(peak).filter(|(_, m)| *m > 1e-12 * scale);
+    (sp, pk)
+}
+
 /// The largest peak (excluding DC): (frequency, amplitude), refined between bins by the Hann
 /// window's exact ratio for a pure tone: with α the larger neighbour over the peak bin, the
 /// offset is δ = (2α − 1)/(1 + α) bins towards that neighbour, and the amplitude is the bin's
@@ -707,7 +717,11 @@ pub fn peak(spec: &[(f64, f64)]) -> Option<(f64, f64)> {
         .enumerate()
         .skip(1)
         .max_by(|a, b| a.1 .1.total_cmp(&b.1 .1))?;
-    if k + 1 >= spec.len() || spec[k].1 <= 0.0 {
+    if spec[k].1 <= 0.0 {
+        // A flat spectrum has no peak (every bin ties at zero).
+        return None;
+    }
+    if k + 1 >= spec.len() {
         return Some(spec[k]);
     }
     let (lo, mid, hi) = (spec[k - 1].1, spec[k].1, spec[k + 1].1);

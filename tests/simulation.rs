@@ -444,6 +444,30 @@ fn the_spectrum_of_a_sinusoid_has_its_amplitude_and_frequency() {
 }
 
 #[test]
+fn a_signal_that_does_not_oscillate_has_no_spectrum_peak() {
+    let dt = 1e-3;
+    // Constant (exactly, and with rounding-sized wiggles): no peak, not the last bin.
+    for y in [
+        vec![0.7; 2000],
+        (0..2000)
+            .map(|k| 0.7 + 1e-17 * (k % 3) as f64)
+            .collect::<Vec<_>>(),
+    ] {
+        let (sp, pk) = rollgen::study::spectrum_peak(&y, dt, 0.0);
+        assert!(!sp.is_empty());
+        assert_eq!(pk, None, "{:?}", rollgen::study::peak(&sp));
+    }
+    assert_eq!(rollgen::study::peak(&[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]), None);
+    // A small but real oscillation keeps its peak.
+    let y: Vec<f64> = (0..2000)
+        .map(|k| 0.7 + 1e-6 * (2.0 * std::f64::consts::PI * 20.0 * k as f64 * dt).sin())
+        .collect();
+    let (_, pk) = rollgen::study::spectrum_peak(&y, dt, 0.0);
+    let (f, a) = pk.expect("a peak");
+    assert!((f - 20.0).abs() < 0.01 && (a - 1e-6).abs() < 1e-8, "{f} {a}");
+}
+
+#[test]
 fn rolling_down_from_rest_reaches_the_speeds_of_table_5_1() {
     let r = rollgen::study::run(
         &root().join("model-specs/studies/terminal_velocity.toml"),
