@@ -535,7 +535,25 @@ fn run_case(l: &Loaded, bases: &BTreeMap<String, Base>, case: &CaseSpec) -> Resu
     let in_case = |msg: String| l.fail(vec![l.at(case.name.span(), format!("case `{name}`: {msg}"))]);
     let mut prep = crate::simulate::prepare_loaded(&base.scenario, &params).map_err(|d| {
         let located_here = d.items.iter().any(|i| i.at.is_none());
-        if located_here {
+        // A parameter the model does not have is shown at its key in the case.
+        let unknown = case.params.keys().find(|k| {
+            d.items.iter().any(|i| {
+                i.at.is_none()
+                    && i.message
+                        .contains(&format!("`{}` is not a parameter", k.get_ref()))
+            })
+        });
+        if let Some(k) = unknown {
+            let message = d
+                .items
+                .iter()
+                .map(|i| i.message.clone())
+                .collect::<Vec<_>>()
+                .join("; ");
+            l.fail(vec![l
+                .at(k.span(), format!("case `{name}`: {message}"))
+                .label("unknown parameter")])
+        } else if located_here {
             in_case(
                 d.items
                     .iter()

@@ -444,6 +444,33 @@ fn the_spectrum_of_a_sinusoid_has_its_amplitude_and_frequency() {
 }
 
 #[test]
+fn a_study_case_with_an_unknown_parameter_is_shown_at_its_key() {
+    let dir = std::env::temp_dir().join(format!("rollgen-study-key-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = root().join("model-specs/scenarios/disk_wobble.toml");
+    let study = dir.join("study.toml");
+    std::fs::write(
+        &study,
+        format!(
+            "[study]\nname = \"s\"\ntitle = \"t\"\nbase = {:?}\nduration = 0.5\nsamples = 51\n\n\
+             [[case]]\nname = \"one\"\nparams = {{ R = 0.2, Rx = 0.1 }}\n\n\
+             [[output]]\nkind = \"final\"\nstate = \"beta\"\n",
+            base.display().to_string()
+        ),
+    )
+    .unwrap();
+    let Err(e) = rollgen::study::run(&study, &|_, _| {}) else {
+        panic!("a study with an unknown parameter ran");
+    };
+    // Line 10, the `Rx` key (column 21), not the case's name.
+    assert!(e.contains("study.toml:10:21"), "{e}");
+    assert!(
+        e.contains("`Rx` is not a parameter") && e.contains("unknown parameter"),
+        "{e}"
+    );
+}
+
+#[test]
 fn a_signal_that_does_not_oscillate_has_no_spectrum_peak() {
     let dt = 1e-3;
     // Constant (exactly, and with rounding-sized wiggles): no peak, not the last bin.
