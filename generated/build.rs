@@ -17,12 +17,7 @@ fn main() {
         "cargo:rerun-if-changed={}",
         root.join("model-specs/published").display()
     );
-    let mut specs: Vec<PathBuf> = std::fs::read_dir(specs_dir)
-        .unwrap_or_else(|e| fail(&format!("cannot read model-specs/: {e}")))
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    specs.sort();
+    let specs: Vec<PathBuf> = rollgen_derive::toml_files(specs_dir).unwrap_or_else(|e| fail(&e));
     let mut models = String::new();
     let mut sources = String::new();
     let mut registry = String::new();

@@ -8,18 +8,9 @@ pub mod study;
 
 use rollgen_derive::check::{self, Outcome, Status};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// The `.toml` files of a directory, sorted by name.
-pub fn toml_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
-    let rd = std::fs::read_dir(dir).map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
-    let mut v: Vec<PathBuf> = rd
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    v.sort();
-    Ok(v)
-}
+pub use rollgen_derive::toml_files;
 
 /// Check every file in `specs/published/` against its derived model.
 pub fn check_all(specs: &Path) -> Result<Vec<Outcome>, String> {

@@ -11,13 +11,7 @@ pub fn root() -> PathBuf {
 
 /// Every model spec, sorted.
 pub fn specs() -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("model-specs"))
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    v.sort();
-    v
+    rollgen::toml_files(&root().join("model-specs")).unwrap()
 }
 
 pub fn derive(path: &std::path::Path) -> (System, Equations) {

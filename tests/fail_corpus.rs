@@ -5,12 +5,7 @@ use crate::common::*;
 #[test]
 fn bad_specs_are_rejected_with_located_diagnostics() {
     let dir = root().join("tests/fail-specs");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
+    let files = rollgen::toml_files(&dir).unwrap();
     assert!(files.len() >= 8, "the fail corpus has {} specs", files.len());
     for path in files {
         let rel = path.strip_prefix(root()).unwrap().to_path_buf();

@@ -29,15 +29,7 @@ enum Kind {
 /// a mutant would make slower still.
 fn seeds() -> Vec<(Kind, PathBuf)> {
     let ms = root().join("model-specs");
-    let list = |dir: &Path| -> Vec<PathBuf> {
-        let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-            .unwrap()
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-            .collect();
-        v.sort();
-        v
-    };
+    let list = |dir: &Path| -> Vec<PathBuf> { rollgen::toml_files(dir).unwrap() };
     let mut out = Vec::new();
     for p in list(&ms) {
         out.push((Kind::Spec, p));

@@ -7,13 +7,7 @@ use std::path::PathBuf;
 
 fn specs() -> Vec<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../model-specs");
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    v.sort();
-    v
+    rollgen_derive::toml_files(&dir).unwrap()
 }
 
 fn benches(c: &mut Criterion) {

@@ -151,6 +151,22 @@ pub(crate) fn transfer_zeros(pool: &mut Pool, numc: &[ExprId]) -> Option<Vec<Exp
     })
 }
 
+/// What both analysis paths derive alike from a transfer function's reduced coefficient lists
+/// (low order first, the denominator monic): its zeros, `h(s) = N(s)/D(s)`, and how many
+/// poles cancelled against zeros (the model has `n` states).
+pub(crate) fn transfer_parts(
+    pool: &mut Pool,
+    s: SymId,
+    n: usize,
+    numc: &[ExprId],
+    denc: &[ExprId],
+) -> (Option<Vec<ExprId>>, ExprId, usize) {
+    let zeros = transfer_zeros(pool, numc);
+    let ne = poly_in(pool, numc, s);
+    let de = poly_in(pool, denc, s);
+    (zeros, pool.div(ne, de), n + 1 - denc.len())
+}
+
 /// Roots of a polynomial of degree 1 or 2 (low order first).
 pub(crate) fn small_roots(pool: &mut Pool, c: &[ExprId]) -> Option<Vec<ExprId>> {
     match c.len() {
@@ -198,6 +214,12 @@ pub struct KnownFactors {
 }
 
 impl KnownFactors {
+    /// The factors of the entries of A, B and C (what both analysis paths display over).
+    pub(crate) fn of_realization(pool: &mut Pool, a: &Matrix, b: &Matrix, c: &Matrix) -> KnownFactors {
+        let entries: Vec<ExprId> = a.data.iter().chain(&b.data).chain(&c.data).copied().collect();
+        KnownFactors::from_entries(pool, &entries)
+    }
+
     /// The sum factors of the numerators and denominators of `entries`.
     pub fn from_entries(pool: &mut Pool, entries: &[ExprId]) -> KnownFactors {
         let mut basis = Vec::new();
@@ -346,11 +368,7 @@ pub fn analyze_by_expressions(sys: &mut System, model: &LinearModel) -> Analysis
             if numc.iter().all(|x| pool.is_zero(*x)) {
                 numc = vec![pool.zero()];
             }
-            let cancelled = n + 1 - denc.len();
-            let zeros = transfer_zeros(pool, &numc);
-            let ne = poly_in(pool, &numc, s);
-            let de = poly_in(pool, &denc, s);
-            let h = pool.div(ne, de);
+            let (zeros, h, cancelled) = transfer_parts(pool, s, n, &numc, &denc);
             transfer.push(Transfer {
                 output: oname.clone(),
                 input: iname.clone(),
@@ -375,10 +393,7 @@ pub fn analyze_by_expressions(sys: &mut System, model: &LinearModel) -> Analysis
     };
     stages.done("  closed loop", pool);
     // Display forms over the model's own factors (values unchanged).
-    let mut entries: Vec<ExprId> = a.data.clone();
-    entries.extend(b.data.iter().copied());
-    entries.extend(c.data.iter().copied());
-    let kf = KnownFactors::from_entries(pool, &entries);
+    let kf = KnownFactors::of_realization(pool, &a, &b, &c);
     let charpoly: Vec<ExprId> = charpoly.iter().map(|x| kf.tidy(pool, *x)).collect();
     let ctrb = pool.mat_map(&ctrb, |p, x| kf.tidy(p, x));
     let obsv = pool.mat_map(&obsv, |p, x| kf.tidy(p, x));

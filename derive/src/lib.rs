@@ -194,6 +194,18 @@ fn derive_in_budget(mut sys: System) -> Result<(System, Equations), Diagnostics>
     }
 }
 
+/// The `.toml` files of a directory, sorted by name (the shipped specs, scenarios, studies,
+/// published forms; the command line, the build script, the tests and benches list them so).
+pub fn toml_files(dir: &std::path::Path) -> Result<Vec<std::path::PathBuf>, String> {
+    let rd = std::fs::read_dir(dir).map_err(|e| format!("cannot read {}: {e}", dir.display()))?;
+    let mut v: Vec<std::path::PathBuf> = rd
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    v.sort();
+    Ok(v)
+}
+
 /// Load and derive a spec file.
 pub fn derive_file(path: &std::path::Path) -> Result<(System, Equations), Diagnostics> {
     derive(resolve::load(path)?)

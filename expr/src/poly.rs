@@ -196,17 +196,7 @@ fn div_exact_packed(f: &Poly, d: &Poly, dd: &[u32], ds: &[u32]) -> Option<Option
         let qc = &c * &inv;
         for (tk, k) in &rest {
             let v = -(*k * &qc);
-            match rem.entry(tk + qk) {
-                std::collections::btree_map::Entry::Vacant(e) => {
-                    e.insert(v);
-                }
-                std::collections::btree_map::Entry::Occupied(mut e) => {
-                    *e.get_mut() += &v;
-                    if e.get().is_zero() {
-                        e.remove();
-                    }
-                }
-            }
+            add_term(&mut rem, tk + qk, v);
         }
         quo.push((qk, qc));
     }
@@ -215,6 +205,21 @@ fn div_exact_packed(f: &Poly, d: &Poly, dd: &[u32], ds: &[u32]) -> Option<Option
 }
 
 /// Merge two term lists sorted in decreasing order, adding coefficients of equal monomials.
+/// `map[k] += v`, the entry removed when it cancels (the remainders of the exact divisions).
+fn add_term<K: Ord>(map: &mut std::collections::BTreeMap<K, Q>, k: K, v: Q) {
+    match map.entry(k) {
+        std::collections::btree_map::Entry::Vacant(e) => {
+            e.insert(v);
+        }
+        std::collections::btree_map::Entry::Occupied(mut e) => {
+            *e.get_mut() += &v;
+            if e.get().is_zero() {
+                e.remove();
+            }
+        }
+    }
+}
+
 fn merge(a: Vec<(Mono, Q)>, b: Vec<(Mono, Q)>) -> Vec<(Mono, Q)> {
     crate::budget::charge((a.len() + b.len()) as u64);
     let mut out = Vec::with_capacity(a.len() + b.len());
@@ -580,17 +585,7 @@ impl Poly {
             // rem -= q_term * d; the leading terms cancel exactly.
             for (t, k) in &d.terms[1..] {
                 let v = -(k * &qc);
-                match rem.entry(mono_mul(t, &qm)) {
-                    std::collections::btree_map::Entry::Vacant(e) => {
-                        e.insert(v);
-                    }
-                    std::collections::btree_map::Entry::Occupied(mut e) => {
-                        *e.get_mut() += &v;
-                        if e.get().is_zero() {
-                            e.remove();
-                        }
-                    }
-                }
+                add_term(&mut rem, mono_mul(t, &qm), v);
             }
             quo.push((qm, qc));
         }

@@ -333,13 +333,13 @@ impl Prepared {
             ),
         }
         .map_err(|e: IntegrationError| format!("{}: the integration failed {e}", self.label))?;
-        let src = self.sources();
+        let src = &scratch.src;
         let mut rows = Vec::with_capacity(sol.t.len());
         let mut uc = vec![0.0; nu];
         for (t, x) in sol.t.iter().zip(&sol.x) {
             let mut row = Vec::with_capacity(nx + nu + self.n_extra);
             row.extend_from_slice(&x[..nx]);
-            self.command(&src, *t, x, &mut uc);
+            self.command(src, *t, x, &mut uc);
             for j in 0..nu {
                 row.push(match self.kin_slot[j] {
                     Some(s) => x[s],

@@ -107,23 +107,16 @@ impl Layout {
     }
 
     /// `let` bindings for the parameters `outs` use (what the parameter-only temporaries read).
-    fn param_bindings(&self, pool: &Pool, outs: &[ExprId]) -> TokenStream {
-        let mut used = std::collections::BTreeSet::new();
-        for &o in outs {
-            used.extend(pool.symbols(o));
-        }
-        let mut ts = TokenStream::new();
-        for s in used {
-            if let Some((Var::Param(i), id)) = self.vars.get(&s) {
-                let f = ident(&self.params[*i].0);
-                ts.extend(quote!(let #id = p.#f;));
-            }
-        }
-        ts
+    fn param_bindings(&self, pool: &Pool, outs: &[ExprId]) -> Result<TokenStream, String> {
+        self.bindings_of(pool, outs, true)
     }
 
     /// `let` bindings for the symbols `outs` use (parameters from `p`, state from `x`, …).
     fn bindings(&self, pool: &Pool, outs: &[ExprId]) -> Result<TokenStream, String> {
+        self.bindings_of(pool, outs, false)
+    }
+
+    fn bindings_of(&self, pool: &Pool, outs: &[ExprId], params_only: bool) -> Result<TokenStream, String> {
         let mut used = std::collections::BTreeSet::new();
         for &o in outs {
             for s in pool.symbols(o) {
@@ -139,6 +132,9 @@ impl Layout {
                     self.model
                 ));
             };
+            if params_only && !matches!(v, Var::Param(_)) {
+                continue;
+            }
             ts.extend(match v {
                 Var::Param(i) => {
                     let f = ident(&self.params[*i].0);
@@ -612,7 +608,7 @@ fn straight_line(
 
 /// A straight-line program: the bindings of its symbols, its temporaries (split as
 /// [`Lets`]) and the assignments of its outputs.
-pub struct Straight {
+struct Straight {
     bind: TokenStream,
     lets: Lets,
     assigns: TokenStream,
@@ -801,7 +797,7 @@ pub fn bodies(
     let rhs_prog = program(pool, &layout, &outs, &places)?;
     let rhs = rhs_prog.whole();
     let rhs_pre = {
-        let (bind, pre) = (layout.param_bindings(pool, &outs), &rhs_prog.lets.pre);
+        let (bind, pre) = (layout.param_bindings(pool, &outs)?, &rhs_prog.lets.pre);
         quote!(#bind #pre)
     };
     let rhs_rest = {

@@ -64,25 +64,58 @@ impl Dense {
     }
 }
 
-/// `acc = Σ_j w_j k_j` over the stages given, in stage order, leaving out the zero weights:
-/// the accumulator starts at +0 and a sum of two numbers is −0 only when both are, so it is
-/// never −0 and adding the ±0 of a zero weight would change nothing (the stages are finite).
-#[inline]
-fn combine(acc: &mut [f64], k: &[Vec<f64>], w: &[f64]) {
-    let mut terms = [(0, 0.0); MAX_TERMS];
-    let mut n = 0;
-    for (j, &wj) in w.iter().enumerate().take(k.len()) {
-        if wj != 0.0 {
-            terms[n] = (j, wj);
-            n += 1;
+/// A row of the tableau without its zero weights, as [`lincomb`] terms: leaving them out is
+/// exact, because a sum that starts at +0 is never −0 (a sum of two numbers is −0 only when
+/// both are), so adding the ±0 of a zero weight would change nothing (the stages are finite).
+#[derive(Clone, Copy)]
+struct Weights {
+    terms: [(usize, f64); MAX_TERMS],
+    n: usize,
+}
+
+impl Weights {
+    fn of(w: &[f64]) -> Weights {
+        let mut terms = [(0, 0.0); MAX_TERMS];
+        let mut n = 0;
+        for (j, &wj) in w.iter().enumerate() {
+            if wj != 0.0 {
+                terms[n] = (j, wj);
+                n += 1;
+            }
         }
+        Weights { terms, n }
     }
-    lincomb(acc, None, k, &terms[..n]);
+}
+
+/// The tableau's rows as [`Weights`], built once.
+struct Tableau {
+    a: [Weights; N_STAGES_EXTENDED],
+    b: Weights,
+    e5: Weights,
+    e3: Weights,
+    d: [Weights; 4],
+}
+
+fn tableau() -> &'static Tableau {
+    static T: std::sync::OnceLock<Tableau> = std::sync::OnceLock::new();
+    T.get_or_init(|| Tableau {
+        a: std::array::from_fn(|s| Weights::of(&A[s])),
+        b: Weights::of(&B),
+        e5: Weights::of(&E5),
+        e3: Weights::of(&E3),
+        d: std::array::from_fn(|r| Weights::of(&D[r])),
+    })
+}
+
+/// `acc = Σ_j w_j k_j`, in stage order.
+#[inline]
+fn combine(acc: &mut [f64], k: &[Vec<f64>], w: &Weights) {
+    lincomb(acc, None, k, &w.terms[..w.n]);
 }
 
 /// A stage's state `ys = x + (Σ_j a_j k_j) h`.
 #[inline]
-fn stage_state(ys: &mut [f64], acc: &mut [f64], x: &[f64], k: &[Vec<f64>], a: &[f64], h: f64) {
+fn stage_state(ys: &mut [f64], acc: &mut [f64], x: &[f64], k: &[Vec<f64>], a: &Weights, h: f64) {
     combine(acc, k, a);
     for ((y, xi), ai) in ys.iter_mut().zip(x).zip(acc.iter()) {
         *y = xi + ai * h;
@@ -152,6 +185,7 @@ impl Dop853 {
         }
         // Stages and states padded with zeros to whole blocks of `lincomb` (as in Dopri5).
         let dp = super::padded(d);
+        let tab = tableau();
         let mut x = x0.to_vec();
         x.resize(dp, 0.0);
         let mut t = t0;
@@ -205,12 +239,12 @@ impl Dop853 {
                 }
                 let hs = t_new - t;
                 for s in 1..N_STAGES {
-                    stage_state(&mut ys, &mut acc, &x, &k[..s], &A[s], hs);
+                    stage_state(&mut ys, &mut acc, &x, &k[..s], &tab.a[s], hs);
                     let (_, rest) = k.split_at_mut(s);
                     call(f, t + C[s] * hs, &ys[..d], &mut rest[0][..d])?;
                     sol.evaluations += 1;
                 }
-                combine(&mut acc, &k[..N_STAGES], &B);
+                combine(&mut acc, &k[..N_STAGES], &tab.b);
                 for i in 0..d {
                     x_new[i] = x[i] + hs * acc[i];
                 }
@@ -221,8 +255,8 @@ impl Dop853 {
                     sol.evaluations += 1;
                 }
                 // The error: the 5th-order estimate, tempered by the 3rd-order one.
-                combine(&mut acc, &k[..=N_STAGES], &E5);
-                combine(&mut acc3, &k[..=N_STAGES], &E3);
+                combine(&mut acc, &k[..=N_STAGES], &tab.e5);
+                combine(&mut acc3, &k[..=N_STAGES], &tab.e3);
                 let (mut e5, mut e3) = (0.0, 0.0);
                 for i in 0..d {
                     let sc = self.atol + x[i].abs().max(x_new[i].abs()) * self.rtol;
@@ -273,7 +307,7 @@ impl Dop853 {
                              evaluations: &mut usize|
              -> Result<(), IntegrationError> {
                 for s in N_STAGES + 1..N_STAGES_EXTENDED {
-                    stage_state(&mut ys, &mut acc, &x, &k[..s], &A[s], hs);
+                    stage_state(&mut ys, &mut acc, &x, &k[..s], &tab.a[s], hs);
                     let (_, rest) = k.split_at_mut(s);
                     call(f, t + C[s] * hs, &ys[..d], &mut rest[0][..d])?;
                     *evaluations += 1;
@@ -286,7 +320,7 @@ impl Dop853 {
                     fv[2][i] = 2.0 * dy - hs * (k[N_STAGES][i] + k[0][i]);
                 }
                 for r in 0..4 {
-                    combine(&mut fv[3 + r], k, &D[r]);
+                    combine(&mut fv[3 + r], k, &tab.d[r]);
                     for v in fv[3 + r].iter_mut() {
                         *v *= hs;
                     }
