@@ -13,7 +13,7 @@
 //! one pool and compares the ids. Models whose entries have roots (or other atoms that carry
 //! relations) go the expression way.
 
-use crate::analysis::{fresh, poly_in, transfer_zeros, Analysis, KnownFactors, Transfer};
+use crate::analysis::{fresh, transfer_parts, Analysis, KnownFactors, Transfer};
 use crate::linear::LinearModel;
 use crate::system::System;
 use expr::{lowest_terms, ExprId, Matrix, Poly, Pool, RatFun, Q};
@@ -332,6 +332,22 @@ fn exact_rank(mut a: Vec<Q>, rows: usize, cols: usize) -> (usize, Vec<usize>, Ve
     (r, rs, cs)
 }
 
+/// The row vector `v A` (the numerators; `A`'s denominator is the caller's).
+fn vec_mat(v: &[Poly], a: &PMat, nv: usize) -> Vec<Poly> {
+    (0..a.cols)
+        .map(|col| {
+            let mut acc = Poly::zero(nv);
+            for (k, x) in v.iter().enumerate() {
+                let akc = a.get(k, col);
+                if !x.is_zero() && !akc.is_zero() {
+                    acc = acc.add(&x.mul(akc));
+                }
+            }
+            acc
+        })
+        .collect()
+}
+
 fn mat_vec(a: &PMat, v: &[Poly], nv: usize) -> Vec<Poly> {
     (0..a.rows)
         .map(|i| {
@@ -577,23 +593,7 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
         for j in 0..n {
             if j > 0 {
                 // r ← r N_A
-                rows = rows
-                    .iter()
-                    .map(|r| {
-                        (0..n)
-                            .map(|col| {
-                                let mut acc = cx.zero();
-                                for (k, x) in r.iter().enumerate() {
-                                    let akc = am.get(k, col);
-                                    if !x.is_zero() && !akc.is_zero() {
-                                        acc = acc.add(&x.mul(akc));
-                                    }
-                                }
-                                acc
-                            })
-                            .collect()
-                    })
-                    .collect();
+                rows = rows.iter().map(|r| vec_mat(r, &am, nv)).collect();
             }
             let mut factors = vec![&cm.den];
             factors.extend(std::iter::repeat(&am.den).take(j));
@@ -682,13 +682,9 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
                     den: cx.one(),
                 }];
             }
-            let cancelled = n + 1 - denc.len();
             let numc_e: Vec<ExprId> = numc.iter().map(|f| cx.expr(pool, f)).collect();
             let denc_e: Vec<ExprId> = denc.iter().map(|f| cx.expr(pool, f)).collect();
-            let zeros = transfer_zeros(pool, &numc_e);
-            let ne = poly_in(pool, &numc_e, s);
-            let de = poly_in(pool, &denc_e, s);
-            let h = pool.div(ne, de);
+            let (zeros, h, cancelled) = transfer_parts(pool, s, n, &numc_e, &denc_e);
             transfer.push(TransferFr {
                 output: oname.clone(),
                 input: iname.clone(),
@@ -713,10 +709,7 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
     stages.done("  closed loop (fraction-free)", pool);
 
     // Display forms over the model's own factors (values unchanged), as the expression path.
-    let mut entries: Vec<ExprId> = a.data.clone();
-    entries.extend(b.data.iter().copied());
-    entries.extend(c.data.iter().copied());
-    let kf = KnownFactors::from_entries(pool, &entries);
+    let kf = KnownFactors::of_realization(pool, &a, &b, &c);
     let basis: Vec<(ExprId, Poly)> = kf
         .basis()
         .iter()
@@ -821,12 +814,7 @@ mod tests {
     #[test]
     fn fraction_free_analysis_is_the_expression_analysis() {
         let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../model-specs");
-        let mut specs: Vec<_> = std::fs::read_dir(dir)
-            .unwrap()
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-            .collect();
-        specs.sort();
+        let specs = crate::toml_files(&dir).unwrap();
         let mut compared = 0;
         for path in specs {
             let (mut sys, eqs) = crate::derive_file(&path).unwrap();
