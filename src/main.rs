@@ -15,10 +15,11 @@ fn main() -> ExitCode {
         .name("rollgen".into())
         .stack_size(STACK_BYTES)
         .spawn(|| {
-            let stdout = std::io::stdout();
-            let stderr = std::io::stderr();
-            let progress = stderr.is_terminal();
-            let (mut out, mut err) = (stdout.lock(), stderr.lock());
+            // The streams are locked per write, never for the whole run: the progress bar draws
+            // to standard error from rayon's worker threads, and a lock held here for the run
+            // would block them forever (a study in a terminal hung that way).
+            let (mut out, mut err) = (std::io::stdout(), std::io::stderr());
+            let progress = err.is_terminal();
             let mut io = rollgen::cli::Io {
                 out: &mut out,
                 err: &mut err,

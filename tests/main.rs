@@ -18,4 +18,5 @@ mod published_errata;
 mod runtime_path;
 mod seed_models;
 mod simulation;
+mod terminal;
 mod textbook;

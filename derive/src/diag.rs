@@ -296,18 +296,19 @@ impl Diagnostics {
 
     /// `path:line:col: error: message` lines, one per diagnostic (stable, grep-able).
     pub fn summary(&self) -> String {
-        let mut out = String::new();
-        for d in &self.items {
-            match &d.at {
-                Some((f, span)) => {
-                    let sf = self.sources.get(*f);
-                    let (l, c) = line_col(&sf.text, span.start);
-                    out += &format!("{}:{l}:{c}: error: {}\n", sf.path.display(), d.message);
-                }
-                None => out += &format!("error: {}\n", d.message),
+        self.items.iter().map(|d| self.summary_of(d)).collect()
+    }
+
+    /// One diagnostic's `FILE:LINE:COL: error: MESSAGE` (or `error: MESSAGE`), newline-ended.
+    fn summary_of(&self, d: &Diagnostic) -> String {
+        match &d.at {
+            Some((f, span)) => {
+                let sf = self.sources.get(*f);
+                let (l, c) = line_col(&sf.text, span.start);
+                format!("{}:{l}:{c}: error: {}\n", sf.path.display(), d.message)
             }
+            None => format!("error: {}\n", d.message),
         }
-        out
     }
 
     /// The summary line of each diagnostic followed by the source excerpt with the span marked.
@@ -315,9 +316,8 @@ impl Diagnostics {
         let handler = miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
             .with_width(100);
         let mut out = String::new();
-        for (d, line) in self.items.iter().zip(self.summary().lines()) {
-            out += line;
-            out.push('\n');
+        for d in &self.items {
+            out += &self.summary_of(d);
             let mut d = d.clone();
             let mut src = None;
             if let Some((f, span)) = &mut d.at {
@@ -338,11 +338,25 @@ impl Diagnostics {
             let report = Report { d: &d, src };
             let mut s = String::new();
             if handler.render_report(&mut s, &report).is_ok() {
-                out += &s;
+                out += without_header(&s);
             }
         }
         out
     }
+}
+
+/// miette's report without its `× MESSAGE` header: the summary line above it already says
+/// the message, and an error is printed once. What stays is the excerpt and the help.
+fn without_header(report: &str) -> &str {
+    let mut at = 0;
+    for line in report.split_inclusive('\n') {
+        let t = line.trim_start();
+        if t.starts_with('╭') || t.starts_with("help:") || t.starts_with('├') {
+            return &report[at..];
+        }
+        at += line.len();
+    }
+    ""
 }
 
 /// For a span on a very long line (see [`LONG_LINE`]): the span's line cut to a window of

@@ -304,6 +304,9 @@ pub fn numeric_problems(sys: &System, la: &crate::LinearAnalysis, b: &Bindings) 
     }
     for rel in &la.relations {
         for s in &rel.solutions {
+            if !inputs_in(sys, *s).is_empty() {
+                continue; // shown symbolically in its inputs
+            }
             match sys.pool.eval(*s, b) {
                 Ok(v) if v.is_finite() => {}
                 Ok(v) => out.push(format!(
@@ -316,6 +319,17 @@ pub fn numeric_problems(sys: &System, la: &crate::LinearAnalysis, b: &Bindings) 
     }
     out.dedup();
     out
+}
+
+/// The inputs an expression depends on (a relation solved in terms of an input, such as the
+/// slope a torque `C` climbs, has no value at the parameters alone: it is shown symbolically).
+fn inputs_in(sys: &System, e: expr::ExprId) -> Vec<String> {
+    let syms = sys.pool.symbols(e);
+    sys.inputs
+        .iter()
+        .filter(|i| syms.contains(&i.sym))
+        .map(|i| i.name.clone())
+        .collect()
 }
 
 /// `rollgen analyze` as text.
@@ -488,9 +502,14 @@ pub fn analyze_text(sys: &mut System, la: &crate::LinearAnalysis, b: &Bindings) 
             rel.unknown
         );
         for s in &rel.solutions {
-            let value = match sys.pool.eval(*s, b) {
-                Ok(v) => format!("  (= {v:.6e} at the spec's values)"),
-                Err(e) => format!("  (cannot evaluate: {e})"),
+            let inputs = inputs_in(sys, *s);
+            let value = if !inputs.is_empty() {
+                format!("  (a function of the input{} {})", if inputs.len() > 1 { "s" } else { "" }, inputs.join(", "))
+            } else {
+                match sys.pool.eval(*s, b) {
+                    Ok(v) => format!("  (= {v:.6e} at the spec's values)"),
+                    Err(e) => format!("  (cannot evaluate: {e})"),
+                }
             };
             let _ = writeln!(out, "  {} = {}{value}", rel.unknown, sys.pool.to_text(*s));
         }
@@ -531,14 +550,23 @@ pub fn analyze_json(sys: &mut System, la: &crate::LinearAnalysis, b: &Bindings) 
             "closed_loop": an.closed_loop.as_ref().map(|c| c.iter().map(|x| sys.pool.to_text(*x)).collect::<Vec<_>>()),
             "at_values": an.at_values,
         });
-        if let Ok(na) = numeric_analysis(sys, an, b) {
-            o["numeric"] = json!({
+        if an.at_values.is_some() {
+            // No exact analysis: the symbolic fields are absent (null), not empty or zero.
+            for k in ["charpoly", "ctrb", "ctrb_det", "ctrb_rank", "obsv", "obsv_det", "obsv_rank"] {
+                o[k] = Value::Null;
+            }
+            o["numeric"] = numeric_only_json(sys, an, b);
+        } else {
+            o["numeric"] = match numeric_analysis(sys, an, b) {
+                Ok(na) => json!({
                 "eigenvalues": complex_json(&na.eigenvalues),
                 "stability": na.stability.name(),
                 "ctrb_det": na.ctrb_det,
                 "obsv_det": na.obsv_det,
                 "zeros": na.zeros.iter().map(|(o, i, z, rhp)| json!({"output": o, "input": i, "zeros": complex_json(z), "rhp": rhp})).collect::<Vec<_>>(),
-            });
+                }),
+                Err(e) => json!({ "error": e }),
+            };
         }
         models.push(o);
     }
@@ -559,60 +587,94 @@ pub fn analyze_json(sys: &mut System, la: &crate::LinearAnalysis, b: &Bindings) 
             json!({
                 "name": r.name, "unknown": r.unknown,
                 "solutions": r.solutions.iter().map(|c| sys.pool.to_text(*c)).collect::<Vec<_>>(),
-                "values": r.solutions.iter().map(|c| sys.pool.eval(*c, b).ok()).collect::<Vec<_>>(),
+                "values": r.solutions.iter().map(|c| if inputs_in(sys, *c).is_empty() { sys.pool.eval(*c, b).ok() } else { None }).collect::<Vec<_>>(),
+                "inputs": r.solutions.iter().map(|c| inputs_in(sys, *c)).collect::<Vec<_>>(),
             })
         })
         .collect();
     json!({ "model": sys.name, "models": models, "steady": steady, "relations": relations })
 }
 
-/// The numeric analyses of a model without exact ones: eigenvalues, stability, the
-/// characteristic polynomial's coefficients, controllability and observability by rank
-/// (singular values relative to the largest).
+/// The numeric analyses of a model without exact ones (the DAG form): eigenvalues,
+/// stability, the characteristic polynomial's coefficients, controllability and observability
+/// by rank (singular values relative to the largest). One value, rendered by the text and the
+/// JSON alike, so the two cannot disagree.
+pub struct NumericOnly {
+    pub eigenvalues: Vec<Complex<f64>>,
+    pub stability: Stability,
+    /// Coefficients s^0 … s^n of det(sI − A), from the eigenvalues.
+    pub charpoly: Vec<f64>,
+    /// Rank of [B AB …] and its smallest/largest singular value; `None` without inputs.
+    pub ctrb: Option<(usize, f64)>,
+    /// Rank of [C; CA; …] and its smallest/largest singular value; `None` without outputs.
+    pub obsv: Option<(usize, f64)>,
+    /// The state dimension.
+    pub n: usize,
+}
+
+/// Compute [`NumericOnly`] at the bindings.
+pub fn numeric_only(sys: &System, an: &Analysis, b: &Bindings) -> Result<NumericOnly, String> {
+    let num = |m: &expr::Matrix| control::numeric(&sys.pool, m, b);
+    let (a, bm, c) = (num(&an.a)?, num(&an.b)?, num(&an.c)?);
+    let n = a.nrows();
+    let eigenvalues = control::eigenvalues(&a);
+    let charpoly = control::poly_from_roots(&eigenvalues)?;
+    let ctrb = (bm.ncols() > 0).then(|| sv_rank(&krylov(&a, &bm)));
+    let obsv = (c.nrows() > 0).then(|| sv_rank(&krylov(&a.transpose(), &c.transpose())));
+    Ok(NumericOnly {
+        stability: control::classify(&a),
+        eigenvalues,
+        charpoly,
+        ctrb,
+        obsv,
+        n,
+    })
+}
+
+/// [b, ab, …, a^(n−1) b] for the n×n matrix a.
+fn krylov(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>) -> nalgebra::DMatrix<f64> {
+    let mut blocks = vec![b.clone()];
+    for k in 1..a.nrows() {
+        blocks.push(a * &blocks[k - 1]);
+    }
+    let cols: Vec<_> = blocks
+        .iter()
+        .flat_map(|m| m.column_iter().map(|c| c.into_owned()))
+        .collect();
+    nalgebra::DMatrix::from_columns(&cols)
+}
+
+/// Numeric rank (singular values above 1e-10 of the largest) and smallest/largest ratio.
+fn sv_rank(m: &nalgebra::DMatrix<f64>) -> (usize, f64) {
+    if m.ncols() == 0 || m.nrows() == 0 {
+        return (0, 0.0);
+    }
+    let sv = m.clone().svd(false, false).singular_values;
+    let top = sv.max();
+    let r = sv.iter().filter(|x| **x > 1e-10 * top).count();
+    (r, if top > 0.0 { sv.min() / top } else { 0.0 })
+}
+
 fn numeric_only_text(sys: &System, an: &Analysis, b: &Bindings, out: &mut String) {
     let _ = writeln!(out, "at the spec's parameter values:");
-    let num = |m: &expr::Matrix| control::numeric(&sys.pool, m, b);
-    let (a, bm, c) = match (num(&an.a), num(&an.b), num(&an.c)) {
-        (Ok(a), Ok(bm), Ok(c)) => (a, bm, c),
-        (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => {
+    let no = match numeric_only(sys, an, b) {
+        Ok(no) => no,
+        Err(e) => {
             let _ = writeln!(out, "  cannot evaluate: {e}");
             return;
         }
     };
-    let n = a.nrows();
-    let eig = control::eigenvalues(&a);
-    let ev: Vec<String> = eig.iter().map(fmt_complex).collect();
+    let n = no.n;
+    let ev: Vec<String> = no.eigenvalues.iter().map(fmt_complex).collect();
     let _ = writeln!(out, "  eigenvalues: {}", ev.join(", "));
-    let _ = writeln!(out, "  {}", control::classify(&a).name());
-    let cp = control::poly_from_roots(&eig).unwrap_or_default();
-    let cps: Vec<String> = cp.iter().map(|x| fmt_num(*x)).collect();
+    let _ = writeln!(out, "  {}", no.stability.name());
+    let cps: Vec<String> = no.charpoly.iter().map(|x| fmt_num(*x)).collect();
     let _ = writeln!(
         out,
         "  characteristic polynomial coefficients (s^0 … s^{n}): [{}]",
         cps.join(", ")
     );
-    let krylov = |a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>| {
-        let mut blocks = vec![b.clone()];
-        for k in 1..n {
-            blocks.push(a * &blocks[k - 1]);
-        }
-        let cols: Vec<_> = blocks
-            .iter()
-            .flat_map(|m| m.column_iter().map(|c| c.into_owned()))
-            .collect();
-        nalgebra::DMatrix::from_columns(&cols)
-    };
-    let rank = |m: &nalgebra::DMatrix<f64>| -> (usize, f64) {
-        if m.ncols() == 0 || m.nrows() == 0 {
-            return (0, 0.0);
-        }
-        let sv = m.clone().svd(false, false).singular_values;
-        let top = sv.max();
-        let r = sv.iter().filter(|x| **x > 1e-10 * top).count();
-        (r, if top > 0.0 { sv.min() / top } else { 0.0 })
-    };
-    if bm.ncols() > 0 {
-        let (r, cond) = rank(&krylov(&a, &bm));
+    if let Some((r, cond)) = no.ctrb {
         let _ = writeln!(
             out,
             "  controllable: rank Ctrb = {r} of {n}{} (smallest/largest singular value {})",
@@ -620,13 +682,30 @@ fn numeric_only_text(sys: &System, an: &Analysis, b: &Bindings, out: &mut String
             fmt_num(cond)
         );
     }
-    if c.nrows() > 0 {
-        let (r, cond) = rank(&krylov(&a.transpose(), &c.transpose()));
+    if let Some((r, cond)) = no.obsv {
         let _ = writeln!(
             out,
             "  observable: rank Obsv = {r} of {n}{} (smallest/largest singular value {})",
             if r == n { "" } else { ", NOT observable" },
             fmt_num(cond)
         );
+    }
+}
+
+/// The JSON of [`NumericOnly`] (or the reason it cannot be evaluated).
+fn numeric_only_json(sys: &System, an: &Analysis, b: &Bindings) -> Value {
+    match numeric_only(sys, an, b) {
+        Ok(no) => json!({
+            "eigenvalues": complex_json(&no.eigenvalues),
+            "stability": no.stability.name(),
+            "charpoly": no.charpoly,
+            "ctrb_rank": no.ctrb.map(|x| x.0),
+            "ctrb_sv_ratio": no.ctrb.map(|x| x.1),
+            "obsv_rank": no.obsv.map(|x| x.0),
+            "obsv_sv_ratio": no.obsv.map(|x| x.1),
+            "controllable": no.ctrb.map(|x| x.0 == no.n),
+            "observable": no.obsv.map(|x| x.0 == no.n),
+        }),
+        Err(e) => json!({ "error": e }),
     }
 }
