@@ -38,6 +38,7 @@ enum Cmd {
     /// model-specs/bicycle_whipple.toml) is derived in the DAG form and printed as the
     /// straight-line program after common-subexpression elimination, with operation counts
     /// (`form: dag` in the report; see model-specs/README.md, Large multibody models).
+    #[command(verbatim_doc_comment)]
     Derive {
         /// The model spec file (TOML).
         spec: PathBuf,
@@ -54,6 +55,7 @@ enum Cmd {
     /// evidence and a corrected form) or `garbled` (unreadable source; our reading is shown).
     /// Prints a table and the line `published: N match, E errata, G garbled, F failed`;
     /// exits non-zero when F > 0.
+    #[command(verbatim_doc_comment)]
     Check {
         /// Directory of model specs (published forms are in its published/ subdirectory).
         #[arg(long, default_value = "model-specs")]
@@ -69,6 +71,7 @@ enum Cmd {
     /// The state is the deviation from the steady motion; a kept state must not depend on
     /// the dropped ones (checked exactly). Example:
     ///   rollgen linearize model-specs/gyrover_system1.toml
+    #[command(verbatim_doc_comment)]
     Linearize {
         /// The model spec file (TOML) with [operating_point] and [linear.NAME] sections.
         spec: PathBuf,
@@ -88,8 +91,12 @@ enum Cmd {
     ///   rollgen analyze model-specs/gyrover_system1.toml
     ///   rollgen analyze model-specs/disk_ground.toml --sweep Omega0=0..10
     ///   rollgen analyze model-specs/gyrover_system2.toml --poles=-2,-3,-4,-5 --lqr
+    #[command(verbatim_doc_comment)]
     Analyze {
+        /// The model spec file (TOML) with [operating_point] and [linear.NAME] sections.
         spec: PathBuf,
+        /// Print JSON instead of text: every number the text prints (a DAG-form model's
+        /// numeric analyses under "numeric"; symbolic fields it has no exact value of are null).
         #[arg(long)]
         json: bool,
         /// Parameter values: NAME=VALUE,... (others: spec defaults).
@@ -108,8 +115,10 @@ enum Cmd {
         /// LQR with Q = I and R = I (or --q-diag / --r-diag); prints K and the Riccati residual.
         #[arg(long)]
         lqr: bool,
+        /// LQR state weights: the diagonal of Q, one per state (≥ 0); implies --lqr.
         #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
         q_diag: Option<String>,
+        /// LQR input weights: the diagonal of R, one per input (> 0); implies --lqr.
         #[arg(long, value_name = "R1,...", allow_hyphen_values = true)]
         r_diag: Option<String>,
     },
@@ -118,7 +127,9 @@ enum Cmd {
     ///
     /// Example:
     ///   rollgen eval model-specs/disk_ground.toml --params m=2 --state beta=1.2,alphad=0.3,gammad=5
+    #[command(verbatim_doc_comment)]
     Eval {
+        /// The model spec file (TOML).
         spec: PathBuf,
         /// Parameter values: NAME=VALUE,...
         #[arg(long, value_name = "NAME=VALUE,...")]
@@ -148,6 +159,7 @@ enum Cmd {
     /// Files go into DIR only; a file there that rollgen did not write is not overwritten
     /// without --force. Example:
     ///   rollgen simulate model-specs/scenarios/incline_state_feedback.toml --out out
+    #[command(verbatim_doc_comment)]
     Simulate {
         /// The scenario file (TOML).
         scenario: PathBuf,
@@ -165,6 +177,7 @@ enum Cmd {
     ///
     /// Example:
     ///   rollgen study model-specs/studies/radius_ratio.toml --out out
+    #[command(verbatim_doc_comment)]
     Study {
         /// The study file (TOML).
         study: PathBuf,
@@ -177,6 +190,7 @@ enum Cmd {
     },
     /// The main job: derive every spec, check the published forms, run every scenario and
     /// study, and write the report (DIR/report.md), the errata and every figure into DIR.
+    #[command(verbatim_doc_comment)]
     Reproduce {
         /// The output folder (created if missing).
         #[arg(long)]
@@ -187,6 +201,17 @@ enum Cmd {
         /// Overwrite files in DIR that rollgen did not write.
         #[arg(long)]
         force: bool,
+    },
+    /// Print a shell completion script for rollgen.
+    ///
+    /// Examples:
+    ///   rollgen completions bash > ~/.local/share/bash-completion/completions/rollgen
+    ///   rollgen completions zsh > ~/.zfunc/_rollgen
+    ///   rollgen completions fish > ~/.config/fish/completions/rollgen.fish
+    #[command(verbatim_doc_comment)]
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
     },
 }
 
@@ -275,6 +300,11 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             Ok(())
         }
         Cmd::Reproduce { out, specs, force } => reproduce(&out, &specs, force, io),
+        Cmd::Completions { shell } => {
+            use clap::CommandFactory;
+            clap_complete::generate(shell, &mut Cli::command(), "rollgen", io.out);
+            Ok(())
+        }
         Cmd::Study { study, out, force } => {
             let mut dir = crate::output::OutDir::open(&out, force)?;
             let bar = bar(io, 1);
@@ -447,6 +477,13 @@ fn check_table(outcomes: &[rollgen_derive::check::Outcome]) -> String {
 }
 
 fn reproduce(out: &Path, specs: &Path, force: bool, io: &mut Io) -> Result<(), String> {
+    if !specs.is_dir() {
+        return Err(format!(
+            "reproduce: there is no specs folder `{}` here ({}); run it from rollgen's repository, or pass --specs DIR (a folder of model specs with published/, scenarios/ and studies/)",
+            specs.display(),
+            std::env::current_dir().map_or("?".into(), |d| d.display().to_string())
+        ));
+    }
     let mut dir = crate::output::OutDir::open(out, force)?;
     let files = crate::toml_files(specs)?;
     let mut md = String::from("# rollgen reproduce\n\nEvery model spec derived, and the published forms checked against the derivation.\n\n");

@@ -2,6 +2,7 @@
 
 pub mod args;
 pub mod cli;
+pub mod configuration;
 pub mod output;
 pub mod simulate;
 pub mod study;
@@ -340,7 +341,7 @@ pub fn eval_model(
 ) -> Result<String, String> {
     use rollgen_derive::system::Role;
     use std::fmt::Write;
-    let (sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
+    let (mut sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
     let mut b = rollgen_derive::control::bindings(&sys, params)?;
     // The state names: coordinates, independent rates, kinematic inputs and their rates,
     // generalized inputs. Everything not given is 0.
@@ -374,6 +375,29 @@ pub fn eval_model(
         }
         b.set(sys.pool.find_sym(k).unwrap(), *v);
     }
+    // The point must lie on the configuration manifold: dependent coordinates left out are
+    // solved for, and a configuration that violates a constraint is refused.
+    let given: Vec<&str> = state.iter().map(|(k, _)| k.as_str()).collect();
+    let solved = crate::configuration::solve(&mut sys, &eqs, &mut b, &given).map_err(|v| {
+        let dependent: Vec<&str> = sys
+            .coords
+            .iter()
+            .filter(|c| c.role == Role::Dependent)
+            .map(|c| c.name.as_str())
+            .collect();
+        format!(
+            "{}: this configuration violates a configuration constraint: the {} is {:.6e}, not 0 (at most {:e}){}",
+            spec.display(),
+            v.what,
+            v.value,
+            crate::configuration::TOLERANCE,
+            if dependent.is_empty() {
+                String::new()
+            } else {
+                format!("; leave the dependent coordinates ({}) out of --state to have them solved", dependent.join(", "))
+            }
+        )
+    })?;
     let ev = |e: expr::ExprId| -> Result<f64, String> {
         let v = sys.pool.eval(e, &b).map_err(|err| err.to_string())?;
         if v.is_finite() {
@@ -397,6 +421,7 @@ pub fn eval_model(
         }
     }
     let rem: Vec<f64> = eqs.remainder.iter().map(|e| ev(*e)).collect::<Result<_, _>>()?;
+    let motion = coordinate_motion(&mut sys, &eqs, &mut b, (&mbar, &nbar, &bbar, &rem))?;
     let q2: Vec<String> = eqs
         .independent
         .iter()
@@ -414,6 +439,13 @@ pub fn eval_model(
         if rem.iter().any(|x| *x != 0.0) {
             v["R"] = serde_json::json!(rem);
         }
+        let obj = |k: usize| -> serde_json::Map<String, serde_json::Value> {
+            motion.iter().map(|m| (m.0.clone(), serde_json::json!([m.1, m.2, m.3][k]))).collect()
+        };
+        v["q"] = obj(0).into();
+        v["qd"] = obj(1).into();
+        v["qdd"] = obj(2).into();
+        v["solved"] = serde_json::json!(solved.iter().map(|s| sys.pool.symbol_name(*s)).collect::<Vec<_>>());
         return Ok(serde_json::to_string_pretty(&v).unwrap() + "\n");
     }
     let mut out = String::new();
@@ -444,6 +476,78 @@ pub fn eval_model(
     }
     if rem.iter().any(|x| *x != 0.0) {
         let _ = writeln!(out, "R = [{} ]", rem.iter().map(|x| fmt(*x)).collect::<String>());
+    }
+    let _ = writeln!(
+        out,
+        "every coordinate (q, q̇ = C(q) q̇₂ + d, q̈ from M̄ q̈₂ = B̄ u + R − N̄){}:",
+        if solved.is_empty() {
+            String::new()
+        } else {
+            let names: Vec<&str> = solved.iter().map(|s| sys.pool.symbol_name(*s)).collect();
+            format!("; solved from the configuration constraints: {}", names.join(", "))
+        }
+    );
+    for (name, q, qd, qdd) in &motion {
+        let _ = writeln!(out, "  {name:<12} q ={} qd ={} qdd ={}", fmt(*q), fmt(*qd), fmt(*qdd));
+    }
+    Ok(out)
+}
+
+/// Every coordinate's value, rate and acceleration at the point: q̇ from the velocity map
+/// (dependent coordinates included), q̈₂ = M̄⁻¹(B̄ u + R − N̄) and the dependent accelerations
+/// as the time derivative of the velocity map.
+fn coordinate_motion(
+    sys: &mut rollgen_derive::System,
+    eqs: &rollgen_derive::Equations,
+    b: &mut expr::Bindings,
+    (mbar, nbar, bbar, rem): (&[Vec<f64>], &[f64], &[Vec<f64>], &[f64]),
+) -> Result<Vec<(String, f64, f64, f64)>, String> {
+    let n = mbar.len();
+    let u: Vec<f64> = eqs
+        .input_names
+        .iter()
+        .map(|name| sys.pool.find_sym(name).and_then(|s| b.get(s)).unwrap_or(0.0))
+        .collect();
+    let rhs: Vec<f64> = (0..n)
+        .map(|i| {
+            let bu: f64 = bbar[i].iter().zip(&u).map(|(x, y)| x * y).sum();
+            bu + rem.get(i).copied().unwrap_or(0.0) - nbar[i]
+        })
+        .collect();
+    let m = nalgebra::DMatrix::from_fn(n, n, |i, j| mbar[i][j]);
+    let qdd2 = m
+        .lu()
+        .solve(&nalgebra::DVector::from_vec(rhs))
+        .ok_or("M̄ is singular at this point: the accelerations are not defined")?;
+    let sym = |e: expr::ExprId, sys: &rollgen_derive::System| sys.pool.as_sym(e).expect("a coordinate symbol");
+    // Rates of every coordinate, then the independent accelerations.
+    let mut rates = Vec::new();
+    for (k, c) in sys.coords.iter().enumerate() {
+        let v = match eqs.velocity_map.get(k) {
+            Some(e) => sys.pool.eval(*e, b).map_err(|e| e.to_string())?,
+            None => b.get(sym(c.qd, sys)).unwrap_or(0.0),
+        };
+        rates.push(v);
+    }
+    for (k, c) in sys.coords.iter().enumerate() {
+        b.set(sym(c.qd, sys), rates[k]);
+    }
+    for (j, c) in eqs.independent.iter().enumerate() {
+        b.set(sym(sys.coord(*c).qdd, sys), qdd2[j]);
+    }
+    let mut out = Vec::new();
+    for k in 0..sys.coords.len() {
+        let c = sys.coords[k].clone();
+        let qdd = match (eqs.independent.iter().position(|i| i.index() == k), eqs.velocity_map.get(k)) {
+            (Some(j), _) => qdd2[j],
+            (None, Some(e)) => {
+                let d = sys.pool.dt(*e);
+                sys.pool.eval(d, b).map_err(|e| format!("q̈ of {}: {e}", c.name))?
+            }
+            (None, None) => 0.0,
+        };
+        let q = b.get(sym(c.q, sys)).unwrap_or(0.0);
+        out.push((c.name.clone(), q, rates[k], qdd));
     }
     Ok(out)
 }

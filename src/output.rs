@@ -2,24 +2,66 @@
 //! under a plain name; nothing is written through a symbolic link; and a file rollgen did not
 //! write is never overwritten without `--force`.
 //!
-//! What rollgen wrote is recorded in `DIR/.rollgen-outputs` (one relative path per line), so a
-//! second run may replace its own files. Each file is written to a fresh temporary name in its
+//! What rollgen wrote is recorded in `DIR/.rollgen-outputs`, one line per file: the hash of
+//! the content it wrote (FNV-128, hexadecimal) and the relative path. A second run may replace
+//! its own files, but not one the user has since changed (its content no longer has the
+//! recorded hash). One run writes into a folder at a time: `DIR/.rollgen-lock` is locked
+//! (`flock`, released when the run ends, however it ends) while an `OutDir` is open, and a
+//! second run is refused with a message instead of racing the first for the manifest. Each file is written to a fresh temporary name in its
 //! directory (created with `create_new`, which never follows a link) and renamed over the
 //! target, so a reader never sees half a file and a link planted at the target is refused
 //! rather than followed.
 
-use std::collections::BTreeSet;
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 
 /// The manifest of the files rollgen wrote in a folder.
 pub const MANIFEST: &str = ".rollgen-outputs";
 
+/// The lock file of a folder being written.
+pub const LOCK: &str = ".rollgen-lock";
+
 pub struct OutDir {
     root: PathBuf,
     force: bool,
-    manifest: BTreeSet<String>,
+    /// Relative path → the hash of what rollgen wrote there (`None`: an entry of an older
+    /// manifest, without hashes).
+    manifest: BTreeMap<String, Option<String>>,
     counter: u64,
+    /// Held (locked) for the life of the `OutDir`.
+    _lock: std::fs::File,
+}
+
+/// The content hash recorded for a file.
+fn content_hash(bytes: &[u8]) -> String {
+    expr::Fnv128::new().bytes(bytes).hex()
+}
+
+/// Lock the folder for this run, or say which run holds it.
+fn lock(root: &Path) -> Result<std::fs::File, String> {
+    let path = root.join(LOCK);
+    if let Ok(m) = std::fs::symlink_metadata(&path) {
+        if !m.is_file() {
+            return Err(format!("{}: rollgen's lock file is not a regular file", path.display()));
+        }
+    }
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| format!("--out {}: cannot create the lock file: {e}", root.display()))?;
+    match f.try_lock() {
+        Ok(()) => Ok(f),
+        Err(std::fs::TryLockError::WouldBlock) => Err(format!(
+            "--out {}: another rollgen run is writing into this folder; wait for it to finish, or give another --out",
+            root.display()
+        )),
+        Err(std::fs::TryLockError::Error(e)) => {
+            Err(format!("--out {}: cannot lock the folder: {e}", root.display()))
+        }
+    }
 }
 
 impl OutDir {
@@ -32,7 +74,8 @@ impl OutDir {
             Err(_) => std::fs::create_dir_all(root)
                 .map_err(|e| format!("--out {}: cannot create the folder: {e}", root.display()))?,
         }
-        let mut manifest = BTreeSet::new();
+        let lock = lock(root)?;
+        let mut manifest = BTreeMap::new();
         let mpath = root.join(MANIFEST);
         if let Ok(meta) = std::fs::symlink_metadata(&mpath) {
             if !meta.is_file() {
@@ -48,13 +91,23 @@ impl OutDir {
                 ));
             }
             let text = std::fs::read_to_string(&mpath).map_err(|e| format!("{}: {e}", mpath.display()))?;
-            manifest.extend(text.lines().filter(|l| !l.is_empty()).map(String::from));
+            for line in text.lines().filter(|l| !l.is_empty()) {
+                match line.split_once(' ') {
+                    Some((h, path)) if h.len() == 32 && h.bytes().all(|b| b.is_ascii_hexdigit()) => {
+                        manifest.insert(path.to_string(), Some(h.to_string()));
+                    }
+                    _ => {
+                        manifest.insert(line.to_string(), None);
+                    }
+                }
+            }
         }
         Ok(OutDir {
             root: root.to_path_buf(),
             force,
             manifest,
             counter: 0,
+            _lock: lock,
         })
     }
 
@@ -100,10 +153,18 @@ impl OutDir {
                 target.display()
             )),
             Ok(m) if !m.is_file() => Err(format!("{} exists and is not a file", target.display())),
-            Ok(_) if !self.force && !self.manifest.contains(&parts.join("/")) => Err(format!(
-                "{} exists and was not written by rollgen: move it, or pass --force to overwrite it",
-                target.display()
-            )),
+            Ok(_) if self.force => Ok(target),
+            Ok(m) => match self.manifest.get(&parts.join("/")) {
+                None => Err(format!(
+                    "{} exists and was not written by rollgen: move it, or pass --force to overwrite it",
+                    target.display()
+                )),
+                Some(Some(h)) if !same_content(&target, m.len(), h) => Err(format!(
+                    "{} was written by rollgen but has been changed since: move it, or pass --force to overwrite it",
+                    target.display()
+                )),
+                Some(_) => Ok(target),
+            },
             _ => Ok(target),
         }
     }
@@ -147,7 +208,8 @@ impl OutDir {
             let _ = std::fs::remove_file(&tmp);
             format!("cannot write {}: {e}", target.display())
         })?;
-        self.record(rel)?;
+        let bytes = std::fs::read(&target).map_err(|e| format!("cannot read back {}: {e}", target.display()))?;
+        self.record(rel, content_hash(&bytes))?;
         Ok(target)
     }
 
@@ -163,22 +225,37 @@ impl OutDir {
         })
     }
 
-    fn record(&mut self, rel: &str) -> Result<(), String> {
+    fn record(&mut self, rel: &str, hash: String) -> Result<(), String> {
         let key = Path::new(rel)
             .components()
             .filter_map(|c| c.as_os_str().to_str())
             .collect::<Vec<_>>()
             .join("/");
-        if !self.manifest.insert(key) {
+        if self.manifest.insert(key, Some(hash.clone())) == Some(Some(hash)) {
             return Ok(());
         }
-        let text: String = self.manifest.iter().map(|l| format!("{l}\n")).collect();
+        let text: String = self
+            .manifest
+            .iter()
+            .map(|(path, h)| match h {
+                Some(h) => format!("{h} {path}\n"),
+                None => format!("{path}\n"),
+            })
+            .collect();
         let target = self.root.join(MANIFEST);
         let tmp = self.temporary(&target)?;
         std::fs::write(&tmp, text)
             .and_then(|_| std::fs::rename(&tmp, &target))
             .map_err(|e| format!("cannot record the outputs in {}: {e}", target.display()))
     }
+}
+
+/// Whether the file at `path` (of `len` bytes) still has the content hash `h`.
+fn same_content(path: &Path, len: u64, h: &str) -> bool {
+    if len > 1 << 30 {
+        return false;
+    }
+    std::fs::read(path).is_ok_and(|b| content_hash(&b) == h)
 }
 
 /// A plain file name: letters, digits, `_`, `-` and `.`, not starting with `.` or `-`.
@@ -217,11 +294,50 @@ mod tests {
         let e = o.write("notes.txt", b"x").unwrap_err();
         assert!(e.contains("was not written by rollgen"), "{e}");
         assert_eq!(std::fs::read_to_string(d.join("notes.txt")).unwrap(), "mine");
+        // While a run writes, a second one is refused.
+        let e = OutDir::open(&d, false).err().unwrap();
+        assert!(e.contains("another rollgen run is writing"), "{e}");
+        drop(o);
         // A second run remembers what rollgen wrote.
         let mut o2 = OutDir::open(&d, false).unwrap();
         o2.write("a.csv", b"3").unwrap();
+        drop(o2);
         let mut forced = OutDir::open(&d, true).unwrap();
         forced.write("notes.txt", b"x").unwrap();
+    }
+
+    #[test]
+    fn a_file_changed_since_rollgen_wrote_it_is_kept() {
+        let d = scratch("changed");
+        let mut o = OutDir::open(&d, false).unwrap();
+        o.write("a.csv", b"rollgen's").unwrap();
+        drop(o);
+        std::fs::write(d.join("a.csv"), "the user's edit").unwrap();
+        let mut o = OutDir::open(&d, false).unwrap();
+        let e = o.write("a.csv", b"new").unwrap_err();
+        assert!(e.contains("has been changed since"), "{e}");
+        assert_eq!(std::fs::read_to_string(d.join("a.csv")).unwrap(), "the user's edit");
+        drop(o);
+        // Unchanged, it is replaced; --force replaces the edit.
+        let mut o = OutDir::open(&d, true).unwrap();
+        o.write("a.csv", b"new").unwrap();
+        drop(o);
+        let mut o = OutDir::open(&d, false).unwrap();
+        o.write("a.csv", b"newer").unwrap();
+    }
+
+    #[test]
+    fn two_processes_keep_both_records() {
+        // Two runs one after the other into one folder: the manifest holds both runs' files.
+        let d = scratch("two");
+        let mut a = OutDir::open(&d, false).unwrap();
+        a.write("a.csv", b"1").unwrap();
+        drop(a);
+        let mut b = OutDir::open(&d, false).unwrap();
+        b.write("b.csv", b"2").unwrap();
+        drop(b);
+        let m = std::fs::read_to_string(d.join(MANIFEST)).unwrap();
+        assert!(m.contains(" a.csv\n") && m.contains(" b.csv\n"), "{m}");
     }
 
     #[cfg(unix)]

@@ -194,6 +194,26 @@ pub struct Published {
     pub value: f64,
     #[serde(default)]
     pub note: String,
+    /// How the source normalised a spectrum's magnitude. rollgen's `peak magnitude` is the
+    /// single-sided amplitude (`"amplitude"`: a tone a sin(2πft) peaks at a); a published
+    /// magnitude is compared only when it states the same normalisation.
+    #[serde(default)]
+    pub normalization: Option<String>,
+}
+
+/// rollgen's normalisation of a spectrum peak's magnitude.
+pub const SPECTRUM_NORMALIZATION: &str = "amplitude";
+
+impl Published {
+    /// Whether the published value is the same quantity in the same unit as rollgen's column,
+    /// so that the two may stand side by side. A spectrum's magnitude depends on the FFT's
+    /// normalisation (window, scaling by N, one- or two-sided): without the source's, the
+    /// numbers are not comparable (the thesis's Table 2.6 gives 25.24 where rollgen's
+    /// amplitude is 9.7e-4).
+    pub fn comparable(&self) -> bool {
+        !self.column.ends_with("peak magnitude")
+            || self.normalization.as_deref() == Some(SPECTRUM_NORMALIZATION)
+    }
 }
 
 /// One case's results: column name → value. A column is absent when the case has no value
@@ -794,7 +814,7 @@ pub fn markdown(r: &StudyResult) -> String {
                 .published
                 .iter()
                 .map(|p| p.get_ref())
-                .find(|p| p.case == c.case.name && &p.column == col);
+                .find(|p| p.case == c.case.name && &p.column == col && p.comparable());
             s += &match p {
                 Some(p) => format!(" {} (thesis {}) |", fmt(v), p.value),
                 None => format!(" {} |", fmt(v)),
@@ -804,6 +824,22 @@ pub fn markdown(r: &StudyResult) -> String {
             Some((n, t)) => format!(" {n} at {t:.2} s |\n"),
             None => format!(" t = {:.2} s |\n", c.t_end),
         };
+    }
+    let apart: Vec<&Published> = r
+        .file
+        .published
+        .iter()
+        .map(|p| p.get_ref())
+        .filter(|p| !p.comparable())
+        .collect();
+    if !apart.is_empty() {
+        s += "\nNot compared (the source does not say how it normalised its spectrum magnitudes; rollgen's are single-sided amplitudes): ";
+        let items: Vec<String> = apart
+            .iter()
+            .map(|p| format!("{} {} = {}", p.case, p.column, p.value))
+            .collect();
+        s += &items.join("; ");
+        s += ".\n";
     }
     s
 }
@@ -847,7 +883,7 @@ fn thesis_points(r: &StudyResult, col: &str) -> Vec<(f64, f64)> {
                 .published
                 .iter()
                 .map(|p| p.get_ref())
-                .find(|p| p.case == c.case.name && p.column == col)
+                .find(|p| p.case == c.case.name && p.column == col && p.comparable())
                 .map(|p| (c.case.x.unwrap_or(f64::NAN), p.value))
         })
         .collect()

@@ -20,3 +20,4 @@ mod seed_models;
 mod simulation;
 mod terminal;
 mod textbook;
+mod units;

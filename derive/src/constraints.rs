@@ -82,6 +82,39 @@ fn sqrt_assuming(form: Form, p: &mut Pool, e: ExprId, positive: &[ExprId]) -> Ex
     p.sqrt(n)
 }
 
+/// The ground of every rolling contact is the plane z = 0 of `O` with +z up: the contact
+/// point is the rim's point lowest along −z. Gravity must therefore not point along +z (a
+/// spec written with z down, as the bicycle benchmark's axes are, would put the contact at the
+/// top of the rim and turn the gravity torque's sign). Checked at the parameters' values.
+pub fn check_ground(sys: &System) -> Vec<Diagnostic> {
+    let rolling = sys
+        .constraints
+        .iter()
+        .any(|c| matches!(c, Constraint::RollingDisk { .. } | Constraint::RollingSphere { .. }));
+    if !rolling {
+        return vec![];
+    }
+    let Ok(b) = crate::control::bindings(sys, &[]) else {
+        return vec![];
+    };
+    let Ok(gz) = sys.pool.eval(sys.gravity[2], &b) else {
+        return vec![];
+    };
+    if gz <= 0.0 {
+        return vec![];
+    }
+    let msg = format!(
+        "gravity points up, along +z of O (its z component is {gz} at the parameters' values), but rolling contacts stand on the ground plane z = 0 with +z up"
+    );
+    let help = "write the frames with z up and gravity [\"0\", \"0\", \"-g\"] (a z-down convention, as in the bicycle benchmark, turns the rim's lowest point into its top and the gravity torque's sign)";
+    vec![match &sys.gravity_at {
+        Some((f, span)) => Diagnostic::at(*f, span.clone(), msg)
+            .label("gravity along +z")
+            .help(help),
+        None => Diagnostic::global(msg).help(help),
+    }]
+}
+
 pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Vec<Diagnostic>> {
     let mut raw: Vec<(ExprId, String, Loc, (usize, usize))> = Vec::new();
     let mut configuration: Vec<(ExprId, String)> = Vec::new();

@@ -58,6 +58,13 @@ impl Sources {
         if !meta.is_file() {
             return Err(fail("it is not a regular file (a device, FIFO or socket)".into()));
         }
+        // The kernel's pseudo-files look regular and report size 0 whatever they hold
+        // (`/proc/self/environ`): refused by place, and by a size that lies, below.
+        if let Ok(real) = std::fs::canonicalize(path) {
+            if ["/proc", "/sys", "/dev"].iter().any(|d| real.starts_with(d)) {
+                return Err(fail("it is a special file of the system, not a file a user wrote".into()));
+            }
+        }
         if meta.len() > max {
             return Err(fail(format!(
                 "it has {} bytes, more than the limit of {max} (MAX_FILE_BYTES)",
@@ -72,6 +79,13 @@ impl Sources {
             return Err(fail(format!(
                 "it grew beyond the limit of {max} bytes while being read"
             )));
+        }
+        if meta.len() == 0 && !bytes.is_empty() {
+            return Err(fail("it reports a size of 0 but has content: a special file, not a file a user wrote".into()));
+        }
+        // A text file has no NUL byte; its content is not shown (it may be anything).
+        if bytes.contains(&0) {
+            return Err(fail("it contains NUL bytes: a binary file, not a TOML text".into()));
         }
         // Shown as written, with `folder/..` pairs taken out (an `extends` of
         // `../model-specs/x.toml` from `specs/a.toml` is `model-specs/x.toml`).

@@ -94,7 +94,11 @@ pub fn reduce(
         .help(format!(
             "every coordinate not listed as independent, prescribed or a kinematic input is solved from the constraints; the constraint rows are: {}",
             if origins.is_empty() { "none".to_string() } else { origins.join("; ") }
-        ))]);
+        ) + if sys.constraints.iter().any(|c| matches!(c, crate::system::Constraint::RollingDisk { .. } | crate::system::Constraint::RollingSphere { .. })) {
+            ". A rolling contact gives its rows from the ground plane z = 0 of O with +z up: a frame tree written with z down, or a contact away from the ground, changes their number"
+        } else {
+            ""
+        })]);
     }
     let probes = &mut sys.probes;
     let p = &mut sys.pool;

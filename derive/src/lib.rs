@@ -55,6 +55,7 @@ pub mod spec;
 pub mod steady;
 pub mod system;
 pub mod trace;
+pub mod units;
 
 pub use diag::{Diagnostic, Diagnostics};
 pub use equations::Equations;
@@ -179,6 +180,10 @@ fn derive_in_budget(mut sys: System) -> Result<(System, Equations), Diagnostics>
     let kin = kinematics::kinematics(&mut sys);
     stages.done("kinematics", &sys.pool);
     let energies = lagrange::energies(&mut sys, &kin);
+    let wrong = units::check_energy(&sys, energies.kinetic, energies.potential);
+    if !wrong.is_empty() {
+        return Err(Diagnostics::new(sys.sources.clone(), wrong));
+    }
     let unconstrained = lagrange::euler_lagrange(&mut sys, &energies);
     stages.done("lagrange", &sys.pool);
     let cons = match constraints::constraints(&mut sys, &kin) {
@@ -264,6 +269,40 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<LinearAnalysis, Di
     }
 }
 
+/// One linear model's analysis: exact where it fits its own budget, else numeric at the
+/// parameter values with a note that names the stage, what stopped it and what to do. An
+/// analysis never simply fails.
+fn analyze_model(sys: &mut System, m: &linear::LinearModel) -> analysis::Analysis {
+    if sys.form == form::Form::Dag {
+        // A model too large for the canonical form: its exact analyses would be as large.
+        return analysis::numeric_only(sys, m);
+    }
+    let limits = expr::budget::Limits {
+        max_work: expr::limits::MAX_EXACT_ANALYSIS_WORK,
+        ..expr::budget::Limits::ANALYSIS
+    };
+    // The exact analysis works on a copy of the pool: when it stops, the pool is left as
+    // it was (node ids, and so every later output, do not depend on how far it got).
+    let mut scratch = sys.clone();
+    match expr::budget::run(limits, || analysis::analyze(&mut scratch, m)) {
+        Ok(a) => {
+            *sys = scratch;
+            a
+        }
+        Err(ex) => {
+            let mut a = analysis::numeric_only(sys, m);
+            a.at_values = Some(format!(
+                "the exact analysis of [linear.{}] ({} states, {} inputs) stopped in the characteristic polynomial, controllability, observability and transfer functions over the parameters: {ex}; they are taken numerically at the parameter values instead. For exact results keep fewer states or inputs in [linear.{}], or give more parameters numbers in the spec (see model-specs/README.md, Resource limits)",
+                m.name,
+                m.state.len(),
+                m.inputs.len(),
+                m.name
+            ));
+            a
+        }
+    }
+}
+
 fn analyze_in_budget(sys: &mut System, eqs: &Equations) -> Result<LinearAnalysis, Diagnostics> {
     let mut stages = trace::Stages::new(sys);
     let linearization = linear::linearize(sys, eqs)?;
@@ -271,13 +310,7 @@ fn analyze_in_budget(sys: &mut System, eqs: &Equations) -> Result<LinearAnalysis
     let analyses = linearization
         .models
         .iter()
-        .map(|m| {
-            if sys.form != form::Form::Dag {
-                return analysis::analyze(sys, m);
-            }
-            // A model too large for the canonical form: its exact analyses would be as large.
-            analysis::numeric_only(sys, m)
-        })
+        .map(|m| analyze_model(sys, m))
         .collect();
     stages.done("analyses", &sys.pool);
     let steady = steady::steady_relations(sys, eqs);

@@ -417,6 +417,7 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
             unit: p.get_ref().unit.clone(),
             description: p.get_ref().description.clone(),
             latex: p.get_ref().latex.clone(),
+            at: Some((*f, p.span())),
         });
     }
     for (pname, (f, e)) in &set {
@@ -547,6 +548,7 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
                     unit: p.unit.clone(),
                     description: p.description.clone(),
                     latex: p.latex.clone(),
+                    at: Some((*f, ps.span())),
                 });
             }
         }
@@ -627,6 +629,7 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
             generalized,
             unit: inp.get_ref().unit.clone(),
             description: inp.get_ref().description.clone(),
+            at: Some((*f, inp.span())),
         });
     }
 
@@ -900,13 +903,16 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
     }
 
     // Gravity.
-    let gravity = match layers
+    let (gravity, gravity_at) = match layers
         .iter()
         .rev()
         .find_map(|(f, s)| s.gravity.as_ref().map(|g| (*f, g.clone())))
     {
-        Some((f, g)) => r.vec3(f, &g.vector, "the gravity vector").unwrap_or([zero; 3]),
-        None => [zero; 3],
+        Some((f, g)) => (
+            r.vec3(f, &g.vector, "the gravity vector").unwrap_or([zero; 3]),
+            Some((f, g.vector.span())),
+        ),
+        None => ([zero; 3], None),
     };
 
     // Friction.
@@ -985,7 +991,7 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
     if !errors.is_empty() {
         return Err(Diagnostics::new(sources, errors));
     }
-    Ok(System {
+    let sys = System {
         name,
         title,
         source,
@@ -997,6 +1003,7 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
         bodies,
         constraints,
         gravity,
+        gravity_at,
         inputs,
         friction,
         assume_positive,
@@ -1009,7 +1016,15 @@ fn resolve(sources: Sources, layers: Vec<(FileId, SpecFile)>) -> Result<System, 
         written,
         form,
         probes: crate::form::Probes::new(),
-    })
+    };
+    let mut errors = crate::constraints::check_ground(&sys);
+    if errors.is_empty() {
+        errors = crate::units::check(&sys);
+    }
+    if !errors.is_empty() {
+        return Err(Diagnostics::new(sys.sources.clone(), errors));
+    }
+    Ok(sys)
 }
 
 /// Every expression as written must expand within [`expr::limits::MAX_SPEC_TERMS`] terms
@@ -1096,15 +1111,27 @@ fn huge_number(pool: &Pool, e: ExprId) -> Option<String> {
         if !seen.insert(x) {
             continue;
         }
-        let numbers: Vec<&expr::Q> = match pool.node(x) {
-            expr::Node::Num(q) => vec![q],
+        // (number, whether it stands beside larger terms of a sum): a number whose value
+        // overflows an f64 is refused; one that underflows to 0 only where it is all there
+        // is (a coefficient 1e-400 in `1 + 2e-200 + 1e-400` rounds away harmlessly, as
+        // `m*(1 + 1e-200)^2` expands).
+        let numbers: Vec<(&expr::Q, bool)> = match pool.node(x) {
+            expr::Node::Num(q) => vec![(q, false)],
             expr::Node::Add { constant, terms } => std::iter::once(constant)
                 .chain(terms.iter().map(|t| &t.1))
+                .map(|q| (q, true))
                 .collect(),
-            expr::Node::Mul { coeff, .. } => vec![coeff],
+            expr::Node::Mul { coeff, .. } => vec![(coeff, false)],
             _ => vec![],
         };
-        if let Some(q) = numbers.into_iter().find(|q| q.bits() > 1023) {
+        let out_of_range = |(q, in_sum): &(&expr::Q, bool)| {
+            if q.bits() <= 1023 {
+                return false;
+            }
+            let v = q.to_f64();
+            !v.is_finite() || (v == 0.0 && !q.is_zero() && !in_sum)
+        };
+        if let Some((q, _)) = numbers.into_iter().find(out_of_range) {
             return Some(q.to_string());
         }
         stack.extend(pool.args(x));

@@ -35,6 +35,8 @@ pub struct Param {
     pub unit: String,
     pub description: String,
     pub latex: Option<String>,
+    /// Where it was declared (for unit errors).
+    pub at: Option<Loc>,
 }
 
 /// What a coordinate becomes after elimination.
@@ -123,6 +125,8 @@ pub struct Input {
     pub generalized: Vec<(CoordId, ExprId)>,
     pub unit: String,
     pub description: String,
+    /// Where it was declared (for unit errors).
+    pub at: Option<Loc>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -234,6 +238,8 @@ pub struct System {
     pub constraints: Vec<Constraint>,
     /// Gravitational acceleration in `O`.
     pub gravity: [ExprId; 3],
+    /// Where the gravity vector was written.
+    pub gravity_at: Option<Loc>,
     pub inputs: Vec<Input>,
     pub friction: Vec<Friction>,
     /// Expressions known to be positive (for square roots).

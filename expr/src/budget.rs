@@ -118,7 +118,11 @@ pub fn run<T>(limits: Limits, f: impl FnOnce() -> T) -> Result<T, Exhausted> {
     PEAK_TERMS.with(|p| p.set(p.get().max(peaks.0)));
     PEAK_NODES.with(|p| p.set(p.get().max(peaks.1)));
     ACTIVE.with(|a| a.set(outer.0));
-    WORK.with(|w| w.set(outer.1.saturating_add(used)));
+    // Work is charged before it is done: a run stopped by a charge over its limit did at most
+    // its limit's worth, and only that is carried to the outer run (a fallback after an inner
+    // run's exhaustion must not find the outer budget spent by work that never happened).
+    let done = if r.is_err() { used.min(lim.max_work) } else { used };
+    WORK.with(|w| w.set(outer.1.saturating_add(done)));
     LIMITS.with(|l| l.set(outer.2));
     match r {
         Ok(v) => Ok(v),

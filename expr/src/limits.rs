@@ -55,6 +55,10 @@ pub const CANONICAL_WORK: u64 = 1_000_000;
 /// Most units of work in the linear analysis of one model (linearisation, exact analyses,
 /// relations): ten times the largest shipped model's (27.5 million units).
 pub const MAX_ANALYSIS_WORK: u64 = 300_000_000;
+/// Most units of work in the exact analyses (characteristic polynomial, controllability,
+/// observability, transfer functions) of one linear model; beyond it they are taken
+/// numerically at the parameter values, with a note: about twice the largest shipped model's.
+pub const MAX_EXACT_ANALYSIS_WORK: u64 = 60_000_000;
 /// Largest exact coefficient, in bits.
 pub const MAX_COEFF_BITS: u64 = 200_000;
 /// Exact linear analyses (characteristic polynomial, controllability and observability

@@ -61,7 +61,7 @@ impl ScenarioFile {
 #[serde(deny_unknown_fields)]
 pub struct Finding {
     /// `agrees` or `disagrees`.
-    pub status: String,
+    pub status: FindingStatus,
     /// What the source says (with its location).
     pub source: String,
     /// What rollgen finds.
@@ -69,6 +69,23 @@ pub struct Finding {
     /// Why they differ, or what the agreement rests on.
     #[serde(default)]
     pub explanation: String,
+}
+
+/// What a finding says of the source: rollgen agrees with it or not.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum FindingStatus {
+    Agrees,
+    Disagrees,
+}
+
+impl std::fmt::Display for FindingStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            FindingStatus::Agrees => "agrees",
+            FindingStatus::Disagrees => "disagrees",
+        })
+    }
 }
 
 #[derive(Debug, Deserialize)]

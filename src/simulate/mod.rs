@@ -208,66 +208,20 @@ fn prepare_on(
             }
         }
         // Dependent coordinates not given under [initial] take the values the configuration
-        // constraints give them: Newton's method (least squares steps, so rows that say the
-        // same thing twice do no harm) on every such coordinate at once.
+        // constraints give them.
         let given: Vec<&str> = sc.initial.keys().map(|k| k.get_ref().as_str()).collect();
-        let fs: Vec<expr::ExprId> = eqs.configuration.iter().map(|(f, _)| *f).collect();
-        let unknowns: Vec<expr::SymId> = sys
-            .coords
-            .iter()
-            .filter(|c| {
-                c.role == rollgen_derive::system::Role::Dependent && !given.contains(&c.name.as_str())
-            })
-            .map(|c| sys.pool.as_sym(c.q).expect("a coordinate symbol"))
-            .filter(|s| fs.iter().any(|f| sys.pool.contains_sym(*f, *s)))
-            .collect();
-        if !unknowns.is_empty() {
-            let jac: Vec<Vec<expr::ExprId>> = fs
-                .iter()
-                .map(|f| unknowns.iter().map(|s| sys.pool.diff(*f, *s)).collect())
-                .collect();
-            for _ in 0..50 {
-                let Ok(r) = fs
-                    .iter()
-                    .map(|f| sys.pool.eval(*f, &b))
-                    .collect::<Result<Vec<f64>, _>>()
-                else {
-                    break;
-                };
-                if r.iter().all(|x| x.abs() <= 1e-15) {
-                    break;
-                }
-                let Ok(jv) = jac
-                    .iter()
-                    .flatten()
-                    .map(|e| sys.pool.eval(*e, &b))
-                    .collect::<Result<Vec<f64>, _>>()
-                else {
-                    break;
-                };
-                let jm = nalgebra::DMatrix::from_row_slice(fs.len(), unknowns.len(), &jv);
-                let Ok(step) = jm.svd(true, true).solve(&nalgebra::DVector::from_vec(r), 1e-12) else {
-                    break;
-                };
-                if !step.iter().all(|x| x.is_finite()) {
-                    break;
-                }
-                for (k, s) in unknowns.iter().enumerate() {
-                    b.set(*s, b.get(*s).unwrap_or(0.0) - step[k]);
+        match crate::configuration::solve(&mut sys, &eqs, &mut b, &given) {
+            Ok(solved) => {
+                for c in &sys.coords {
+                    let s = sys.pool.as_sym(c.q).expect("a coordinate symbol");
+                    if let (true, Some(i), Some(x)) = (solved.contains(&s), index(&c.name), b.get(s)) {
+                        x0[i] = x;
+                    }
                 }
             }
-            for c in &sys.coords {
-                let s = sys.pool.as_sym(c.q).expect("a coordinate symbol");
-                if let (true, Some(i), Some(x)) = (unknowns.contains(&s), index(&c.name), b.get(s)) {
-                    x0[i] = x;
-                }
-            }
-        }
-        for (f, what) in &eqs.configuration {
-            let v = sys.pool.eval(*f, &b).unwrap_or(f64::NAN);
-            if !(v.abs() <= 1e-9) {
+            Err(v) => {
                 let d = l
-                    .at(spec_at.clone(), format!("the initial state violates a configuration constraint: the {what} is {v:.6e}, not 0"))
+                    .at(spec_at.clone(), format!("the initial state violates a configuration constraint: the {} is {:.6e}, not 0", v.what, v.value))
                     .label("the model")
                     .help("give the dependent coordinates values that satisfy it under [initial]");
                 return Err(l.fail(vec![d]));
