@@ -202,6 +202,20 @@ enum Cmd {
         #[arg(long)]
         force: bool,
     },
+    /// Check a spec's derived equations by independent numeric paths, wherever the spec is:
+    /// M̄ symmetric positive definite and = CᵀMC, A C = 0, N̄ against finite differences of the
+    /// Lagrangian, energy conserved in an unforced frictionless run, the runtime-compiled model
+    /// and the tape against the expression evaluator at 1,000 states, each linear model against
+    /// finite differences of the nonlinear equations, and the operating point an equilibrium.
+    ///
+    /// Prints a table of the checks with their worst errors; exits 1 when one fails.
+    /// Example:
+    ///   rollgen verify model-specs/disk_ground.toml
+    #[command(verbatim_doc_comment)]
+    Verify {
+        /// The model spec file (TOML).
+        spec: PathBuf,
+    },
     /// Print a shell completion script for rollgen.
     ///
     /// Examples:
@@ -300,6 +314,14 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             Ok(())
         }
         Cmd::Reproduce { out, specs, force } => reproduce(&out, &specs, force, io),
+        Cmd::Verify { spec } => {
+            let checks = crate::verify::verify(&spec, None)?;
+            put!(io.out, "{}", crate::verify::table(&spec.display().to_string(), &checks));
+            if checks.iter().any(|c| !c.passed()) {
+                return Err(format!("{}: some checks failed", spec.display()));
+            }
+            Ok(())
+        }
         Cmd::Completions { shell } => {
             use clap::CommandFactory;
             clap_complete::generate(shell, &mut Cli::command(), "rollgen", io.out);

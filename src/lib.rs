@@ -6,6 +6,7 @@ pub mod configuration;
 pub mod output;
 pub mod simulate;
 pub mod study;
+pub mod verify;
 
 use rollgen_derive::check::{self, Outcome, Status};
 use std::collections::BTreeMap;
@@ -382,7 +383,12 @@ pub fn eval_model(
         let dependent: Vec<&str> = sys
             .coords
             .iter()
-            .filter(|c| c.role == Role::Dependent)
+            .filter(|c| {
+                c.role == Role::Dependent
+                    && sys.pool.as_sym(c.q).is_some_and(|q| {
+                        eqs.configuration.iter().any(|(f, _)| sys.pool.contains_sym(*f, q))
+                    })
+            })
             .map(|c| c.name.as_str())
             .collect();
         format!(
@@ -440,7 +446,10 @@ pub fn eval_model(
             v["R"] = serde_json::json!(rem);
         }
         let obj = |k: usize| -> serde_json::Map<String, serde_json::Value> {
-            motion.iter().map(|m| (m.0.clone(), serde_json::json!([m.1, m.2, m.3][k]))).collect()
+            motion
+                .iter()
+                .map(|m| (m.0.clone(), [serde_json::json!(m.1), serde_json::json!(m.2), serde_json::json!(m.3)][k].clone()))
+                .collect()
         };
         v["q"] = obj(0).into();
         v["qd"] = obj(1).into();
@@ -488,7 +497,11 @@ pub fn eval_model(
         }
     );
     for (name, q, qd, qdd) in &motion {
-        let _ = writeln!(out, "  {name:<12} q ={} qd ={} qdd ={}", fmt(*q), fmt(*qd), fmt(*qdd));
+        let qdd = qdd.map_or(format!(" {:>17}", "—"), fmt);
+        let _ = writeln!(out, "  {name:<12} q ={} qd ={} qdd ={qdd}", fmt(*q), fmt(*qd));
+    }
+    if motion.iter().any(|m| m.3.is_none()) {
+        let _ = writeln!(out, "  (M̄ is singular at this point: the accelerations are not defined)");
     }
     Ok(out)
 }
@@ -501,7 +514,7 @@ fn coordinate_motion(
     eqs: &rollgen_derive::Equations,
     b: &mut expr::Bindings,
     (mbar, nbar, bbar, rem): (&[Vec<f64>], &[f64], &[Vec<f64>], &[f64]),
-) -> Result<Vec<(String, f64, f64, f64)>, String> {
+) -> Result<Vec<(String, f64, f64, Option<f64>)>, String> {
     let n = mbar.len();
     let u: Vec<f64> = eqs
         .input_names
@@ -515,10 +528,12 @@ fn coordinate_motion(
         })
         .collect();
     let m = nalgebra::DMatrix::from_fn(n, n, |i, j| mbar[i][j]);
+    // At a singular configuration (a disk lying flat) M̄ has no inverse: the accelerations
+    // are undefined there (None), the rest is still shown.
     let qdd2 = m
         .lu()
         .solve(&nalgebra::DVector::from_vec(rhs))
-        .ok_or("M̄ is singular at this point: the accelerations are not defined")?;
+        .filter(|a| a.iter().all(|x| x.is_finite()));
     let sym = |e: expr::ExprId, sys: &rollgen_derive::System| sys.pool.as_sym(e).expect("a coordinate symbol");
     // Rates of every coordinate, then the independent accelerations.
     let mut rates = Vec::new();
@@ -532,19 +547,22 @@ fn coordinate_motion(
     for (k, c) in sys.coords.iter().enumerate() {
         b.set(sym(c.qd, sys), rates[k]);
     }
-    for (j, c) in eqs.independent.iter().enumerate() {
-        b.set(sym(sys.coord(*c).qdd, sys), qdd2[j]);
+    if let Some(qdd2) = &qdd2 {
+        for (j, c) in eqs.independent.iter().enumerate() {
+            b.set(sym(sys.coord(*c).qdd, sys), qdd2[j]);
+        }
     }
     let mut out = Vec::new();
     for k in 0..sys.coords.len() {
         let c = sys.coords[k].clone();
-        let qdd = match (eqs.independent.iter().position(|i| i.index() == k), eqs.velocity_map.get(k)) {
-            (Some(j), _) => qdd2[j],
-            (None, Some(e)) => {
+        let qdd = match (&qdd2, eqs.independent.iter().position(|i| i.index() == k), eqs.velocity_map.get(k)) {
+            (None, _, _) => None,
+            (Some(a), Some(j), _) => Some(a[j]),
+            (Some(_), None, Some(e)) => {
                 let d = sys.pool.dt(*e);
-                sys.pool.eval(d, b).map_err(|e| format!("q̈ of {}: {e}", c.name))?
+                Some(sys.pool.eval(d, b).map_err(|e| format!("q̈ of {}: {e}", c.name))?)
             }
-            (None, None) => 0.0,
+            (Some(_), None, None) => Some(0.0),
         };
         let q = b.get(sym(c.q, sys)).unwrap_or(0.0);
         out.push((c.name.clone(), q, rates[k], qdd));

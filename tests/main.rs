@@ -21,3 +21,4 @@ mod simulation;
 mod terminal;
 mod textbook;
 mod units;
+mod verify;
