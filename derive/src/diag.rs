@@ -315,6 +315,10 @@ impl Diagnostics {
 
     /// One diagnostic's `FILE:LINE:COL: error: MESSAGE` (or `error: MESSAGE`), newline-ended.
     fn summary_of(&self, d: &Diagnostic) -> String {
+        // A message of several lines (TOML's "invalid array\nexpected `]`") keeps its
+        // continuation lines indented under the summary line.
+        let message = d.message.trim_end().replace('\n', "\n  ");
+        let d = &Diagnostic { message, ..d.clone() };
         match &d.at {
             Some((f, span)) => {
                 let sf = self.sources.get(*f);
