@@ -229,6 +229,12 @@ enum Cmd {
     },
 }
 
+/// The command line's definition (for its tests: every option documented).
+pub fn command() -> clap::Command {
+    use clap::CommandFactory;
+    Cli::command()
+}
+
 /// Write to a stream, ignoring a closed pipe (`rollgen derive … | head`).
 macro_rules! put {
     ($dst:expr, $($t:tt)*) => {{

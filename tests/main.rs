@@ -7,6 +7,7 @@ mod cli;
 mod codegen_checks;
 mod common;
 mod derive_snapshots;
+mod edges;
 mod fail_corpus;
 mod hostile;
 mod linear_checks;
