@@ -169,6 +169,9 @@ enum Cmd {
         /// Overwrite files in DIR that rollgen did not write.
         #[arg(long)]
         force: bool,
+        /// Write even when the outputs are estimated above 200 MB (MAX_OUTPUT_BYTES).
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Run a parameter study: a base scenario over a list of cases, in parallel, extracting
     /// spectral peaks (FFT, Hann window), final values, step-response measures, closed forms
@@ -187,6 +190,9 @@ enum Cmd {
         /// Overwrite files in DIR that rollgen did not write.
         #[arg(long)]
         force: bool,
+        /// Write even when the outputs are estimated above 200 MB (MAX_OUTPUT_BYTES).
+        #[arg(long)]
+        allow_large: bool,
     },
     /// The main job: derive every spec, check the published forms, run every scenario and
     /// study, and write the report (DIR/report.md), the errata and every figure into DIR.
@@ -201,6 +207,9 @@ enum Cmd {
         /// Overwrite files in DIR that rollgen did not write.
         #[arg(long)]
         force: bool,
+        /// Write even when the outputs are estimated above 200 MB (MAX_OUTPUT_BYTES).
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Check a spec's derived equations by independent numeric paths, wherever the spec is:
     /// M̄ symmetric positive definite and = CᵀMC, A C = 0, N̄ against finite differences of the
@@ -319,7 +328,10 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             }
             Ok(())
         }
-        Cmd::Reproduce { out, specs, force } => reproduce(&out, &specs, force, io),
+        Cmd::Reproduce { out, specs, force, allow_large } => {
+            crate::output::allow_large(allow_large);
+            reproduce(&out, &specs, force, io)
+        }
         Cmd::Verify { spec } => {
             let checks = crate::verify::verify(&spec, None)?;
             put!(io.out, "{}", crate::verify::table(&spec.display().to_string(), &checks));
@@ -333,7 +345,8 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             clap_complete::generate(shell, &mut Cli::command(), "rollgen", io.out);
             Ok(())
         }
-        Cmd::Study { study, out, force } => {
+        Cmd::Study { study, out, force, allow_large } => {
+            crate::output::allow_large(allow_large);
             let mut dir = crate::output::OutDir::open(&out, force)?;
             let bar = bar(io, 1);
             bar.set_message(study.display().to_string());
@@ -348,7 +361,8 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             }
             Ok(())
         }
-        Cmd::Simulate { scenario, out, force } => {
+        Cmd::Simulate { scenario, out, force, allow_large } => {
+            crate::output::allow_large(allow_large);
             let mut dir = crate::output::OutDir::open(&out, force)?;
             let bar = bar(io, 1000);
             bar.set_style(

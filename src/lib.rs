@@ -38,6 +38,17 @@ pub fn check_all(specs: &Path) -> Result<Vec<Outcome>, String> {
         }
         if !derived.contains_key(&model) {
             let spec = specs.join(format!("{model}.toml"));
+            if !spec.is_file() {
+                // Named where the published form names it.
+                let d = rollgen_derive::diag::Diagnostic::at(
+                    id,
+                    head.model.span(),
+                    format!("there is no spec `{}` for the model `{model}`", spec.display()),
+                )
+                .label("the published form's model")
+                .help(format!("the model is the file stem of a spec in {}", specs.display()));
+                return Err(rollgen_derive::Diagnostics::new(sources, vec![d]).render());
+            }
             let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
             let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
             derived.insert(model.clone(), (sys, eqs, la));

@@ -16,6 +16,27 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 
+static ALLOW_LARGE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// `--allow-large`: runs may write more than [`expr::limits::MAX_OUTPUT_BYTES`].
+pub fn allow_large(on: bool) {
+    ALLOW_LARGE.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// `Ok` when `bytes` are within the output cap (or `--allow-large` was given); else the
+/// refusal, with the estimate, starting with `what`.
+pub fn within_cap(bytes: u64, what: &str) -> Result<(), String> {
+    let cap = expr::limits::MAX_OUTPUT_BYTES;
+    if bytes <= cap || ALLOW_LARGE.load(std::sync::atomic::Ordering::Relaxed) {
+        return Ok(());
+    }
+    Err(format!(
+        "{what} would write about {} MB, more than the limit of {} MB (MAX_OUTPUT_BYTES)\n  help: fewer samples, plots or cases; or pass --allow-large to write it anyway",
+        bytes / 1_000_000,
+        cap / 1_000_000
+    ))
+}
+
 /// The manifest of the files rollgen wrote in a folder.
 pub const MANIFEST: &str = ".rollgen-outputs";
 

@@ -521,6 +521,16 @@ pub fn run_checked(
             },
         );
     }
+    // The outputs' size, estimated before any case runs: the table, a spectrum figure per
+    // spectrum output and an overlay per [[overlay]], each with a series per case.
+    let samples = bases.values().map(|b| b.samples).max().unwrap_or(2);
+    let n = l.file.cases.len();
+    let spectra = l.file.outputs.iter().filter(|o| o.get_ref().kind() == "spectrum_peak").count();
+    let figures: Vec<usize> = std::iter::repeat_n(n, spectra + l.file.overlay.len()).collect();
+    let bytes = crate::simulate::outputs::estimate_bytes(samples, 0, &figures) + (n * columns.len() * 48) as u64;
+    if let Err(e) = crate::output::within_cap(bytes, "this study") {
+        return Err(l.fail(vec![l.at(l.file.study.name.span(), e)]));
+    }
     let done = std::sync::atomic::AtomicUsize::new(0);
     let total = l.file.cases.len();
     let results: Vec<Result<CaseResult, Diagnostics>> = l

@@ -237,3 +237,27 @@ fn reproduce_outside_the_repository_names_specs() {
     assert_eq!(code, 1);
     assert!(e.contains("pass --specs DIR"), "{e}");
 }
+
+#[test]
+fn a_run_that_would_write_too_much_is_refused_before_it_starts() {
+    let d = std::env::temp_dir().join(format!("rollgen-big-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let spec = root().join("model-specs/disk_ground.toml");
+    let mut text = format!(
+        "[scenario]\nname = \"big\"\nspec = \"{}\"\nduration = 1.0\nsamples = 1000000\n[initial]\nbeta = 1.5\ngammad = 6.0\n",
+        spec.display()
+    );
+    for k in 0..100 {
+        text += &format!("[[plot]]\nfile = \"p{k}\"\ntitle = \"p\"\nseries = [\"beta\", \"betad\", \"alphad\", \"gammad\"]\n");
+    }
+    let p = d.join("big.toml");
+    std::fs::write(&p, text).unwrap();
+    let t0 = std::time::Instant::now();
+    let e = rollgen::simulate::run(&p, &mut |_| {}).err().unwrap();
+    assert!(e.contains("would write about") && e.contains("MAX_OUTPUT_BYTES") && e.contains("--allow-large"), "{e}");
+    assert!(e.contains("big.toml:"), "{e}");
+    // Refused up front: no integration of 10⁶ samples took place (a hang detector, not a
+    // speed claim).
+    assert!(t0.elapsed().as_secs() < 30);
+}

@@ -15,6 +15,12 @@
 //! A published file may name derived quantities under `[abbreviations]` (the thesis's
 //! a21 … b) and write its forms in them.
 
+/// The budget of one published item's comparison (see [`expr::limits::MAX_CHECK_WORK`]).
+const CHECK_LIMITS: expr::budget::Limits = expr::budget::Limits {
+    max_work: expr::limits::MAX_CHECK_WORK,
+    ..expr::budget::Limits::ANALYSIS
+};
+
 use crate::analysis::poly_in;
 use crate::diag::{Diagnostic, Diagnostics, FileId, Sources};
 use crate::equations::Equations;
@@ -497,7 +503,7 @@ pub fn check_file(
         }
     }
     for (abbr, q) in &file.abbreviations {
-        match expr::budget::run(expr::budget::Limits::ANALYSIS, || {
+        match expr::budget::run(CHECK_LIMITS, || {
             quantity(sys, eqs, la, q.get_ref())
         }) {
             Ok(Ok(e)) => known.push((abbr.clone(), e)),
@@ -536,7 +542,7 @@ pub fn check_file(
                 continue;
             }
         };
-        let derived = match expr::budget::run(expr::budget::Limits::ANALYSIS, || {
+        let derived = match expr::budget::run(CHECK_LIMITS, || {
             quantity(sys, eqs, la, item.quantity.get_ref())
         }) {
             Ok(Ok(e)) => e,
@@ -582,7 +588,7 @@ pub fn check_file(
         };
         // The comparison runs under the engine's budget: a published form is user input.
         let zero = |sys: &mut System, a: ExprId, at: &Spanned<String>, errors: &mut Vec<Diagnostic>| {
-            let r = expr::budget::run(expr::budget::Limits::ANALYSIS, || {
+            let r = expr::budget::run(CHECK_LIMITS, || {
                 let d = sys.pool.sub(a, derived);
                 sys.pool.is_zero_exact(d)
             });

@@ -59,6 +59,10 @@ pub const MAX_ANALYSIS_WORK: u64 = 300_000_000;
 /// observability, transfer functions) of one linear model; beyond it they are taken
 /// numerically at the parameter values, with a note: about twice the largest shipped model's.
 pub const MAX_EXACT_ANALYSIS_WORK: u64 = 60_000_000;
+/// Most units of work in comparing one published item (or abbreviation) with the derivation:
+/// 35 times the largest shipped item's 573,000, so that a hostile form (`(…)^9999`) stops
+/// within seconds (at the slowest measured rate, 1.2 million units a second, 17 s).
+pub const MAX_CHECK_WORK: u64 = 20_000_000;
 /// Largest exact coefficient, in bits.
 pub const MAX_COEFF_BITS: u64 = 200_000;
 /// Exact linear analyses (characteristic polynomial, controllability and observability
@@ -81,3 +85,12 @@ pub const MAX_CASES: usize = 10_000;
 pub const MAX_SWEEP_POINTS: usize = 100_000;
 /// Most plots (`[[plot]]`, `[[overlay]]`) in one scenario or study.
 pub const MAX_PLOTS: usize = 100;
+/// Most points drawn of one series in a figure: a longer series is reduced to the smallest
+/// and largest value of each of this many / 2 equal slices of its samples (in their order), which
+/// draws the same envelope; the CSV keeps every sample. Four times the largest shipped run's
+/// 5,001 samples, so no shipped figure changes.
+pub const MAX_PLOT_POINTS: usize = 20_000;
+/// Most bytes a run (`simulate`, one `study`, `reproduce`'s every run) may write, estimated
+/// before it starts from its samples, columns, cases and figures; beyond it the run is refused
+/// with the estimate, unless `--allow-large` is given.
+pub const MAX_OUTPUT_BYTES: u64 = 200_000_000;

@@ -332,7 +332,13 @@ impl Prepared {
                 &mut report,
             ),
         }
-        .map_err(|e: IntegrationError| format!("{}: the integration failed {e}", self.label))?;
+        .map_err(|e: IntegrationError| {
+            format!(
+                "{}: error: the integration failed {e}\n  the state's names: [{}]\n  help: a tighter [integrator] rtol and atol, a shorter duration, or a [[stop]] before the model leaves its valid range",
+                self.label,
+                self.names[..nx].join(", ")
+            )
+        })?;
         let src = &scratch.src;
         let mut rows = Vec::with_capacity(sol.t.len());
         let mut uc = vec![0.0; nu];

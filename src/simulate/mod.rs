@@ -43,8 +43,17 @@ pub fn load(path: &Path) -> Result<ScenarioFile, String> {
 /// Load and run a scenario. `progress(fraction)` is called as the integration advances.
 pub fn run(path: &Path, progress: &mut dyn FnMut(f64)) -> Result<(ScenarioFile, Run), String> {
     let (sc, prep) = prepare(path)?;
+    check_output_size(&sc, &prep)?;
     let run = prep.integrate(progress)?;
     Ok((sc, run))
+}
+
+/// Refuse, before it starts, a run whose files would exceed
+/// [`expr::limits::MAX_OUTPUT_BYTES`] (unless `--allow-large`).
+pub fn check_output_size(sc: &ScenarioFile, prep: &Prepared) -> Result<(), String> {
+    let series: Vec<usize> = sc.plot.iter().map(|p| p.get_ref().series.len()).collect();
+    let bytes = outputs::estimate_bytes(prep.samples, prep.names.len(), &series);
+    crate::output::within_cap(bytes, &format!("{}: error: this run", prep.label))
 }
 
 /// Load a scenario: derive its spec, design its controllers, set up the initial state.
@@ -390,7 +399,21 @@ fn prepare_on(
         n_extra: n_ctrl + filter_names.len(),
         linear_eigenvalues,
         relations,
-        label: l.path.display().to_string(),
+        label: {
+            // Located at the [integrator] settings when the scenario has them, else at its
+            // name: a failure at run time names the file, line and column it came from.
+            let span = integ
+                .and_then(|i| {
+                    i.method
+                        .as_ref()
+                        .map(|m| m.span())
+                        .or_else(|| i.rtol.as_ref().map(|x| x.span()))
+                        .or_else(|| i.atol.as_ref().map(|x| x.span()))
+                })
+                .unwrap_or_else(|| sc.scenario.name.span());
+            let (line, col) = rollgen_derive::diag::line_col(&l.sources.get(l.file).text, span.start);
+            format!("{}:{line}:{col}", l.path.display())
+        },
         x0: Vec::new(),
         laws,
         kin_slot,

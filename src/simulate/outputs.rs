@@ -31,6 +31,15 @@ pub fn csv(run: &Run) -> String {
     s
 }
 
+/// The bytes a run writes, estimated from its samples, CSV columns and the series of each
+/// figure (SVG at about 24 bytes a drawn point, a PNG at about 80 KB, 30 KB of frame each).
+pub fn estimate_bytes(samples: usize, columns: usize, figures: &[usize]) -> u64 {
+    let csv = samples as u64 * (12 + 20 * columns as u64);
+    let drawn = samples.min(expr::limits::MAX_PLOT_POINTS) as u64;
+    let figs: u64 = figures.iter().map(|s| 110_000 + 24 * drawn * *s as u64).sum();
+    csv + figs
+}
+
 /// Register a sans-serif font for the plots (DejaVu Sans, where the system has it).
 pub fn font() -> bool {
     use std::sync::OnceLock;
@@ -70,6 +79,34 @@ fn range(series: &[Series]) -> Option<(f64, f64, f64, f64)> {
         }
     }
     (x0 <= x1).then_some((x0, x1, y0, y1))
+}
+
+/// At most `max` points of a series: itself when it is that short, else the smallest and
+/// the largest value of each of `max / 2` equal slices, in their order in the slice (the
+/// envelope a plot of every point draws; rendering 10⁶ points per series is what made large
+/// runs slow and their SVGs huge).
+pub fn envelope(pts: &[(f64, f64)], max: usize) -> Vec<(f64, f64)> {
+    if pts.len() <= max {
+        return pts.to_vec();
+    }
+    let slices = (max / 2).max(1);
+    let mut out = Vec::with_capacity(2 * slices);
+    for k in 0..slices {
+        let (a, b) = (k * pts.len() / slices, (k + 1) * pts.len() / slices);
+        let chunk = &pts[a..b];
+        let finite = || chunk.iter().enumerate().filter(|(_, p)| p.1.is_finite());
+        let lo = finite().min_by(|x, y| x.1 .1.total_cmp(&y.1 .1)).map(|x| x.0);
+        let hi = finite().max_by(|x, y| x.1 .1.total_cmp(&y.1 .1)).map(|x| x.0);
+        match (lo, hi) {
+            (Some(l), Some(h)) if l == h => out.push(chunk[l]),
+            (Some(l), Some(h)) => {
+                out.push(chunk[l.min(h)]);
+                out.push(chunk[l.max(h)]);
+            }
+            _ => {}
+        }
+    }
+    out
 }
 
 fn draw<DB: plotters::prelude::DrawingBackend>(
@@ -127,9 +164,8 @@ where
         .map_err(|e| e.to_string())?;
     for (k, (name, pts)) in series.iter().enumerate() {
         let color = Palette99::pick(k).to_rgba();
-        let finite = pts
-            .iter()
-            .copied()
+        let finite = envelope(pts, expr::limits::MAX_PLOT_POINTS)
+            .into_iter()
             .filter(|(x, y)| x.is_finite() && y.is_finite());
         chart
             .draw_series(LineSeries::new(finite, color.stroke_width(2)))
@@ -246,4 +282,23 @@ pub fn figure_with(
         )
     })?;
     Ok(vec![svg_path, png_path])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::envelope;
+
+    #[test]
+    fn the_envelope_keeps_short_series_and_the_extremes_of_long_ones() {
+        let short: Vec<(f64, f64)> = (0..100).map(|i| (i as f64, (i as f64).sin())).collect();
+        assert_eq!(envelope(&short, 1000), short);
+        let long: Vec<(f64, f64)> = (0..1_000_000).map(|i| (i as f64, (i as f64 * 0.001).sin())).collect();
+        let e = envelope(&long, 20_000);
+        assert!(e.len() <= 20_000 && e.len() > 10_000, "{}", e.len());
+        let max = |v: &[(f64, f64)]| v.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+        let min = |v: &[(f64, f64)]| v.iter().map(|p| p.1).fold(f64::MAX, f64::min);
+        assert_eq!(max(&e), max(&long));
+        assert_eq!(min(&e), min(&long));
+        assert!(e.windows(2).all(|w| w[0].0 < w[1].0), "in order");
+    }
 }
