@@ -109,6 +109,9 @@ enum Cmd {
         /// Number of grid points of the sweep.
         #[arg(long, default_value_t = 201)]
         points: usize,
+        /// Sweep even when the sweep is estimated to take over 60 s (MAX_WALL_SECONDS).
+        #[arg(long)]
+        allow_long: bool,
         /// Pole placement (one-input models): desired poles, e.g. -2,-3,-1+2i,-1-2i.
         #[arg(long, value_name = "P1,P2,...", allow_hyphen_values = true)]
         poles: Option<String>,
@@ -172,6 +175,9 @@ enum Cmd {
         /// Write even when the outputs are estimated above 200 MB (MAX_OUTPUT_BYTES).
         #[arg(long)]
         allow_large: bool,
+        /// Run even when the run is estimated to take over 60 s (MAX_WALL_SECONDS).
+        #[arg(long)]
+        allow_long: bool,
     },
     /// Run a parameter study: a base scenario over a list of cases, in parallel, extracting
     /// spectral peaks (FFT, Hann window), final values, step-response measures, closed forms
@@ -193,6 +199,9 @@ enum Cmd {
         /// Write even when the outputs are estimated above 200 MB (MAX_OUTPUT_BYTES).
         #[arg(long)]
         allow_large: bool,
+        /// Run even when the run is estimated to take over 60 s (MAX_WALL_SECONDS).
+        #[arg(long)]
+        allow_long: bool,
     },
     /// The main job: derive every spec, check the published forms, run every scenario and
     /// study, and write the report (DIR/report.md), the errata and every figure into DIR.
@@ -210,6 +219,9 @@ enum Cmd {
         /// Write even when the outputs are estimated above 200 MB (MAX_OUTPUT_BYTES).
         #[arg(long)]
         allow_large: bool,
+        /// Run even when the run is estimated to take over 60 s (MAX_WALL_SECONDS).
+        #[arg(long)]
+        allow_long: bool,
     },
     /// Check a spec's derived equations by independent numeric paths, wherever the spec is:
     /// M̄ symmetric positive definite and = CᵀMC, A C = 0, N̄ against finite differences of the
@@ -328,8 +340,9 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             }
             Ok(())
         }
-        Cmd::Reproduce { out, specs, force, allow_large } => {
+        Cmd::Reproduce { out, specs, force, allow_large, allow_long } => {
             crate::output::allow_large(allow_large);
+            crate::cost::allow_long(allow_long);
             reproduce(&out, &specs, force, io)
         }
         Cmd::Verify { spec } => {
@@ -345,8 +358,9 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             clap_complete::generate(shell, &mut Cli::command(), "rollgen", io.out);
             Ok(())
         }
-        Cmd::Study { study, out, force, allow_large } => {
+        Cmd::Study { study, out, force, allow_large, allow_long } => {
             crate::output::allow_large(allow_large);
+            crate::cost::allow_long(allow_long);
             let mut dir = crate::output::OutDir::open(&out, force)?;
             let bar = bar(io, 1);
             bar.set_message(study.display().to_string());
@@ -361,8 +375,9 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             }
             Ok(())
         }
-        Cmd::Simulate { scenario, out, force, allow_large } => {
+        Cmd::Simulate { scenario, out, force, allow_large, allow_long } => {
             crate::output::allow_large(allow_large);
+            crate::cost::allow_long(allow_long);
             let mut dir = crate::output::OutDir::open(&out, force)?;
             let bar = bar(io, 1000);
             bar.set_style(
@@ -449,11 +464,13 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             params,
             sweep,
             points,
+            allow_long,
             poles,
             lqr,
             q_diag,
             r_diag,
         } => {
+            crate::cost::allow_long(allow_long);
             let opts = crate::AnalyzeOptions {
                 json,
                 params: crate::args::assignments("--params", params.as_deref())?,

@@ -3,6 +3,7 @@
 pub mod args;
 pub mod cli;
 pub mod configuration;
+pub mod cost;
 pub mod output;
 pub mod simulate;
 pub mod study;
@@ -213,7 +214,12 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
         if let Some((p, lo, hi)) = &o.sweep {
             let base = o.params.clone();
             control::bindings(&sys, &[(p.clone(), *lo)])?; // the name is checked here
+            let deadline = crate::cost::Deadline::start(format!("{}: error: this sweep", spec.display()));
+            let calls = std::cell::Cell::new(0usize);
             let a_of = |x: f64| -> Result<nalgebra::DMatrix<f64>, String> {
+                calls.set(calls.get() + 1);
+                // The grid's points first, then the bisections (about 60 points each).
+                deadline.check(calls.get() as f64 / o.points as f64)?;
                 let mut ov = base.clone();
                 ov.push((p.clone(), x));
                 let bb = control::bindings(&sys, &ov)?;

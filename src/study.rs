@@ -533,17 +533,32 @@ pub fn run_checked(
     }
     let done = std::sync::atomic::AtomicUsize::new(0);
     let total = l.file.cases.len();
+    let span = l.file.study.name.span();
+    let deadline = crate::cost::Deadline::start("this study");
+    let too_long = std::sync::Mutex::new(None::<String>);
     let results: Vec<Result<CaseResult, Diagnostics>> = l
         .file
         .cases
         .par_iter()
         .map(|case| {
+            // Once the cap is passed, the remaining cases are not run.
+            if too_long.lock().map(|g| g.is_some()).unwrap_or(true) {
+                return Err(l.fail(vec![]));
+            }
             let r = run_case(&l, &bases, case.get_ref());
             let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+            if let Err(e) = deadline.check(k as f64 / total as f64) {
+                if let Ok(mut g) = too_long.lock() {
+                    g.get_or_insert(e);
+                }
+            }
             progress(k, total);
             r
         })
         .collect();
+    if let Some(e) = too_long.into_inner().ok().flatten() {
+        return Err(l.fail(vec![l.at(span, e)]));
+    }
     let cases = results.into_iter().collect::<Result<Vec<_>, _>>()?;
     Ok(StudyResult {
         file: l.file,

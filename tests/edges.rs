@@ -261,3 +261,23 @@ fn a_run_that_would_write_too_much_is_refused_before_it_starts() {
     // speed claim).
     assert!(t0.elapsed().as_secs() < 30);
 }
+
+#[test]
+fn a_run_that_would_take_minutes_is_stopped_with_its_estimate() {
+    // A 20-link chain for 5,000 s: about 40 minutes on this machine (2 simulated seconds take
+    // about 1 s). It is stopped a few seconds in, with the estimate and the flag.
+    let d = std::env::temp_dir().join(format!("rollgen-long-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let text = format!(
+        "[scenario]\nname = \"long\"\nspec = \"{}\"\nduration = 5000.0\nsamples = 1001\n[initial]\nq0 = 0.5\n",
+        root().join("tests/stranger/chain20.toml").display()
+    );
+    let p = d.join("long.toml");
+    std::fs::write(&p, text).unwrap();
+    let t0 = std::time::Instant::now();
+    let e = rollgen::simulate::run(&p, &mut |_| {}).err().unwrap();
+    assert!(e.contains("would take about") && e.contains("MAX_WALL_SECONDS") && e.contains("--allow-long"), "{e}");
+    assert!(e.contains("long.toml:"), "{e}");
+    assert!(t0.elapsed().as_secs() < 50, "stopped only after {:?}", t0.elapsed());
+}

@@ -90,6 +90,10 @@ pub const MAX_PLOTS: usize = 100;
 /// draws the same envelope; the CSV keeps every sample. Four times the largest shipped run's
 /// 5,001 samples, so no shipped figure changes.
 pub const MAX_PLOT_POINTS: usize = 20_000;
+/// Longest wall time of one run (`simulate`, one `analyze --sweep`, one `study`), in seconds,
+/// extrapolated from the work done after a few seconds; `--allow-long` lifts it. The longest
+/// shipped run takes well under a second (`reproduce` runs all of them in about 13 s).
+pub const MAX_WALL_SECONDS: f64 = 60.0;
 /// Most bytes a run (`simulate`, one `study`, `reproduce`'s every run) may write, estimated
 /// before it starts from its samples, columns, cases and figures; beyond it the run is refused
 /// with the estimate, unless `--allow-large` is given.

@@ -274,9 +274,16 @@ impl Prepared {
                 .bind()
                 .map_err(|e| format!("{}: the model's parameters are not usable: {e}", self.label))?,
         };
-        let mut rhs =
-            |t: f64, x: &[f64], dx: &mut [f64]| -> Result<(), String> { self.rhs(t, x, dx, &mut scratch) };
         let duration = self.duration;
+        let deadline = crate::cost::Deadline::start(format!("{}: error: this run", self.label));
+        let mut calls = 0u32;
+        let mut rhs = |t: f64, x: &[f64], dx: &mut [f64]| -> Result<(), String> {
+            calls = calls.wrapping_add(1);
+            if calls % 4096 == 0 {
+                deadline.check(t / duration)?;
+            }
+            self.rhs(t, x, dx, &mut scratch)
+        };
         let ns = self.samples;
         let times: Vec<f64> = (0..ns).map(|i| duration * i as f64 / (ns - 1) as f64).collect();
         let mut events: Vec<Event> = Vec::new();
