@@ -406,22 +406,30 @@ struct Checker<'a> {
     errors: Vec<Diagnostic>,
 }
 
+impl<'a> Checker<'a> {
+    /// The dimensions of the system's symbols; the units that do not parse are its first
+    /// errors.
+    fn new(sys: &'a System) -> Checker<'a> {
+        let mut errors = Vec::new();
+        let mut by_sym = HashMap::new();
+        for p in &sys.params {
+            by_sym.insert(p.sym, unit_of(&p.name, "parameter", &p.unit, &p.at, &mut errors));
+        }
+        for i in &sys.inputs {
+            by_sym.insert(i.sym, unit_of(&i.name, "input", &i.unit, &i.at, &mut errors));
+        }
+        coordinate_dims(sys, &mut by_sym);
+        Checker {
+            sys,
+            dims: Dims { by_sym },
+            errors,
+        }
+    }
+}
+
 /// Parse every unit and check the spec's expressions against their quantities.
 pub fn check(sys: &System) -> Vec<Diagnostic> {
-    let mut errors = Vec::new();
-    let mut by_sym = HashMap::new();
-    for p in &sys.params {
-        by_sym.insert(p.sym, unit_of(&p.name, "parameter", &p.unit, &p.at, &mut errors));
-    }
-    for i in &sys.inputs {
-        by_sym.insert(i.sym, unit_of(&i.name, "input", &i.unit, &i.at, &mut errors));
-    }
-    coordinate_dims(sys, &mut by_sym);
-    let mut c = Checker {
-        sys,
-        dims: Dims { by_sym },
-        errors,
-    };
+    let mut c = Checker::new(sys);
     c.frames_and_bodies();
     c.gravity_and_constraints();
     c.inputs();
@@ -681,20 +689,9 @@ impl Checker<'_> {
 
 /// The derived energies T and V are in J (a second path: the derivation's own expressions).
 pub fn check_energy(sys: &System, kinetic: ExprId, potential: ExprId) -> Vec<Diagnostic> {
-    let mut by_sym = HashMap::new();
-    let mut ignore = Vec::new();
-    for p in &sys.params {
-        by_sym.insert(p.sym, unit_of(&p.name, "parameter", &p.unit, &p.at, &mut ignore));
-    }
-    for i in &sys.inputs {
-        by_sym.insert(i.sym, unit_of(&i.name, "input", &i.unit, &i.at, &mut ignore));
-    }
-    coordinate_dims(sys, &mut by_sym);
-    let mut c = Checker {
-        sys,
-        dims: Dims { by_sym },
-        errors: Vec::new(),
-    };
+    let mut c = Checker::new(sys);
+    // The units were checked when the spec was read (`check`).
+    c.errors.clear();
     c.expect(kinetic, Dim::joule(), "the kinetic energy T", sys.independent_at.as_ref());
     c.expect(potential, Dim::joule(), "the potential energy V", sys.independent_at.as_ref());
     c.errors

@@ -43,9 +43,11 @@ pub const MAX_TERMS: usize = 250_000;
 /// Most nodes in one expression arena.
 pub const MAX_NODES: usize = 8_000_000;
 /// Most units of work (node constructions, term products, polynomial term operations, big
-/// number arithmetic by size) in the derivation of one model: a few seconds of the engine's
-/// time (it does about 15 million units a second), 450 times what the largest shipped model
-/// takes (110,000 units; see `model-specs/README.md`).
+/// number arithmetic by size) in the derivation of one model: 15 to 40 s of the engine's time
+/// at the 1.2 to 3.5 million units a second measured on hostile inputs (the rate depends on
+/// the work: big-number and polynomial merges are slower per unit than node constructions),
+/// 450 times what the largest shipped model takes (110,000 units; see
+/// `model-specs/README.md`).
 pub const MAX_WORK: u64 = 50_000_000;
 /// Most units of work a derivation spends in the canonical form (every entry expanded to its
 /// normal form) before it starts over in the DAG form (nothing expanded; see
@@ -53,12 +55,14 @@ pub const MAX_WORK: u64 = 50_000_000;
 /// fraction of a second, so a multibody vehicle loses little time finding out.
 pub const CANONICAL_WORK: u64 = 1_000_000;
 /// Most units of work in the linear analysis of one model (linearisation, exact analyses,
-/// relations): ten times the largest shipped model's (27.5 million units).
-pub const MAX_ANALYSIS_WORK: u64 = 300_000_000;
+/// relations): 2.5 times the largest shipped model's (27.5 million units), and at most about
+/// 60 s at the slowest measured rate (1.2 million units a second).
+pub const MAX_ANALYSIS_WORK: u64 = 70_000_000;
 /// Most units of work in the exact analyses (characteristic polynomial, controllability,
 /// observability, transfer functions) of one linear model; beyond it they are taken
-/// numerically at the parameter values, with a note: about twice the largest shipped model's.
-pub const MAX_EXACT_ANALYSIS_WORK: u64 = 60_000_000;
+/// numerically at the parameter values, with a note: about twice the largest shipped model's
+/// whole analysis.
+pub const MAX_EXACT_ANALYSIS_WORK: u64 = 50_000_000;
 /// Most units of work in comparing one published item (or abbreviation) with the derivation:
 /// 35 times the largest shipped item's 573,000, so that a hostile form (`(…)^9999`) stops
 /// within seconds (at the slowest measured rate, 1.2 million units a second, 17 s).
