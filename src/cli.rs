@@ -432,18 +432,11 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
         Cmd::Linearize { spec, json, params } => {
             let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
             let la = rollgen_derive::linearize(&mut sys, &eqs).map_err(|d| d.render())?;
-            let b = rollgen_derive::control::bindings(
-                &sys,
-                &crate::args::assignments("--params", params.as_deref())?,
-            )
-            .map_err(|e| format!("--params: {e}"))?;
+            let given = crate::args::assignments("--params", params.as_deref())?;
+            let b = rollgen_derive::control::bindings(&sys, &given).map_err(|e| format!("--params: {e}"))?;
             let problems = rollgen_derive::linear_report::numeric_problems(&sys, &la, &b);
             if !problems.is_empty() {
-                return Err(format!(
-                    "{}: at these parameter values (the spec's, with --params) the linear models have no finite value:\n  {}",
-                    spec.display(),
-                    problems.join("\n  ")
-                ));
+                return Err(crate::non_finite_linear(&sys, &spec, &given, &problems));
             }
             let lin = la.linearization;
             if json {

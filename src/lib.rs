@@ -169,6 +169,42 @@ pub struct AnalyzeOptions {
     pub r_diag: Option<Vec<f64>>,
 }
 
+/// The refusal of linear models with no finite value at the parameter values: located at the
+/// command line's `--params` when they were given, else at the spec's declaration of a
+/// parameter the first bad entry uses.
+pub fn non_finite_linear(
+    sys: &rollgen_derive::system::System,
+    spec: &Path,
+    given: &[(String, f64)],
+    problems: &[String],
+) -> String {
+    use rollgen_derive::diag::{Diagnostic, Diagnostics};
+    let list = problems.join("\n  ");
+    if !given.is_empty() {
+        let num = |v: f64| if v != 0.0 && !(1e-4..1e7).contains(&v.abs()) { format!("{v:e}") } else { format!("{v}") };
+        let g: Vec<String> = given.iter().map(|(k, v)| format!("{k}={}", num(*v))).collect();
+        return format!(
+            "--params {}: at these values (the others the spec's) the linear models of {} have no finite value:\n  {list}",
+            g.join(","),
+            spec.display()
+        );
+    }
+    let msg = format!("at the spec's parameter values the linear models have no finite value:\n  {list}");
+    let word = |t: &str, w: &str| t.split(|c: char| !(c.is_alphanumeric() || c == '_')).any(|x| x == w);
+    let first = problems.first().map(String::as_str).unwrap_or("");
+    let at = sys
+        .params
+        .iter()
+        .filter(|p| word(first, &p.name))
+        .chain(&sys.params)
+        .find_map(|p| p.at.clone());
+    let d = match at {
+        Some((f, span)) => Diagnostic::at(f, span, msg).label("a value it uses"),
+        None => Diagnostic::global(format!("{}: {msg}", spec.display())),
+    };
+    Diagnostics::new(sys.sources.clone(), vec![d.help("change the parameter values, or give others with --params")]).render()
+}
+
 /// `rollgen analyze`.
 pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
     use rollgen_derive::{control, linear_report as lr};
@@ -195,11 +231,7 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
     }
     let problems = lr::numeric_problems(&sys, &la, &b);
     if !problems.is_empty() {
-        return Err(format!(
-            "{}: at these parameter values (the spec's, with --params) the linear models have no finite value:\n  {}",
-            spec.display(),
-            problems.join("\n  ")
-        ));
+        return Err(non_finite_linear(&sys, spec, &o.params, &problems));
     }
     let mut text = lr::analyze_text(&mut sys, &la, &b);
     let mut json = lr::analyze_json(&mut sys, &la, &b);

@@ -281,3 +281,87 @@ fn a_run_that_would_take_minutes_is_stopped_with_its_estimate() {
     assert!(e.contains("long.toml:"), "{e}");
     assert!(t0.elapsed().as_secs() < 50, "stopped only after {:?}", t0.elapsed());
 }
+
+#[test]
+fn scenario_values_may_carry_their_units_and_are_checked_against_their_quantity() {
+    let d = std::env::temp_dir().join(format!("rollgen-qty-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let spec = root().join("model-specs/disk_ground.toml");
+    let write = |name: &str, params: &str, initial: &str| {
+        let p = d.join(format!("{name}.toml"));
+        std::fs::write(
+            &p,
+            format!(
+                "[scenario]\nname = \"{name}\"\nspec = \"{}\"\nduration = 0.5\nsamples = 11\n[params]\n{params}\n[initial]\n{initial}\n",
+                spec.display()
+            ),
+        )
+        .unwrap();
+        p
+    };
+    let si = write("si", "R = 0.2", "beta = 1.3962634015954636\ngammad = 6.283185307179586");
+    let units = write("units", "R = \"20 cm\"", "beta = \"80 deg\"\ngammad = \"60 rpm\"");
+    let (_, a) = rollgen::simulate::run(&si, &mut |_| {}).unwrap();
+    let (_, b) = rollgen::simulate::run(&units, &mut |_| {}).unwrap();
+    for c in ["beta", "gammad", "alphad"] {
+        let (x, y) = (a.column(c).unwrap(), b.column(c).unwrap());
+        for (p, q) in x.iter().zip(&y) {
+            assert!((p - q).abs() <= 1e-12 * p.abs().max(1.0), "{c}: {p} vs {q}");
+        }
+    }
+    // The wrong dimension, a word for a number and an unknown unit: located at the value.
+    for (init, want) in [
+        ("beta = \"80 m\"", "`beta` is a quantity in rad or 1 (dimensionless), but this value is in m"),
+        ("gammad = \"6 m/s\"", "`gammad` is a quantity in s^-1, but this value is in m s^-1"),
+        ("beta = \"eighty deg\"", "is not a number followed by its unit"),
+        ("beta = \"80 banana\"", "the unit `banana` does not parse"),
+    ] {
+        let p = write("bad", "", init);
+        let e = rollgen::simulate::run(&p, &mut |_| {}).err().unwrap();
+        assert!(e.contains(want), "{init}: {e}");
+        assert!(e.contains("bad.toml:9:"), "{init}: located at its line: {e}");
+    }
+    let p = write("badparam", "R = \"20 kg\"", "beta = 1.5");
+    let e = rollgen::simulate::run(&p, &mut |_| {}).err().unwrap();
+    assert!(e.contains("`R` is a quantity in m, but this value is in kg"), "{e}");
+}
+
+#[test]
+fn a_parameter_in_a_unit_that_is_not_si_is_refused() {
+    let d = std::env::temp_dir().join(format!("rollgen-si-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let text = std::fs::read_to_string(root().join("model-specs/disk_ground.toml")).unwrap();
+    for (from, to, want) in [
+        ("value = 1.25, unit = \"kg\"", "value = 1250, unit = \"g\"", "unit `g` is not an SI unit (1 g = 0.001 kg)"),
+        ("value = 0.17, unit = \"m\"", "value = 170, unit = \"mm\"", "unit `mm` is not an SI unit (1 mm = 0.001 m)"),
+        ("value = 6.0, unit = \"rad/s\"", "value = 57.3, unit = \"rpm\"", "unit `rpm` is not an SI unit (1 rpm = 0.10472 s^-1)"),
+    ] {
+        assert!(text.contains(from));
+        let p = d.join("s.toml");
+        std::fs::write(&p, text.replace(from, to)).unwrap();
+        let e = rollgen_derive::derive_file(&p).err().unwrap().render();
+        assert!(e.contains(want), "{to}: {e}");
+        assert!(e.contains("s.toml:1"), "{to}: located: {e}");
+    }
+}
+
+#[test]
+fn a_file_over_the_size_limit_or_with_nul_bytes_is_refused_at_its_line() {
+    let d = std::env::temp_dir().join(format!("rollgen-size-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let max = expr::limits::MAX_FILE_BYTES as usize;
+    let line = "# a comment line of a long file\n";
+    let big: String = line.repeat(max / line.len() + 2);
+    let p = d.join("big.toml");
+    std::fs::write(&p, &big).unwrap();
+    let e = rollgen_derive::derive_file(&p).err().unwrap().render();
+    let at_line = max / line.len() + 1;
+    assert!(e.contains("MAX_FILE_BYTES") && e.contains(&format!("big.toml:{at_line}:")), "{e}");
+    let p = d.join("nul.toml");
+    std::fs::write(&p, "[model]\nname = \"x\0y\"\n").unwrap();
+    let e = rollgen_derive::derive_file(&p).err().unwrap().render();
+    assert!(e.contains("NUL bytes") && e.contains("nul.toml:2:10"), "{e}");
+}

@@ -123,24 +123,28 @@ pub fn non_finite_word(s: &str) -> Option<String> {
         .map(String::from)
 }
 
-/// Does a failed run say where: a `file:line:col:` location, a file or option of the command
-/// line, or a usage error?
+/// Does a failed run say where: a `file:line:col:` location, or (for a file that cannot be
+/// read at all, an option's value, or a usage error) the command line itself. A message that names a file but no
+/// line and column is not located.
 pub fn located(err: &str, args: &[String]) -> bool {
-    // A file the command line names (a spec that cannot be read) is its own location.
-    if args
+    let has_location = err.lines().any(|l| {
+        // `path:LINE:COL` anywhere on the line (after a `-->` or at its start).
+        l.split(|c: char| c.is_whitespace()).any(|w| {
+            let mut p = w.trim_end_matches(':').rsplitn(3, ':');
+            let (c, l, f) = (p.next(), p.next(), p.next());
+            let digits = |s: Option<&str>| s.is_some_and(|s| !s.is_empty() && s.chars().all(|c| c.is_ascii_digit()));
+            digits(c) && digits(l) && f.is_some_and(|f| !f.is_empty())
+        })
+    });
+    // A file of the command line that cannot be opened as a whole is located by the command line.
+    let unreadable_argument = args
         .iter()
         .filter(|a| a.contains('/'))
-        .any(|a| err.contains(a.as_str()))
-    {
-        return true;
-    }
-    let has_location = err.lines().any(|l| {
-        let mut parts = l.splitn(4, ':');
-        let (_, line, col) = (parts.next(), parts.next(), parts.next());
-        matches!((line, col), (Some(a), Some(b)) if !a.is_empty() && !b.is_empty()
-            && a.chars().all(|c| c.is_ascii_digit()) && b.chars().all(|c| c.is_ascii_digit()))
-    });
-    has_location || err.contains("--") || err.starts_with("error: ") && err.contains("Usage:")
+        .any(|a| err.lines().next().is_some_and(|l| l.contains("cannot read") && l.contains(a.as_str())));
+    let usage = err.starts_with("error: ") && err.contains("Usage:");
+    // An option's value at fault: the option is its location (`--params: m is given twice`).
+    let option = err.lines().any(|l| l.starts_with("--") && l.contains(':'));
+    has_location || unreadable_argument || usage || option
 }
 
 /// Check the invariants of one run; returns what is wrong.

@@ -244,6 +244,27 @@ enum Class {
     Hang,
     NonFiniteOutput,
     OutsideWrite,
+    /// Outputs beyond `MAX_OUTPUT_BYTES`.
+    OversizeOutput,
+}
+
+/// The slowest run and the largest output of a campaign.
+static SLOWEST_MS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+static LARGEST_OUTPUT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// The bytes of every file under `dir`.
+fn tree_bytes(dir: &Path) -> u64 {
+    let Ok(rd) = std::fs::read_dir(dir) else { return 0 };
+    rd.flatten()
+        .map(|e| {
+            let p = e.path();
+            if p.is_dir() {
+                tree_bytes(&p)
+            } else {
+                e.metadata().map(|m| m.len()).unwrap_or(0)
+            }
+        })
+        .sum()
 }
 
 /// The work folder: a copy of `model-specs/` so that mutants sit beside the files they refer
@@ -372,6 +393,7 @@ fn one(w: &Path, k: usize, kind: Kind, seed: &Path, rng_seed: u64) -> (Class, Op
     let mut before = before;
     before.retain(|(p, _)| !p.starts_with(format!("pub_{k}")) && !p.ends_with(format!("mutant_{k}.toml")));
     after.retain(|(p, _)| !p.ends_with(format!("mutant_{k}.toml")));
+    let written = tree_bytes(&w.join(format!("out_{k}")));
     let _ = std::fs::remove_dir_all(w.join(format!("out_{k}")));
     let _ = std::fs::remove_dir_all(w.join(format!("pub_{k}")));
     let describe = || {
@@ -395,6 +417,11 @@ fn one(w: &Path, k: usize, kind: Kind, seed: &Path, rng_seed: u64) -> (Class, Op
             Class::OutsideWrite,
             Some(format!("{}: wrote outside its output folder", describe())),
         );
+    }
+    SLOWEST_MS.fetch_max(o.elapsed.as_millis() as u64, std::sync::atomic::Ordering::Relaxed);
+    LARGEST_OUTPUT.fetch_max(written, std::sync::atomic::Ordering::Relaxed);
+    if written > expr::limits::MAX_OUTPUT_BYTES {
+        return (Class::OversizeOutput, Some(format!("{}: wrote {written} bytes", describe())));
     }
     if o.elapsed > Duration::from_secs(60) {
         return (Class::Hang, Some(format!("{}: took {:?}", describe(), o.elapsed)));
@@ -490,6 +517,11 @@ fn many_mutants() {
     let t0 = std::time::Instant::now();
     let (counts, bad) = campaign(n, "campaign", true);
     println!("{n} mutants in {:.0?}", t0.elapsed());
+    println!(
+        "  slowest run {:.1} s, largest output {} bytes",
+        SLOWEST_MS.load(std::sync::atomic::Ordering::Relaxed) as f64 / 1e3,
+        LARGEST_OUTPUT.load(std::sync::atomic::Ordering::Relaxed)
+    );
     for (c, k) in &counts {
         println!("  {c:?}: {k}");
     }

@@ -65,31 +65,31 @@ impl Sources {
                 return Err(fail("it is a special file of the system, not a file a user wrote".into()));
             }
         }
-        if meta.len() > max {
-            return Err(fail(format!(
-                "it has {} bytes, more than the limit of {max} (MAX_FILE_BYTES)",
-                meta.len()
-            )));
-        }
+        // At most the limit and one byte more is read, whatever the file says its size is.
         let mut bytes = Vec::new();
         std::fs::File::open(path)
             .and_then(|f| f.take(max + 1).read_to_end(&mut bytes))
             .map_err(|e| fail(e.to_string()))?;
-        if bytes.len() as u64 > max {
-            return Err(fail(format!(
-                "it grew beyond the limit of {max} bytes while being read"
-            )));
-        }
         if meta.len() == 0 && !bytes.is_empty() {
             return Err(fail("it reports a size of 0 but has content: a special file, not a file a user wrote".into()));
-        }
-        // A text file has no NUL byte; its content is not shown (it may be anything).
-        if bytes.contains(&0) {
-            return Err(fail("it contains NUL bytes: a binary file, not a TOML text".into()));
         }
         // Shown as written, with `folder/..` pairs taken out (an `extends` of
         // `../model-specs/x.toml` from `specs/a.toml` is `model-specs/x.toml`).
         let path = &lexical(path);
+        // Too long, or binary: located at the byte where the limit is passed or the first NUL
+        // (the text kept for the excerpt stops there, so nothing past it is shown).
+        if bytes.len() as u64 > max {
+            let size = meta.len().max(bytes.len() as u64);
+            return Err(self.at_byte(path, &bytes, max as usize, what, format!(
+                "it has {}{size} bytes, more than the limit of {max} (MAX_FILE_BYTES)",
+                if meta.len() > max { "" } else { "at least " }
+            ), "the limit is passed here", "split the file (a spec may `extends` another) or shorten it"));
+        }
+        if let Some(at) = bytes.iter().position(|&b| b == 0) {
+            return Err(self.at_byte(path, &bytes, at, what,
+                "it contains NUL bytes: a binary file, not a TOML text".into(),
+                "a NUL byte", "give a TOML text file"));
+        }
         match String::from_utf8(bytes) {
             Ok(text) => Ok(self.add(path, text)),
             Err(e) => {
@@ -103,6 +103,21 @@ impl Sources {
                 )
             }
         }
+    }
+}
+
+impl Sources {
+    /// A refusal of the file at `path` located at byte `at` of its content: the file is kept
+    /// only up to that byte (lossily decoded), so the excerpt shows the lines before it.
+    #[allow(clippy::too_many_arguments)]
+    fn at_byte(&mut self, path: &Path, bytes: &[u8], at: usize, what: &str, msg: String, label: &str, help: &str) -> Diagnostic {
+        let mut text = String::from_utf8_lossy(&bytes[..at]).into_owned();
+        let end = text.len();
+        text.push(' ');
+        let id = self.add(path, text);
+        Diagnostic::at(id, end..end + 1, format!("cannot read {what}: {msg}"))
+            .label(label)
+            .help(help)
     }
 }
 

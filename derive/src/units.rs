@@ -427,6 +427,40 @@ impl<'a> Checker<'a> {
     }
 }
 
+/// `u`'s factor and dimension in SI (`0.0174533 1` for `deg`, `1e-3 kg` for `g`).
+pub fn si_text(u: Unit) -> String {
+    if u.dim.same(Dim::ONE) {
+        short(u.scale)
+    } else {
+        format!("{} {}", short(u.scale), u.dim)
+    }
+}
+
+fn short(x: f64) -> String {
+    let t = format!("{x:.6}");
+    let t = t.trim_end_matches('0').trim_end_matches('.').to_string();
+    if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e6) {
+        format!("{x:.6e}")
+    } else {
+        t
+    }
+}
+
+/// The dimension of a quantity a scenario names: a parameter (its unit), a coordinate (from
+/// its use) or a coordinate's rate (`betad`, per s). `None` when it is not known.
+pub fn dimension_of(sys: &System, name: &str) -> Option<Dim> {
+    let c = Checker::new(sys);
+    if let Some(p) = sys.param(name) {
+        return c.dims.by_sym.get(&p.sym).copied().flatten();
+    }
+    let coord = |n: &str| sys.coords.iter().find(|c| c.name == n).and_then(|k| sys.pool.as_sym(k.q));
+    if let Some(q) = coord(name) {
+        return c.dims.by_sym.get(&q).copied().flatten();
+    }
+    let q = coord(name.strip_suffix('d')?)?;
+    c.dims.by_sym.get(&q).copied().flatten().map(|d| d.div(Dim::S))
+}
+
 /// Parse every unit and check the spec's expressions against their quantities.
 pub fn check(sys: &System) -> Vec<Diagnostic> {
     let mut c = Checker::new(sys);
@@ -445,6 +479,20 @@ fn unit_of(
     errors: &mut Vec<Diagnostic>,
 ) -> Option<Dim> {
     match parse(unit) {
+        // A value is taken as written: in a unit that is not SI's own (`g`, `deg`, `rpm`, `mm`)
+        // it would enter the SI equations off by the unit's factor, silently.
+        Ok(Some(u)) if (u.scale - 1.0).abs() > 1e-12 => {
+            let msg = format!(
+                "{what} `{name}`: unit `{unit}` is not an SI unit (1 {unit} = {}); rollgen takes every value as written, in SI units",
+                crate::units::si_text(u)
+            );
+            let help = "write the value in the SI unit (a mass in kg, an angle in rad, a rate in rad/s) and give the other unit in the description";
+            errors.push(match at {
+                Some((f, span)) => Diagnostic::at(*f, span.clone(), msg).label("not SI").help(help),
+                None => Diagnostic::global(msg).help(help),
+            });
+            Some(u.dim)
+        }
         Ok(u) => u.map(|u| u.dim),
         Err(e) => {
             let msg = format!("{what} `{name}`: unit `{unit}`: {e}");

@@ -12,6 +12,40 @@ use toml::Spanned;
 
 pub type Name = Spanned<String>;
 pub type Number = Spanned<f64>;
+pub type Quantity = Spanned<Value>;
+
+/// The value of a named quantity (a parameter or a state): a number in the quantity's SI unit
+/// (`beta = 1.3962634`), or a string giving its unit (`beta = "80 deg"`, `gammad_a =
+/// "-16000 rpm"`), converted to SI and checked against the quantity's dimension.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum Value {
+    Number(f64),
+    Text(String),
+}
+
+impl Value {
+    /// The number as written and its unit (`None` for a bare number); `Err` says why a string
+    /// is not `NUMBER UNIT`.
+    pub fn parts(&self) -> Result<(f64, Option<rollgen_derive::units::Unit>), String> {
+        let t = match self {
+            Value::Number(x) => return Ok((*x, None)),
+            Value::Text(t) => t.trim(),
+        };
+        // The longest prefix that is a number; the rest is the unit.
+        let end = (1..=t.len())
+            .rev()
+            .filter(|&k| t.is_char_boundary(k))
+            .find(|&k| t[..k].trim_end().parse::<f64>().is_ok_and(|x| x.is_finite()) && !t[..k].ends_with(['e', 'E']))
+            .ok_or_else(|| format!("`{t}` is not a number followed by its unit (`80 deg`, `-16000 rpm`, `0.5 m`)"))?;
+        let x: f64 = t[..end].trim_end().parse().expect("parsed above");
+        match rollgen_derive::units::parse(&t[end..]) {
+            Ok(Some(u)) => Ok((x, Some(u))),
+            Ok(None) => Err(format!("`{t}` gives no unit: write the number alone, in SI units, or a number and its unit")),
+            Err(e) => Err(format!("`{t}`: the unit `{}` does not parse: {e}", t[end..].trim())),
+        }
+    }
+}
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -19,11 +53,11 @@ pub struct ScenarioFile {
     pub scenario: Header,
     /// Overrides of the spec's parameter values.
     #[serde(default)]
-    pub params: BTreeMap<Name, Number>,
+    pub params: BTreeMap<Name, Quantity>,
     /// The initial state by name; everything else starts at 0 (at the operating point on a
     /// linear plant).
     #[serde(default)]
-    pub initial: BTreeMap<Name, Number>,
+    pub initial: BTreeMap<Name, Quantity>,
     #[serde(default)]
     pub control: Vec<Spanned<ControlSpec>>,
     #[serde(default)]
@@ -46,13 +80,6 @@ pub struct ScenarioFile {
 }
 
 impl ScenarioFile {
-    /// The initial value given for a state, if any.
-    pub fn initial_value(&self, name: &str) -> Option<f64> {
-        self.initial
-            .iter()
-            .find(|(k, _)| k.get_ref() == name)
-            .map(|(_, v)| *v.get_ref())
-    }
 }
 
 /// A comparison of the scenario with the source text; the numbers are asserted by the tests
@@ -302,6 +329,29 @@ impl Loaded {
     pub fn at(&self, span: std::ops::Range<usize>, msg: impl Into<String>) -> Diagnostic {
         Diagnostic::at(self.file, span, msg)
     }
+    /// A scenario's value of the quantity `name` of `sys` in SI: a bare number as written; a
+    /// number with its unit converted, its dimension checked against the quantity's (a
+    /// quantity of unknown dimension, a parameter without a unit, takes the unit's word).
+    pub fn si_value(&self, sys: &rollgen_derive::system::System, name: &Name, v: &Quantity) -> Result<f64, Diagnostic> {
+        let (x, unit) = v.get_ref().parts().map_err(|m| self.at(v.span(), m).label("not a quantity"))?;
+        let Some(u) = unit else { return Ok(x) };
+        if let Some(d) = rollgen_derive::units::dimension_of(sys, name.get_ref()) {
+            if !u.dim.same(d) {
+                let words = |d: rollgen_derive::units::Dim| {
+                    if d.same(rollgen_derive::units::Dim::ONE) {
+                        "rad or 1 (dimensionless)".to_string()
+                    } else {
+                        d.to_string()
+                    }
+                };
+                return Err(self
+                    .at(v.span(), format!("`{}` is a quantity in {}, but this value is in {}", name.get_ref(), words(d), words(u.dim)))
+                    .label("wrong unit")
+                    .help(format!("give `{}` in a unit of {}", name.get_ref(), words(d))));
+            }
+        }
+        Ok(x * u.scale)
+    }
     /// The diagnostics of `items`, with this file's sources.
     pub fn fail(&self, items: Vec<Diagnostic>) -> Diagnostics {
         Diagnostics::new(self.sources.clone(), items)
@@ -409,7 +459,11 @@ fn check(l: &Loaded) -> Vec<Diagnostic> {
     }
     let finite = |x: &Number, what: &str| check_number(f, x, what, "a finite number", |_| true);
     for (k, v) in sc.params.iter().chain(&sc.initial) {
-        e.push(finite(v, &format!("`{}`", k.get_ref())));
+        let what = format!("`{}`", k.get_ref());
+        e.push(match v.get_ref().parts() {
+            Ok((x, _)) => finite(&Spanned::new(v.span(), x), &what),
+            Err(m) => Some(Diagnostic::at(f, v.span(), format!("{what}: {m}")).label("not a quantity")),
+        });
     }
     if let Some(a) = &sc.actuator {
         e.push(check_number(f, &a.tau, "actuator.tau", "a positive time", |v| {

@@ -114,7 +114,8 @@ fn prepare_on(
                 .label("unknown parameter")
                 .help(format!("the parameters are {}", names.join(", ")))]));
         }
-        overrides.push((k.get_ref().clone(), *v.get_ref()));
+        let x = l.si_value(&sys, k, v).map_err(|d| l.fail(vec![d]))?;
+        overrides.push((k.get_ref().clone(), x));
     }
     for (k, v) in extra {
         overrides.retain(|(n, _)| n != k);
@@ -205,7 +206,7 @@ fn prepare_on(
     };
     for (k, v) in &sc.initial {
         let i = index(k.get_ref()).ok_or_else(|| l.fail(vec![state_error(k, "[initial]")]))?;
-        x0[i] = *v.get_ref();
+        x0[i] = l.si_value(&sys, k, v).map_err(|d| l.fail(vec![d]))?;
     }
     // The nonlinear plant's start must satisfy the configuration constraints (a wheel on
     // the ground): the integration keeps them only at velocity level.
