@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 rolling constraints, gravity, inputs, friction), derives the constrained equations of motion\n\
 M̄(q) q̈₂ + N̄(q, q̇₂) = B̄ u by the constrained Lagrangian method with elimination of the\n\
 multipliers through q̇ = C(q) q̇₂, and prints them for review.\n\n\
-Examples:\n  rollgen derive model-specs/disk_ground.toml\n  rollgen derive model-specs/disk_ground.toml --format latex\n  rollgen derive model-specs/disk_ground.toml --format json --stats\n  rollgen reproduce --out out"
+Examples:\n  rollgen derive model-specs/disk_ground.toml\n  rollgen derive model-specs/disk_ground.toml --format latex\n  rollgen derive model-specs/disk_ground.toml --format json --stats\n  rollgen derive model-specs/disk_ground.toml --format sympy > disk_ground.py\n  rollgen reproduce --out out"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -27,6 +27,8 @@ enum OutFormat {
     Text,
     Latex,
     Json,
+    /// A Python module that builds the matrices with SymPy (`python3 FILE` runs it as is).
+    Sympy,
 }
 
 #[derive(Subcommand)]
@@ -333,6 +335,10 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
                 OutFormat::Text => Format::Text,
                 OutFormat::Latex => Format::Latex,
                 OutFormat::Json => Format::Json,
+                OutFormat::Sympy => {
+                    put!(io.out, "{}", rollgen_derive::sympy::module(&sys, &eqs));
+                    return Ok(());
+                }
             };
             put!(io.out, "{}", report::report(&mut sys, &eqs, fmt));
             if stats {

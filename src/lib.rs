@@ -596,6 +596,12 @@ fn coordinate_motion(
     for (k, c) in sys.coords.iter().enumerate() {
         b.set(sym(c.qd, sys), rates[k]);
     }
+    // A prescribed rate is constant: its acceleration is 0 (where a dependent rate uses it).
+    for c in &sys.coords {
+        if let rollgen_derive::system::Role::Prescribed(_) = c.role {
+            b.set(sym(c.qdd, sys), 0.0);
+        }
+    }
     if let Some(qdd2) = &qdd2 {
         for (j, c) in eqs.independent.iter().enumerate() {
             b.set(sym(sys.coord(*c).qdd, sys), qdd2[j]);

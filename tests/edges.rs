@@ -365,3 +365,19 @@ fn a_file_over_the_size_limit_or_with_nul_bytes_is_refused_at_its_line() {
     let e = rollgen_derive::derive_file(&p).err().unwrap().render();
     assert!(e.contains("NUL bytes") && e.contains("nul.toml:2:10"), "{e}");
 }
+
+#[test]
+fn eval_succeeds_on_every_shipped_spec_at_its_zero_state_and_at_a_lean() {
+    // Found by the Python package's tests: a prescribed rate's acceleration was unbound.
+    for spec in specs() {
+        for state in ["", "beta=1.3"] {
+            let mut args = vec!["eval".to_string(), spec.display().to_string(), "--json".to_string()];
+            if !state.is_empty() {
+                args.extend(["--state".to_string(), state.to_string()]);
+            }
+            let o = crate::hostile::run(&args).unwrap();
+            let refused = o.err.contains("violates") || o.err.contains("is not a coordinate") || o.err.contains("not a state");
+            assert!(o.code == 0 || (!state.is_empty() && refused), "{}: {}", spec.display(), o.err);
+        }
+    }
+}
