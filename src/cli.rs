@@ -29,6 +29,18 @@ enum OutFormat {
     Json,
     /// A Python module that builds the matrices with SymPy (`python3 FILE` runs it as is).
     Sympy,
+    /// A MATLAB script that builds the matrices with the Symbolic Math Toolbox (Octave:
+    /// `pkg load symbolic`).
+    Matlab,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum LinearFormat {
+    Text,
+    Json,
+    /// A MATLAB script: the numeric A, B, C, D of every linear model and its `ss` object with
+    /// the state, input and output names (Octave: `pkg load control`).
+    Matlab,
 }
 
 #[derive(Subcommand)]
@@ -73,13 +85,17 @@ enum Cmd {
     /// The state is the deviation from the steady motion; a kept state must not depend on
     /// the dropped ones (checked exactly). Example:
     ///   rollgen linearize model-specs/gyrover_system1.toml
+    ///   rollgen linearize model-specs/twip.toml --format matlab > twip_linear.m
     #[command(verbatim_doc_comment)]
     Linearize {
         /// The model spec file (TOML) with [operating_point] and [linear.NAME] sections.
         spec: PathBuf,
-        /// Print JSON instead of text.
-        #[arg(long)]
+        /// Print JSON instead of text (the same as --format json).
+        #[arg(long, conflicts_with = "format")]
         json: bool,
+        /// Output format: text, json, or matlab (a script of the numeric models as `ss`).
+        #[arg(long, value_enum, default_value = "text")]
+        format: LinearFormat,
         /// Parameter values for the numeric part: NAME=VALUE,... (others: spec defaults).
         #[arg(long, value_name = "NAME=VALUE,...")]
         params: Option<String>,
@@ -336,7 +352,11 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
                 OutFormat::Latex => Format::Latex,
                 OutFormat::Json => Format::Json,
                 OutFormat::Sympy => {
-                    put!(io.out, "{}", rollgen_derive::sympy::module(&sys, &eqs));
+                    put!(io.out, "{}", rollgen_derive::script::sympy(&sys, &eqs));
+                    return Ok(());
+                }
+                OutFormat::Matlab => {
+                    put!(io.out, "{}", rollgen_derive::script::matlab(&sys, &eqs));
                     return Ok(());
                 }
             };
@@ -435,7 +455,7 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             put!(io.out, "{}", crate::eval_model(&spec, &p, &st, json)?);
             Ok(())
         }
-        Cmd::Linearize { spec, json, params } => {
+        Cmd::Linearize { spec, json, format, params } => {
             let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
             let la = rollgen_derive::linearize(&mut sys, &eqs).map_err(|d| d.render())?;
             let given = crate::args::assignments("--params", params.as_deref())?;
@@ -445,7 +465,9 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
                 return Err(crate::non_finite_linear(&sys, &spec, &given, &problems));
             }
             let lin = la.linearization;
-            if json {
+            if format == LinearFormat::Matlab {
+                put!(io.out, "{}", rollgen_derive::script::matlab_linear(&mut sys, &lin, &b)?);
+            } else if json || format == LinearFormat::Json {
                 let v = rollgen_derive::linear_report::linearize_json(&sys, &lin, &b);
                 putln!(io.out, "{}", serde_json::to_string_pretty(&v).unwrap());
             } else {

@@ -53,7 +53,7 @@ pub mod resolve;
 pub mod span_map;
 pub mod spec;
 pub mod steady;
-pub mod sympy;
+pub mod script;
 pub mod system;
 pub mod trace;
 pub mod units;

@@ -336,7 +336,7 @@ impl Model {
     /// The Python source of the SymPy module (`rollgen derive --format sympy`).
     fn _sympy_source(&self) -> String {
         let g = self.derived.borrow();
-        rollgen_derive::sympy::module(&g.sys, &g.eqs)
+        rollgen_derive::script::sympy(&g.sys, &g.eqs)
     }
 
     fn __repr__(&self) -> String {
