@@ -120,8 +120,9 @@ enum Cmd {
         /// Parameter values: NAME=VALUE,... (others: spec defaults).
         #[arg(long, value_name = "NAME=VALUE,...")]
         params: Option<String>,
-        /// Stability versus a parameter: eigenvalues of A over LO..HI, and the values where
-        /// the stability changes, located to 1e-9.
+        /// Stability versus a parameter: eigenvalues of A over LO..HI, the values where the
+        /// stability changes and where two real eigenvalues meet and become a complex pair
+        /// (or the reverse), located by bisection to 1e-12 relative.
         #[arg(long, value_name = "PARAM=LO..HI")]
         sweep: Option<String>,
         /// Number of grid points of the sweep.

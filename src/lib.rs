@@ -280,6 +280,15 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
             if sw.crossings.is_empty() {
                 let _ = writeln!(text, "  no change of stability in the range");
             }
+            for c in &sw.coalescences {
+                let _ = writeln!(
+                    text,
+                    "  {p} = {:.12}: two eigenvalues meet at {} and {}",
+                    c.value,
+                    lr::fmt_num(c.eigenvalue),
+                    if c.to_complex { "become a complex pair" } else { "split along the real axis" }
+                );
+            }
             for c in &sw.crossings {
                 let ev: Vec<String> = c.eigenvalues.iter().map(lr::fmt_complex).collect();
                 let _ = writeln!(
@@ -300,6 +309,10 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
                 })).collect::<Vec<_>>(),
                 "crossings": sw.crossings.iter().map(|c| serde_json::json!({
                     "value": c.value, "from": c.from.name(), "to": c.to.name(),
+                })).collect::<Vec<_>>(),
+                "coalescences": sw.coalescences.iter().map(|c| serde_json::json!({
+                    "value": c.value, "eigenvalue": c.eigenvalue,
+                    "becomes": if c.to_complex { "complex pair" } else { "two real" },
                 })).collect::<Vec<_>>(),
             });
         }

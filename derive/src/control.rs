@@ -210,11 +210,67 @@ pub struct Crossing {
     pub eigenvalues: Vec<Complex<f64>>,
 }
 
+/// A parameter value where two real eigenvalues meet and become a complex pair (or a pair
+/// meets on the real axis and splits).
+#[derive(Clone, Debug)]
+pub struct Coalescence {
+    pub value: f64,
+    /// The double eigenvalue where they meet.
+    pub eigenvalue: f64,
+    /// `true` when the pair is complex past the point (in the sweep's direction).
+    pub to_complex: bool,
+}
+
 #[derive(Clone, Debug)]
 pub struct Sweep {
     pub parameter: String,
     pub points: Vec<(f64, Vec<Complex<f64>>, Stability)>,
     pub crossings: Vec<Crossing>,
+    pub coalescences: Vec<Coalescence>,
+}
+
+/// The complex eigenvalues of `eig` whose imaginary part is not rounding: a defective double
+/// eigenvalue (a Jordan block) splits by about √ε · |A| into a spurious pair, which must not
+/// read as a coalescence.
+fn complex_pairs(eig: &[Complex<f64>]) -> Vec<Complex<f64>> {
+    let scale = eig.iter().map(|z| z.norm()).fold(1.0, f64::max);
+    eig.iter().copied().filter(|z| z.im > 1e-6 * scale).collect()
+}
+
+/// Locate where the pair of `eig_of` near `near` changes between real and complex inside
+/// `[a, b]` (complex at `b` when `complex_at_b`), by bisection on the sign of the pair's
+/// (λ₁ − λ₂)²: positive for two real eigenvalues, negative for a conjugate pair. The pair is
+/// the two eigenvalues nearest to the last pair's mean, so others (a spurious pair far away)
+/// never enter.
+fn locate_coalescence(
+    mut a: f64,
+    mut b: f64,
+    mut near: f64,
+    complex_at_b: bool,
+    tol: f64,
+    eig_of: &dyn Fn(f64) -> Result<Vec<Complex<f64>>, String>,
+) -> Result<(f64, f64), String> {
+    let pair = |x: f64, near: f64| -> Result<(bool, f64), String> {
+        let mut e = eig_of(x)?;
+        e.sort_by(|p, q| (p.re - near).hypot(p.im).total_cmp(&(q.re - near).hypot(q.im)));
+        let (p, q) = (e[0], e[1]);
+        let d = (p - q) * (p - q);
+        Ok((d.re < 0.0 && p.im != 0.0, 0.5 * (p.re + q.re)))
+    };
+    for _ in 0..200 {
+        if (b - a).abs() <= tol * a.abs().max(1.0) {
+            break;
+        }
+        let m = 0.5 * (a + b);
+        let (complex, mean) = pair(m, near)?;
+        near = mean;
+        if complex == complex_at_b {
+            b = m;
+        } else {
+            a = m;
+        }
+    }
+    Ok((0.5 * (a + b), near))
 }
 
 /// Sweep `p` over `[lo, hi]` at `n` points and locate every change of stability by bisection
@@ -280,11 +336,40 @@ pub fn sweep(
             eigenvalues: eigenvalues(&after),
         });
     }
+    let coalescences = coalescences(&points, tol, a_of)?;
     Ok(Sweep {
         parameter: parameter.to_string(),
         points,
         crossings,
+        coalescences,
     })
+}
+
+/// Every grid interval where the number of complex eigenvalues changes, its point located.
+fn coalescences(
+    points: &[(f64, Vec<Complex<f64>>, Stability)],
+    tol: f64,
+    a_of: &dyn Fn(f64) -> Result<DMatrix<f64>, String>,
+) -> Result<Vec<Coalescence>, String> {
+    let eig_of = |x: f64| a_of(x).map(|a| eigenvalues(&a));
+    let mut out = Vec::new();
+    for w in points.windows(2) {
+        let (p0, e0, _) = &w[0];
+        let (p1, e1, _) = &w[1];
+        let (c0, c1) = (complex_pairs(e0), complex_pairs(e1));
+        if c0.len() == c1.len() {
+            continue;
+        }
+        // The new pair on the complex side: the one whose real part is nearest two real
+        // eigenvalues on the other side.
+        let (complex_side, real_side, to_complex) = if c1.len() > c0.len() { (&c1, e0, true) } else { (&c0, e1, false) };
+        let reals: Vec<f64> = real_side.iter().filter(|z| z.im == 0.0).map(|z| z.re).collect();
+        let dist = |z: &Complex<f64>| reals.iter().map(|r| (r - z.re).abs()).fold(f64::INFINITY, f64::min);
+        let Some(new) = complex_side.iter().min_by(|p, q| dist(p).total_cmp(&dist(q))) else { continue };
+        let (value, eigenvalue) = locate_coalescence(*p0, *p1, new.re, to_complex, tol, &eig_of)?;
+        out.push(Coalescence { value, eigenvalue, to_complex });
+    }
+    Ok(out)
 }
 
 /// Real coefficients (low order first, monic) of `Π (s − pᵢ)`; the poles must come in
