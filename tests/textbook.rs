@@ -52,7 +52,9 @@ fn textbook_systems_outside_the_repository_simulate_without_a_rebuild() {
     assert!(!o.err.contains("runtime-compiled"), "{}", o.err);
     // The turntable: a circle traversed at 2Ω/7 (Ω = 2 rad/s).
     let csv = std::fs::read_to_string(out.join("turntable_sim.csv")).unwrap();
-    let mut lines = csv.lines();
+    // A comment line with the columns' units comes first.
+    assert!(csv.starts_with("# units: s,m,m,"), "{}", &csv[..80]);
+    let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
     let (it, ix, iy) = (col("t"), col("X"), col("Y"));

@@ -461,6 +461,34 @@ pub fn dimension_of(sys: &System, name: &str) -> Option<Dim> {
     c.dims.by_sym.get(&q).copied().flatten().map(|d| d.div(Dim::S))
 }
 
+/// The unit of a named quantity as a CSV header writes it: an input's or parameter's unit as
+/// declared, a coordinate's or rate's from its dimension (`rad`, `rad/s`, `m`, `m/s`), `""`
+/// when not known.
+pub fn unit_text(sys: &System, name: &str) -> String {
+    if let Some(i) = sys.inputs.iter().find(|i| i.name == name) {
+        return i.unit.clone();
+    }
+    if let Some(p) = sys.param(name) {
+        return p.unit.clone();
+    }
+    let Some(d) = dimension_of(sys, name) else { return String::new() };
+    let per_s = |k: i32| match k {
+        0 => String::new(),
+        1 => "/s".to_string(),
+        k => format!("/s^{k}"),
+    };
+    for k in 0..3 {
+        let s = Dim::S.pow(k as f64);
+        if d.same(Dim::ONE.div(s)) {
+            return format!("rad{}", per_s(k));
+        }
+        if d.same(Dim::M.div(s)) {
+            return format!("m{}", per_s(k));
+        }
+    }
+    d.to_string()
+}
+
 /// Parse every unit and check the spec's expressions against their quantities.
 pub fn check(sys: &System) -> Vec<Diagnostic> {
     let mut c = Checker::new(sys);

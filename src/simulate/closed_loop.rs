@@ -80,6 +80,8 @@ pub struct Run {
     /// Why the model does not run on compiled code, when it does not.
     pub note: Option<String>,
     pub names: Vec<String>,
+    /// The unit of each column (`""` where none is known).
+    pub units: Vec<String>,
     pub t: Vec<f64>,
     /// Per sample: plant state, then inputs applied, then controller and filter states.
     pub rows: Vec<Vec<f64>>,
@@ -128,6 +130,8 @@ pub struct Prepared {
     pub(crate) nx: usize,
     pub(crate) nu: usize,
     pub(crate) names: Vec<String>,
+    /// The unit of each column (`""` where none is known: a controller state).
+    pub(crate) units: Vec<String>,
     pub(crate) gains: Vec<String>,
     pub(crate) stops: Vec<Stop>,
     pub solver: Dopri5,
@@ -375,6 +379,7 @@ impl Prepared {
             model_name: self.model_name.clone(),
             note: self.note.clone(),
             names: self.names.clone(),
+            units: self.units.clone(),
             t: sol.t,
             rows,
             events: sol.events.iter().map(|(n, t, _)| (n.clone(), *t)).collect(),

@@ -421,6 +421,13 @@ fn prepare_on(
         tau,
         nx,
         nu,
+        units: names
+            .iter()
+            .chain(inputs.iter())
+            .map(|s| rollgen_derive::units::unit_text(ctx.sys, s))
+            .chain(ctrl_names.iter().map(|_| String::new()))
+            .chain(filter_names.iter().map(|f| rollgen_derive::units::unit_text(ctx.sys, f.trim_end_matches("_filtered"))))
+            .collect(),
         names: names
             .iter()
             .map(|s| s.to_string())

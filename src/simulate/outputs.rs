@@ -13,9 +13,16 @@ use std::path::PathBuf;
 /// A named series of points.
 pub type Series = (String, Vec<(f64, f64)>);
 
-/// The CSV of a run: `t` and every state and input.
+/// The CSV of a run: a comment line with the unit of each column (`# units: s,rad,...`;
+/// pandas reads past it with `comment="#"`, numpy's `genfromtxt` by default), then `t` and
+/// every state and input.
 pub fn csv(run: &Run) -> String {
-    let mut s = String::from("t");
+    let mut s = String::from("# units: s");
+    for u in &run.units {
+        s.push(',');
+        s.push_str(u);
+    }
+    s.push_str("\nt");
     for n in &run.names {
         s.push(',');
         s.push_str(n);
