@@ -452,7 +452,26 @@ pub fn run_checked(
     path: &Path,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<StudyResult, Diagnostics> {
-    let l = load_checked(path)?;
+    run_selected(path, None, progress)
+}
+
+/// As [`run_checked`], running only the cases at `indices` (in the file's order; all when
+/// `None`): a shard of a study for a distributed engine. Each case's numbers are the ones the
+/// whole study gives it (a case depends only on its own parameters).
+pub fn run_selected(
+    path: &Path,
+    indices: Option<&[usize]>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<StudyResult, Diagnostics> {
+    let mut l = load_checked(path)?;
+    if let Some(ix) = indices {
+        let n = l.file.cases.len();
+        if let Some(bad) = ix.iter().find(|&&k| k >= n) {
+            return Err(l.fail(vec![l.at(l.file.study.name.span(), format!("case index {bad} is out of range: the study has {n} cases"))]));
+        }
+        let all = std::mem::take(&mut l.file.cases);
+        l.file.cases = all.into_iter().enumerate().filter(|(k, _)| ix.contains(k)).map(|(_, c)| c).collect();
+    }
     let columns = columns_of(&l.file);
     // The base scenarios, each loaded once; the spectrum windows checked against them.
     let mut bases: BTreeMap<String, Base> = BTreeMap::new();

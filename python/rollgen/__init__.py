@@ -22,7 +22,7 @@ import numpy as np
 from . import _rollgen
 from ._rollgen import SpecError
 
-__all__ = ["load", "simulate", "Model", "LinearModel", "SpecError"]
+__all__ = ["load", "simulate", "study", "Model", "LinearModel", "SpecError"]
 
 
 @dataclass
@@ -147,3 +147,42 @@ def simulate(scenario_path, params: Optional[Dict[str, float]] = None):
     df = pd.DataFrame(d, index=pd.Index(t, name="t"))
     df.attrs["events"] = events
     return df
+
+
+def _study_part(path: str, indices: List[int]) -> Dict[str, Any]:
+    """One shard of a study (run on a Dask worker)."""
+    return _rollgen._study_run(path, indices)
+
+
+def study(study_path, client=None, shards: Optional[int] = None):
+    """Run a study file: one row per case, one column per output.
+
+    Without `client` the cases run in this process, across its cores. With a Dask
+    `distributed.Client`, the cases are split into `shards` interleaved slices (case k in
+    slice k mod N; by default one per worker), each slice runs on a worker, and the rows are
+    merged back in the file's order: the same numbers as the single-process run.
+
+    Returns a pandas DataFrame indexed by case name when pandas is installed, else a dict with
+    `columns`, `cases` and `rows`.
+    """
+    import os
+
+    path = os.path.abspath(str(study_path))
+    if client is None:
+        d = _rollgen._study_run(path, None)
+    else:
+        names = _rollgen._study_cases(path)
+        n = shards or max(1, len(client.scheduler_info().get("workers", {})))
+        n = max(1, min(n, len(names)))
+        slices = [list(range(k, len(names), n)) for k in range(n)]
+        parts = client.gather(client.map(_study_part, [path] * n, slices, pure=False))
+        rows: List[Any] = [None] * len(names)
+        for idx, part in zip(slices, parts):
+            for k, row in zip(idx, part["rows"]):
+                rows[k] = row
+        d = {"columns": parts[0]["columns"] if parts else [], "cases": names, "rows": rows}
+    try:
+        import pandas as pd
+    except ImportError:
+        return d
+    return pd.DataFrame(d["rows"], index=pd.Index(d["cases"], name="case"), columns=d["columns"])

@@ -411,10 +411,39 @@ fn simulate<'py>(py: Python<'py>, scenario_path: PathBuf, params: Option<&Bound<
     Ok(d)
 }
 
+/// The case names of a study file, in its order.
+#[pyfunction]
+fn _study_cases(path: PathBuf) -> PyResult<Vec<String>> {
+    let l = rollgen::study::load_checked(&path).map_err(|d| SpecError::new_err(d.render()))?;
+    Ok(l.file.cases.iter().map(|c| c.get_ref().name.get_ref().clone()).collect())
+}
+
+/// Run a study's cases at `indices` (all when `None`): a dict with `columns`, `cases` (names)
+/// and `rows` (one list of floats per case, NaN where the case gives no value).
+#[pyfunction]
+#[pyo3(signature = (path, indices=None))]
+fn _study_run<'py>(py: Python<'py>, path: PathBuf, indices: Option<Vec<usize>>) -> PyResult<Bound<'py, PyDict>> {
+    let r = py
+        .detach(|| rollgen::study::run_selected(&path, indices.as_deref(), &|_, _| {}))
+        .map_err(|d| SpecError::new_err(d.render()))?;
+    let d = PyDict::new(py);
+    let rows: Vec<Vec<f64>> = r
+        .cases
+        .iter()
+        .map(|c| r.columns.iter().map(|k| c.values.get(k).copied().unwrap_or(f64::NAN)).collect())
+        .collect();
+    d.set_item("columns", &r.columns)?;
+    d.set_item("cases", r.cases.iter().map(|c| c.case.name.clone()).collect::<Vec<_>>())?;
+    d.set_item("rows", rows)?;
+    Ok(d)
+}
+
 #[pymodule]
 fn _rollgen(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(_study_cases, m)?)?;
+    m.add_function(wrap_pyfunction!(_study_run, m)?)?;
     m.add_class::<Model>()?;
     m.add_class::<Ode>()?;
     m.add("SpecError", m.py().get_type::<SpecError>())?;

@@ -202,3 +202,19 @@ def test_derive_format_sympy_runs_as_a_script(tmp_path):
         assert sympy.simplify(ns[k] - eq[k]) == sympy.zeros(*eq[k].shape), k
     # Spec names that are SymPy or Python names stay plain symbols (beta, gamma, lambda).
     assert isinstance(ns["symbols"]["beta"], sympy.Symbol)
+
+
+def test_a_study_on_a_dask_cluster_equals_the_single_process_run():
+    distributed = pytest.importorskip("distributed")
+    path = ROOT / "model-specs" / "studies" / "radius_ratio.toml"
+    alone = rollgen.study(path)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            spread = rollgen.study(path, client=client)
+            three = rollgen.study(path, client=client, shards=3)
+    as_rows = lambda r: (list(r.index), list(r.columns), r.to_numpy().tolist()) if hasattr(r, "to_numpy") else (r["cases"], r["columns"], r["rows"])
+    a, b, c = as_rows(alone), as_rows(spread), as_rows(three)
+    assert len(a[0]) >= 3 and a[0] == b[0] == c[0] and a[1] == b[1] == c[1]
+    # Bit for bit (NaN where a case gives no value).
+    same = lambda x, y: all(np.array_equal(np.array(p, dtype=float), np.array(q, dtype=float), equal_nan=True) for p, q in zip(x, y))
+    assert same(a[2], b[2]) and same(a[2], c[2])
