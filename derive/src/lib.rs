@@ -33,30 +33,24 @@
 
 #![allow(clippy::needless_range_loop)] // index loops over small matrices read like the math
 
-pub mod analysis;
+// The stages, each a folder (its mod.rs says what comes in and what goes out), from the floor
+// up; `check` compares the results with the published literature.
+pub mod model;
+pub mod front;
+pub mod mechanics;
+pub mod linsys;
+pub mod relations;
+pub mod emit;
 pub mod check;
-pub mod codegen;
-pub mod constraints;
-pub mod control;
-pub mod diag;
-pub mod elimination;
-pub mod equations;
-pub mod forces;
-pub mod form;
-pub mod fraction_free;
-pub mod kinematics;
-pub mod lagrange;
-pub mod linear;
-pub mod linear_report;
-pub mod report;
-pub mod resolve;
-pub mod span_map;
-pub mod spec;
-pub mod steady;
-pub mod script;
-pub mod system;
-pub mod trace;
-pub mod units;
+
+// Every stage module also at the crate root, as before the folders (`rollgen_derive::diag`,
+// `crate::analysis`): the paths users and the other crates use.
+pub use emit::{codegen, report, script};
+pub use front::{resolve, spec, units};
+pub use linsys::{analysis, analysis_parts, control, fraction_free, linear, linear_report};
+pub use mechanics::{constraints, elimination, equations, kinematics, lagrange};
+pub use model::{diag, form, span_map, system, trace};
+pub use relations::{forces, steady};
 
 pub use diag::{Diagnostic, Diagnostics};
 pub use equations::Equations;

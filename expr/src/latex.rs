@@ -8,7 +8,8 @@
 
 use crate::num::Q;
 use crate::pool::{ExprId, Func, Node, Pool, SymId, SymKind};
-use crate::print::{Fraction, Order};
+use crate::pool::order::Order;
+use crate::print::Fraction;
 
 /// Choices of notation.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

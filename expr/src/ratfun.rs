@@ -35,7 +35,7 @@
 use crate::num::Q;
 use crate::poly::{Mono, Poly};
 use crate::pool::{ExprId, Func, Node, Pool};
-use crate::print::Order;
+use crate::pool::order::Order;
 use rustc_hash::{FxHashMap, FxHashSet};
 use std::collections::{BTreeMap, BTreeSet};
 

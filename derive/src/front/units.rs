@@ -624,7 +624,7 @@ impl Checker<'_> {
     }
 
     fn text(&self, e: ExprId) -> String {
-        crate::resolve::truncate(&self.sys.pool.to_text(e), 60)
+        crate::diag::truncate(&self.sys.pool.to_text(e), 60)
     }
 
     /// Check that `e` is `want` (the quantity named by `what`).

@@ -676,7 +676,7 @@ fn names_list(v: &[String]) -> String {
 fn generator_hash() -> u128 {
     expr::Fnv128::new()
         .str(include_str!("mod.rs"))
-        .str(include_str!("../../../expr/src/cse.rs"))
+        .str(include_str!("../../../../expr/src/cse.rs"))
         .finish()
 }
 

@@ -425,3 +425,13 @@ fn window(text: &str, span: &Range<usize>) -> Option<String> {
         col + 1
     ))
 }
+
+/// At most `n` characters of `s`, with an ellipsis when cut (for an expression quoted in a
+/// message).
+pub(crate) fn truncate(s: &str, n: usize) -> String {
+    if s.chars().count() <= n {
+        s.to_string()
+    } else {
+        s.chars().take(n).collect::<String>() + "…"
+    }
+}

@@ -1146,11 +1146,4 @@ fn term_count(pool: &Pool, e: ExprId) -> usize {
     }
 }
 
-/// At most `n` characters of `s`, with an ellipsis when cut.
-pub(crate) fn truncate(s: &str, n: usize) -> String {
-    if s.chars().count() <= n {
-        s.to_string()
-    } else {
-        s.chars().take(n).collect::<String>() + "…"
-    }
-}
+pub(crate) use crate::diag::truncate;

@@ -13,7 +13,7 @@
 //! one pool and compares the ids. Models whose entries have roots (or other atoms that carry
 //! relations) go the expression way.
 
-use crate::analysis::{fresh, transfer_parts, Analysis, KnownFactors, Transfer};
+use crate::analysis_parts::{fresh, transfer_parts, Analysis, KnownFactors, Transfer};
 use crate::linear::LinearModel;
 use crate::system::System;
 use expr::{lowest_terms, ExprId, Matrix, Poly, Pool, RatFun, Q};
@@ -479,7 +479,7 @@ fn minus_outer(a: &PMat, u: &[Poly], du: &Poly, v: &[Poly], dv: &Poly) -> PMat {
     }
 }
 
-/// The analysis of [`crate::analysis::analyze`], over common denominators; `None` when an
+/// The analysis of `analysis::analyze`, over common denominators; `None` when an
 /// entry has an atom with relations (a root), which the expression path handles.
 pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis> {
     let s = fresh(sys, "s");

@@ -12,6 +12,8 @@
 //! - a sum with one term and no constant is a product, a product with one factor to the first
 //!   power and coefficient one is that factor.
 
+pub(crate) mod order;
+
 use crate::num::Q;
 use rustc_hash::FxHashMap;
 use std::fmt;
@@ -127,7 +129,7 @@ pub struct Pool {
     trig_cache: FxHashMap<ExprId, ExprId>,
     /// The structural order's degrees and sorted children, kept for the pool's life: a node
     /// never changes, so neither do they (the canonical constructors ask for leading terms).
-    pub(crate) order_cache: std::cell::RefCell<crate::print::OrderCache>,
+    pub(crate) order_cache: std::cell::RefCell<order::OrderCache>,
 }
 
 /// The hash the arena's hash-consing table keys a node by.
@@ -740,7 +742,7 @@ impl Pool {
     }
 
     fn leading_term<'t>(&self, terms: &'t [(ExprId, Q)]) -> &'t (ExprId, Q) {
-        let ord = crate::print::Order::new(self);
+        let ord = order::Order::new(self);
         terms
             .iter()
             .min_by(|x, y| ord.cmp(x.0, y.0))

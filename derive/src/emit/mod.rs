@@ -1,0 +1,7 @@
+//! The emitters. In: everything above. Out: text for people and other tools: generated Rust
+//! and the runtime tape (`codegen`), the derivation report (text, LaTeX, JSON) and the SymPy
+//! and MATLAB scripts.
+
+pub mod codegen;
+pub mod report;
+pub mod script;
