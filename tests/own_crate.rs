@@ -20,6 +20,7 @@ fn the_example_crate_builds_its_own_spec_and_runs_it() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stdout}\n{stderr}");
+    assert!(!stderr.contains("warning"), "the example builds without warnings:\n{stderr}");
     assert!(stdout.starts_with("model hoop_with_mass ("), "{stdout}");
     let value = |name: &str| -> f64 {
         stdout

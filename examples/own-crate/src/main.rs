@@ -4,6 +4,9 @@
 use runtime::integrate::Dopri5;
 use runtime::Model as _;
 
+// The generated module is a whole API (every constant, name list and matrix of the model):
+// what a program does not use is not dead code of its own.
+#[allow(dead_code)]
 mod hoop {
     include!(concat!(env!("OUT_DIR"), "/rollgen/hoop_with_mass.rs"));
 }
