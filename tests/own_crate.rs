@@ -40,6 +40,31 @@ fn the_example_crate_builds_its_own_spec_and_runs_it() {
         .parse()
         .unwrap();
     assert!(drift < 1e-8, "energy drift {drift}");
+    // rollgen simulate of the same spec and start, with the default integrator: the same
+    // final state to 1e-10 (the crate runs the generated module, simulate the runtime-compiled
+    // one: the same equations, compiled twice).
+    let tmp = std::env::temp_dir().join(format!("rollgen-own-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    let names: Vec<String> = stdout
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split_once(" = ").map(|(n, _)| n.to_string()))
+        .collect();
+    let scenario = tmp.join("hoop.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "[scenario]\nname = \"hoop\"\nspec = \"{}\"\nduration = 2.0\nsamples = 3\n[initial]\n{} = 1.5707963267948966\n",
+            dir.join("specs/hoop_with_mass.toml").display(),
+            names[1]
+        ),
+    )
+    .unwrap();
+    let (_, run) = rollgen::simulate::run(&scenario, &mut |_| {}).unwrap();
+    for n in &names {
+        let sim = *run.column(n).unwrap().last().unwrap();
+        assert!((sim - value(n)).abs() < 1e-10, "{n}: simulate {sim} vs the crate {}", value(n));
+    }
     let (mut sys, eqs) = rollgen_derive::derive_file(&dir.join("specs/hoop_with_mass.toml")).unwrap();
     let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
     let fp = rollgen_derive::codegen::fingerprint(&mut sys, &eqs, &la.linearization.models, &la.analyses);

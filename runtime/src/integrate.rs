@@ -396,6 +396,14 @@ impl Dopri5 {
     /// Integrate from `t0` to `t_end`, sampling at `times` (increasing, within the interval),
     /// and stopping at the first terminal event. `progress(t)` is called after each step.
     #[allow(clippy::too_many_arguments)]
+    /// Integrate `f` from `(t0, x0)` to `t_end` with no sample times, events or progress: the
+    /// short form of [`Dopri5::solve`]. With `Dopri5::default()` the tolerances are
+    /// `rollgen simulate`'s defaults (rtol 1e-9, atol 1e-12), so a crate and a scenario with no
+    /// `[integrator]` section give the same trajectory.
+    pub fn run(&self, f: &mut dyn Rhs, t0: f64, x0: &[f64], t_end: f64) -> Result<Solution, IntegrationError> {
+        self.solve(f, t0, x0, t_end, &[], &mut [], &mut |_| {})
+    }
+
     pub fn solve(
         &self,
         f: &mut dyn Rhs,

@@ -22,9 +22,9 @@ fn main() {
     let mut f = |_t: f64, x: &[f64], dx: &mut [f64]| {
         hoop::Model::rhs_prepared(&pp, x, &[], &[], dx).map_err(|e| e.to_string())
     };
-    let sol = Dopri5::default()
-        .solve(&mut f, 0.0, &x0, 2.0, &[], &mut [], &mut |_| {})
-        .expect("the hoop integrates");
+    // rollgen simulate's defaults (rtol 1e-9, atol 1e-12): the same trajectory as a scenario
+    // with no [integrator] section.
+    let sol = Dopri5::default().run(&mut f, 0.0, &x0, 2.0).expect("the hoop integrates");
     let energy = |x: &[f64]| hoop::Model::energy(&p, x, &[]).expect("finite");
     println!("model {} ({})", <hoop::Model as runtime::Model>::NAME, hoop::FINGERPRINT);
     for (name, v) in hoop::STATE_NAMES.iter().zip(&sol.x_end) {
