@@ -15,7 +15,7 @@ fn main() {
     let p = hoop::Params::default();
     // Released from rest with the mass a quarter turn up: it rocks about the bottom.
     let mut x0 = [0.0; hoop::N_STATE];
-    x0[1] = std::f64::consts::FRAC_PI_2;
+    x0[hoop::state::phi] = std::f64::consts::FRAC_PI_2;
     // What the right-hand side computes from the parameters alone, computed once and read
     // on every evaluation (the same numbers as `hoop::Model::rhs(&p, …)`).
     let pp = hoop::Model::prepare(&p);

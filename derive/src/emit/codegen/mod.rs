@@ -934,6 +934,18 @@ pub fn generate(
     let input_names = &layout.inputs;
     let param_names: Vec<&String> = layout.params.iter().map(|p| &p.0).collect();
     let np_l = ix(param_names.len());
+    // `state::beta`, `input::u1`: the index of each by name.
+    let by_name = |names: &[String]| -> Vec<TokenStream> {
+        names
+            .iter()
+            .enumerate()
+            .map(|(k, n)| {
+                let (id, k) = (ident(n), ix(k));
+                quote!(pub const #id: usize = #k;)
+            })
+            .collect()
+    };
+    let (state_index, input_index) = (by_name(state_names), by_name(input_names));
 
     // Linear models.
     let mut linear_items = TokenStream::new();
@@ -1047,6 +1059,16 @@ pub fn generate(
         pub const STATE_NAMES: [&str; #ns_l] = [#(#state_names),*];
         /// Input names: generalized, then kinematic inputs.
         pub const INPUT_NAMES: [&str; #nu_l] = [#(#input_names),*];
+        /// The index of each state in the state vector, by name (`state::beta`).
+        #[allow(non_upper_case_globals)]
+        pub mod state {
+            #(#state_index)*
+        }
+        /// The index of each input in the input vector, by name.
+        #[allow(non_upper_case_globals)]
+        pub mod input {
+            #(#input_index)*
+        }
         /// Parameter names.
         pub const PARAM_NAMES: [&str; #np_l] = [#(#param_names),*];
         /// The state `[q, q̇₂]`.
