@@ -381,3 +381,25 @@ fn eval_succeeds_on_every_shipped_spec_at_its_zero_state_and_at_a_lean() {
         }
     }
 }
+
+#[test]
+fn a_coalescence_beside_a_simple_eigenvalue_at_the_same_point_is_located() {
+    // The upright disk's lean pair, real below the critical spin and imaginary above, meets at
+    // 0, where the heading mode's simple eigenvalue 0 also is: the meeting is the stability
+    // change, located at the same spin (the pair, not the heading mode, decides).
+    let args: Vec<String> = ["analyze", "model-specs/disk_ground.toml", "--sweep", "Omega0=0..10", "--json"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let mut args = args;
+    args[1] = root().join(&args[1]).display().to_string();
+    let o = crate::hostile::run(&args).unwrap();
+    assert_eq!(o.code, 0, "{}", o.err);
+    let v: serde_json::Value = serde_json::from_str(&o.out).unwrap();
+    let sw = &v["models"][0]["sweep"];
+    let meet = sw["coalescences"][0]["value"].as_f64().unwrap();
+    let crossing = sw["crossings"][0]["value"].as_f64().unwrap();
+    assert_eq!(sw["coalescences"].as_array().unwrap().len(), 1, "{sw}");
+    assert!((meet - crossing).abs() < 1e-9, "meets at {meet}, stability changes at {crossing}");
+    assert_eq!(sw["coalescences"][0]["becomes"], "complex pair");
+}

@@ -237,40 +237,45 @@ fn complex_pairs(eig: &[Complex<f64>]) -> Vec<Complex<f64>> {
     eig.iter().copied().filter(|z| z.im > 1e-6 * scale).collect()
 }
 
-/// Locate where the pair of `eig_of` near `near` changes between real and complex inside
-/// `[a, b]` (complex at `b` when `complex_at_b`), by bisection on the sign of the pair's
-/// (λ₁ − λ₂)²: positive for two real eigenvalues, negative for a conjugate pair. The pair is
-/// the two eigenvalues nearest to the last pair's mean, so others (a spurious pair far away)
-/// never enter.
+/// Locate where a pair of `eig_of` near `center` changes between real and complex inside
+/// `[a, b]` (complex at `b` when `complex_at_b`), by bisection on whether a complex eigenvalue
+/// lies within `radius` of `center` (Schur's split of the pair: a conjugate pair or two real
+/// eigenvalues). Only the eigenvalues near the pair count, so a simple eigenvalue at the same
+/// point (the disk's heading mode at 0, where its lean pair meets) or a spurious split far
+/// away never enters. Returns the point and the pair's real part there.
 fn locate_coalescence(
     mut a: f64,
     mut b: f64,
-    mut near: f64,
+    center: f64,
+    radius: f64,
     complex_at_b: bool,
     tol: f64,
     eig_of: &dyn Fn(f64) -> Result<Vec<Complex<f64>>, String>,
 ) -> Result<(f64, f64), String> {
-    let pair = |x: f64, near: f64| -> Result<(bool, f64), String> {
-        let mut e = eig_of(x)?;
-        e.sort_by(|p, q| (p.re - near).hypot(p.im).total_cmp(&(q.re - near).hypot(q.im)));
-        let (p, q) = (e[0], e[1]);
-        let d = (p - q) * (p - q);
-        Ok((d.re < 0.0 && p.im != 0.0, 0.5 * (p.re + q.re)))
+    let complex_near = |x: f64| -> Result<(bool, f64), String> {
+        let e = eig_of(x)?;
+        let near: Vec<&Complex<f64>> = e.iter().filter(|z| (**z - center).norm() <= radius).collect();
+        let complex: Vec<&&Complex<f64>> = near.iter().filter(|z| z.im != 0.0).collect();
+        let re = complex.first().map_or(center, |z| z.re);
+        Ok((complex.len() >= 2, re))
     };
+    let mut at = center;
     for _ in 0..200 {
         if (b - a).abs() <= tol * a.abs().max(1.0) {
             break;
         }
         let m = 0.5 * (a + b);
-        let (complex, mean) = pair(m, near)?;
-        near = mean;
+        let (complex, re) = complex_near(m)?;
+        if complex {
+            at = re;
+        }
         if complex == complex_at_b {
             b = m;
         } else {
             a = m;
         }
     }
-    Ok((0.5 * (a + b), near))
+    Ok((0.5 * (a + b), at))
 }
 
 /// Sweep `p` over `[lo, hi]` at `n` points and locate every change of stability by bisection
@@ -366,7 +371,13 @@ fn coalescences(
         let reals: Vec<f64> = real_side.iter().filter(|z| z.im == 0.0).map(|z| z.re).collect();
         let dist = |z: &Complex<f64>| reals.iter().map(|r| (r - z.re).abs()).fold(f64::INFINITY, f64::min);
         let Some(new) = complex_side.iter().min_by(|p, q| dist(p).total_cmp(&dist(q))) else { continue };
-        let (value, eigenvalue) = locate_coalescence(*p0, *p1, new.re, to_complex, tol, &eig_of)?;
+        // The pair stays within its spread at the ends of the interval: the conjugate pair's
+        // imaginary part on one side, the two real eigenvalues' distance to it on the other.
+        let mut reals_near: Vec<f64> = reals.iter().map(|r| (r - new.re).abs()).collect();
+        reals_near.sort_by(f64::total_cmp);
+        let spread = new.im.abs().max(reals_near.get(1).copied().unwrap_or(0.0));
+        let radius = 2.0 * spread + 1e-12 * new.norm().max(1.0);
+        let (value, eigenvalue) = locate_coalescence(*p0, *p1, new.re, radius, to_complex, tol, &eig_of)?;
         out.push(Coalescence { value, eigenvalue, to_complex });
     }
     Ok(out)
