@@ -367,14 +367,24 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             }
             Ok(())
         }
-        Cmd::Reproduce { out, specs, force, allow_large, allow_long } => {
+        Cmd::Reproduce {
+            out,
+            specs,
+            force,
+            allow_large,
+            allow_long,
+        } => {
             crate::output::allow_large(allow_large);
             crate::cost::allow_long(allow_long);
             reproduce(&out, &specs, force, io)
         }
         Cmd::Verify { spec } => {
             let checks = crate::verify::verify(&spec, None)?;
-            put!(io.out, "{}", crate::verify::table(&spec.display().to_string(), &checks));
+            put!(
+                io.out,
+                "{}",
+                crate::verify::table(&spec.display().to_string(), &checks)
+            );
             if checks.iter().any(|c| !c.passed()) {
                 return Err(format!("{}: some checks failed", spec.display()));
             }
@@ -385,7 +395,13 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             clap_complete::generate(shell, &mut Cli::command(), "rollgen", io.out);
             Ok(())
         }
-        Cmd::Study { study, out, force, allow_large, allow_long } => {
+        Cmd::Study {
+            study,
+            out,
+            force,
+            allow_large,
+            allow_long,
+        } => {
             crate::output::allow_large(allow_large);
             crate::cost::allow_long(allow_long);
             let mut dir = crate::output::OutDir::open(&out, force)?;
@@ -402,7 +418,13 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             }
             Ok(())
         }
-        Cmd::Simulate { scenario, out, force, allow_large, allow_long } => {
+        Cmd::Simulate {
+            scenario,
+            out,
+            force,
+            allow_large,
+            allow_long,
+        } => {
             crate::output::allow_large(allow_large);
             crate::cost::allow_long(allow_long);
             let mut dir = crate::output::OutDir::open(&out, force)?;
@@ -456,7 +478,12 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             put!(io.out, "{}", crate::eval_model(&spec, &p, &st, json)?);
             Ok(())
         }
-        Cmd::Linearize { spec, json, format, params } => {
+        Cmd::Linearize {
+            spec,
+            json,
+            format,
+            params,
+        } => {
             let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
             let la = rollgen_derive::linearize(&mut sys, &eqs).map_err(|d| d.render())?;
             let given = crate::args::assignments("--params", params.as_deref())?;
@@ -467,7 +494,11 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             }
             let lin = la.linearization;
             if format == LinearFormat::Matlab {
-                put!(io.out, "{}", rollgen_derive::script::matlab_linear(&mut sys, &lin, &b)?);
+                put!(
+                    io.out,
+                    "{}",
+                    rollgen_derive::script::matlab_linear(&mut sys, &lin, &b)?
+                );
             } else if json || format == LinearFormat::Json {
                 let v = rollgen_derive::linear_report::linearize_json(&sys, &lin, &b);
                 putln!(io.out, "{}", serde_json::to_string_pretty(&v).unwrap());

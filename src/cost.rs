@@ -45,7 +45,11 @@ impl Deadline {
         if el < GRACE_SECONDS {
             return Ok(());
         }
-        let estimate = if fraction > 0.0 { el / fraction } else { f64::INFINITY };
+        let estimate = if fraction > 0.0 {
+            el / fraction
+        } else {
+            f64::INFINITY
+        };
         if estimate <= cap && el <= cap {
             return Ok(());
         }

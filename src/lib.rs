@@ -47,7 +47,10 @@ pub fn check_all(specs: &Path) -> Result<Vec<Outcome>, String> {
                     format!("there is no spec `{}` for the model `{model}`", spec.display()),
                 )
                 .label("the published form's model")
-                .help(format!("the model is the file stem of a spec in {}", specs.display()));
+                .help(format!(
+                    "the model is the file stem of a spec in {}",
+                    specs.display()
+                ));
                 return Err(rollgen_derive::Diagnostics::new(sources, vec![d]).render());
             }
             let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
@@ -181,7 +184,13 @@ pub fn non_finite_linear(
     use rollgen_derive::diag::{Diagnostic, Diagnostics};
     let list = problems.join("\n  ");
     if !given.is_empty() {
-        let num = |v: f64| if v != 0.0 && !(1e-4..1e7).contains(&v.abs()) { format!("{v:e}") } else { format!("{v}") };
+        let num = |v: f64| {
+            if v != 0.0 && !(1e-4..1e7).contains(&v.abs()) {
+                format!("{v:e}")
+            } else {
+                format!("{v}")
+            }
+        };
         let g: Vec<String> = given.iter().map(|(k, v)| format!("{k}={}", num(*v))).collect();
         return format!(
             "--params {}: at these values (the others the spec's) the linear models of {} have no finite value:\n  {list}",
@@ -190,7 +199,10 @@ pub fn non_finite_linear(
         );
     }
     let msg = format!("at the spec's parameter values the linear models have no finite value:\n  {list}");
-    let word = |t: &str, w: &str| t.split(|c: char| !(c.is_alphanumeric() || c == '_')).any(|x| x == w);
+    let word = |t: &str, w: &str| {
+        t.split(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .any(|x| x == w)
+    };
     let first = problems.first().map(String::as_str).unwrap_or("");
     let at = sys
         .params
@@ -202,7 +214,11 @@ pub fn non_finite_linear(
         Some((f, span)) => Diagnostic::at(f, span, msg).label("a value it uses"),
         None => Diagnostic::global(format!("{}: {msg}", spec.display())),
     };
-    Diagnostics::new(sys.sources.clone(), vec![d.help("change the parameter values, or give others with --params")]).render()
+    Diagnostics::new(
+        sys.sources.clone(),
+        vec![d.help("change the parameter values, or give others with --params")],
+    )
+    .render()
 }
 
 /// `rollgen analyze`.
@@ -286,7 +302,11 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
                     "  {p} = {:.12}: two eigenvalues meet at {} and {}",
                     c.value,
                     lr::fmt_num(c.eigenvalue),
-                    if c.to_complex { "become a complex pair" } else { "split along the real axis" }
+                    if c.to_complex {
+                        "become a complex pair"
+                    } else {
+                        "split along the real axis"
+                    }
                 );
             }
             for c in &sw.crossings {
@@ -510,13 +530,26 @@ pub fn eval_model(
         let obj = |k: usize| -> serde_json::Map<String, serde_json::Value> {
             motion
                 .iter()
-                .map(|m| (m.0.clone(), [serde_json::json!(m.1), serde_json::json!(m.2), serde_json::json!(m.3)][k].clone()))
+                .map(|m| {
+                    (
+                        m.0.clone(),
+                        [
+                            serde_json::json!(m.1),
+                            serde_json::json!(m.2),
+                            serde_json::json!(m.3),
+                        ][k]
+                            .clone(),
+                    )
+                })
                 .collect()
         };
         v["q"] = obj(0).into();
         v["qd"] = obj(1).into();
         v["qdd"] = obj(2).into();
-        v["solved"] = serde_json::json!(solved.iter().map(|s| sys.pool.symbol_name(*s)).collect::<Vec<_>>());
+        v["solved"] = serde_json::json!(solved
+            .iter()
+            .map(|s| sys.pool.symbol_name(*s))
+            .collect::<Vec<_>>());
         return Ok(serde_json::to_string_pretty(&v).unwrap() + "\n");
     }
     let mut out = String::new();
@@ -555,7 +588,10 @@ pub fn eval_model(
             String::new()
         } else {
             let names: Vec<&str> = solved.iter().map(|s| sys.pool.symbol_name(*s)).collect();
-            format!("; solved from the configuration constraints: {}", names.join(", "))
+            format!(
+                "; solved from the configuration constraints: {}",
+                names.join(", ")
+            )
         }
     );
     for (name, q, qd, qdd) in &motion {
@@ -563,7 +599,10 @@ pub fn eval_model(
         let _ = writeln!(out, "  {name:<12} q ={} qd ={} qdd ={qdd}", fmt(*q), fmt(*qd));
     }
     if motion.iter().any(|m| m.3.is_none()) {
-        let _ = writeln!(out, "  (M̄ is singular at this point: the accelerations are not defined)");
+        let _ = writeln!(
+            out,
+            "  (M̄ is singular at this point: the accelerations are not defined)"
+        );
     }
     Ok(out)
 }
@@ -596,7 +635,8 @@ fn coordinate_motion(
         .lu()
         .solve(&nalgebra::DVector::from_vec(rhs))
         .filter(|a| a.iter().all(|x| x.is_finite()));
-    let sym = |e: expr::ExprId, sys: &rollgen_derive::System| sys.pool.as_sym(e).expect("a coordinate symbol");
+    let sym =
+        |e: expr::ExprId, sys: &rollgen_derive::System| sys.pool.as_sym(e).expect("a coordinate symbol");
     // Rates of every coordinate, then the independent accelerations.
     let mut rates = Vec::new();
     for (k, c) in sys.coords.iter().enumerate() {
@@ -623,7 +663,11 @@ fn coordinate_motion(
     let mut out = Vec::new();
     for k in 0..sys.coords.len() {
         let c = sys.coords[k].clone();
-        let qdd = match (&qdd2, eqs.independent.iter().position(|i| i.index() == k), eqs.velocity_map.get(k)) {
+        let qdd = match (
+            &qdd2,
+            eqs.independent.iter().position(|i| i.index() == k),
+            eqs.velocity_map.get(k),
+        ) {
             (None, _, _) => None,
             (Some(a), Some(j), _) => Some(a[j]),
             (Some(_), None, Some(e)) => {

@@ -64,7 +64,10 @@ fn lock(root: &Path) -> Result<std::fs::File, String> {
     let path = root.join(LOCK);
     if let Ok(m) = std::fs::symlink_metadata(&path) {
         if !m.is_file() {
-            return Err(format!("{}: rollgen's lock file is not a regular file", path.display()));
+            return Err(format!(
+                "{}: rollgen's lock file is not a regular file",
+                path.display()
+            ));
         }
     }
     let f = std::fs::OpenOptions::new()
@@ -229,7 +232,8 @@ impl OutDir {
             let _ = std::fs::remove_file(&tmp);
             format!("cannot write {}: {e}", target.display())
         })?;
-        let bytes = std::fs::read(&target).map_err(|e| format!("cannot read back {}: {e}", target.display()))?;
+        let bytes =
+            std::fs::read(&target).map_err(|e| format!("cannot read back {}: {e}", target.display()))?;
         self.record(rel, content_hash(&bytes))?;
         Ok(target)
     }
@@ -337,7 +341,10 @@ mod tests {
         let mut o = OutDir::open(&d, false).unwrap();
         let e = o.write("a.csv", b"new").unwrap_err();
         assert!(e.contains("has been changed since"), "{e}");
-        assert_eq!(std::fs::read_to_string(d.join("a.csv")).unwrap(), "the user's edit");
+        assert_eq!(
+            std::fs::read_to_string(d.join("a.csv")).unwrap(),
+            "the user's edit"
+        );
         drop(o);
         // Unchanged, it is replaced; --force replaces the edit.
         let mut o = OutDir::open(&d, true).unwrap();

@@ -467,10 +467,18 @@ pub fn run_selected(
     if let Some(ix) = indices {
         let n = l.file.cases.len();
         if let Some(bad) = ix.iter().find(|&&k| k >= n) {
-            return Err(l.fail(vec![l.at(l.file.study.name.span(), format!("case index {bad} is out of range: the study has {n} cases"))]));
+            return Err(l.fail(vec![l.at(
+                l.file.study.name.span(),
+                format!("case index {bad} is out of range: the study has {n} cases"),
+            )]));
         }
         let all = std::mem::take(&mut l.file.cases);
-        l.file.cases = all.into_iter().enumerate().filter(|(k, _)| ix.contains(k)).map(|(_, c)| c).collect();
+        l.file.cases = all
+            .into_iter()
+            .enumerate()
+            .filter(|(k, _)| ix.contains(k))
+            .map(|(_, c)| c)
+            .collect();
     }
     let columns = columns_of(&l.file);
     // The base scenarios, each loaded once; the spectrum windows checked against them.
@@ -544,9 +552,15 @@ pub fn run_selected(
     // spectrum output and an overlay per [[overlay]], each with a series per case.
     let samples = bases.values().map(|b| b.samples).max().unwrap_or(2);
     let n = l.file.cases.len();
-    let spectra = l.file.outputs.iter().filter(|o| o.get_ref().kind() == "spectrum_peak").count();
+    let spectra = l
+        .file
+        .outputs
+        .iter()
+        .filter(|o| o.get_ref().kind() == "spectrum_peak")
+        .count();
     let figures: Vec<usize> = std::iter::repeat_n(n, spectra + l.file.overlay.len()).collect();
-    let bytes = crate::simulate::outputs::estimate_bytes(samples, 0, &figures) + (n * columns.len() * 48) as u64;
+    let bytes =
+        crate::simulate::outputs::estimate_bytes(samples, 0, &figures) + (n * columns.len() * 48) as u64;
     if let Err(e) = crate::output::within_cap(bytes, "this study") {
         return Err(l.fail(vec![l.at(l.file.study.name.span(), e)]));
     }

@@ -45,7 +45,10 @@ impl Check {
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
     fn range(&mut self, lo: f64, hi: f64) -> f64 {
@@ -80,21 +83,31 @@ pub fn verify(path: &Path, fault: Option<&Fault>) -> Result<Vec<Check>, String> 
 
 /// The table `rollgen verify` prints.
 pub fn table(name: &str, checks: &[Check]) -> String {
-    let mut s = format!("verify {name}\n\n{:<12} {:<8} {:>12} {:>10}  what\n", "check", "result", "worst", "tolerance");
+    let mut s = format!(
+        "verify {name}\n\n{:<12} {:<8} {:>12} {:>10}  what\n",
+        "check", "result", "worst", "tolerance"
+    );
     for c in checks {
         let (res, worst) = match c.worst {
             None => ("skipped", "—".to_string()),
             Some(w) if w <= c.tol => ("ok", format!("{w:.2e}")),
             Some(w) => ("FAILED", format!("{w:.2e}")),
         };
-        s += &format!("{:<12} {:<8} {:>12} {:>10.0e}  {}", c.name, res, worst, c.tol, c.what);
+        s += &format!(
+            "{:<12} {:<8} {:>12} {:>10.0e}  {}",
+            c.name, res, worst, c.tol, c.what
+        );
         if !c.note.is_empty() {
             s += &format!(" ({})", c.note);
         }
         s.push('\n');
     }
     let failed = checks.iter().filter(|c| !c.passed()).count();
-    s += &format!("\n{} checks: {} passed, {failed} failed\n", checks.len(), checks.len() - failed);
+    s += &format!(
+        "\n{} checks: {} passed, {failed} failed\n",
+        checks.len(),
+        checks.len() - failed
+    );
     s
 }
 
@@ -236,7 +249,10 @@ fn momenta(sys: &System, l: ExprId, b: &Bindings, h: f64) -> DVector<f64> {
 
 fn forcing(sys: &System, eqs: &Equations) -> Check {
     let what = "N̄ = Cᵀ(N + M a₀), N and M by finite differences of T − V".to_string();
-    let kinematic = sys.coords.iter().any(|c| matches!(c.role, Role::KinematicInput(_)));
+    let kinematic = sys
+        .coords
+        .iter()
+        .any(|c| matches!(c.role, Role::KinematicInput(_)));
     if kinematic {
         return Check {
             name: "forcing",
@@ -258,7 +274,11 @@ fn forcing(sys: &System, eqs: &Equations) -> Check {
             b.set(i.sym, 0.0);
         }
         let qs: Vec<SymId> = sys.coords.iter().map(|c| sym(&sys, c.q)).collect();
-        let vs: Vec<f64> = sys.coords.iter().map(|c| b.get(sym(&sys, c.qd)).unwrap_or(0.0)).collect();
+        let vs: Vec<f64> = sys
+            .coords
+            .iter()
+            .map(|c| b.get(sym(&sys, c.qd)).unwrap_or(0.0))
+            .collect();
         // M = ∂²L/∂q̇², N = (∂²L/∂q̇∂q) q̇ − ∂L/∂q (at q̈ = 0).
         let mut mm = DMatrix::zeros(nq, nq);
         for j in 0..nq {
@@ -289,7 +309,8 @@ fn forcing(sys: &System, eqs: &Equations) -> Check {
         );
         let nfull = dp_dt - dl_dq;
         // a₀ = d/dt of the velocity map along the motion at q̈₂ = 0.
-        let vmap = |bs: &Bindings| DVector::from_iterator(nq, eqs.velocity_map.iter().map(|v| ev(&sys, *v, bs)));
+        let vmap =
+            |bs: &Bindings| DVector::from_iterator(nq, eqs.velocity_map.iter().map(|v| ev(&sys, *v, bs)));
         let a0 = (vmap(&along(1.0)) - vmap(&along(-1.0))) / (2.0 * h);
         let c = num(&sys, &eqs.null_space, &b);
         let inner = &nfull + &mm * a0;
@@ -310,7 +331,11 @@ fn forcing(sys: &System, eqs: &Equations) -> Check {
 
 fn energy(sys: &System, eqs: &Equations) -> Check {
     let what = "T + V conserved, unforced and frictionless (RK4, the drift converging away)".to_string();
-    if sys.coords.iter().any(|c| matches!(c.role, Role::KinematicInput(_))) {
+    if sys
+        .coords
+        .iter()
+        .any(|c| matches!(c.role, Role::KinematicInput(_)))
+    {
         return Check {
             name: "energy",
             what,
@@ -325,7 +350,8 @@ fn energy(sys: &System, eqs: &Equations) -> Check {
     for c in &sys.coords {
         let s = sym(&sys, c.qd);
         b.set(s, 0.1 * b.get(s).unwrap_or(0.0));
-        if c.name.starts_with("beta") && !c.name.contains('_') && sys.form != rollgen_derive::form::Form::Dag {
+        if c.name.starts_with("beta") && !c.name.contains('_') && sys.form != rollgen_derive::form::Form::Dag
+        {
             // A gentle start: a lean near upright (no fall through β = 0 within the run).
             b.set(sym(&sys, c.q), rng.range(1.3, 1.8));
         }
@@ -349,7 +375,9 @@ fn energy(sys: &System, eqs: &Equations) -> Check {
             eprintln!("verify: energy drift {d:e} with {steps} steps");
         }
         if prev.is_finite() && !(d < prev / 2.0 || d < 1e-12) {
-            note = format!("the drift {prev:.1e} → {d:.1e} with half the step does not converge away: a wrong term in N̄");
+            note = format!(
+                "the drift {prev:.1e} → {d:.1e} with half the step does not converge away: a wrong term in N̄"
+            );
             break f64::INFINITY;
         }
         if d < 1e-7 || steps >= 32000 {
@@ -363,7 +391,11 @@ fn energy(sys: &System, eqs: &Equations) -> Check {
         what,
         worst: Some(worst),
         tol: 1e-7,
-        note: if note.is_empty() { format!("0.5 s, {steps} steps") } else { note },
+        note: if note.is_empty() {
+            format!("0.5 s, {steps} steps")
+        } else {
+            note
+        },
     }
 }
 
@@ -372,7 +404,11 @@ fn energy_drift(sys: &System, eqs: &Equations, start: &Bindings, steps: usize) -
     let mut b = start.clone();
     let nq = sys.coords.len();
     let qs: Vec<SymId> = sys.coords.iter().map(|c| sym(sys, c.q)).collect();
-    let ind: Vec<SymId> = eqs.independent.iter().map(|c| sym(sys, sys.coord(*c).qd)).collect();
+    let ind: Vec<SymId> = eqs
+        .independent
+        .iter()
+        .map(|c| sym(sys, sys.coord(*c).qd))
+        .collect();
     let mut x: Vec<f64> = qs.iter().chain(&ind).map(|s| b.get(*s).unwrap_or(0.0)).collect();
     let rhs = |x: &[f64], b: &mut Bindings| -> Vec<f64> {
         for (s, v) in qs.iter().chain(&ind).zip(x) {
@@ -450,7 +486,9 @@ fn backends(sys: &mut System, eqs: &Equations, la: &rollgen_derive::LinearAnalys
         for model in [&best, &tape] {
             let mut mm = vec![0.0; n * n];
             let mut f = vec![0.0; n];
-            if model.mass_matrix(&params, &x, &mut mm).is_err() || model.forcing(&params, &x, &u, &ud, &mut f).is_err() {
+            if model.mass_matrix(&params, &x, &mut mm).is_err()
+                || model.forcing(&params, &x, &u, &ud, &mut f).is_err()
+            {
                 worst = f64::INFINITY;
                 continue;
             }
@@ -512,7 +550,13 @@ fn point(sys: &System, la: &rollgen_derive::LinearAnalysis) -> Bindings {
 fn linear(sys: &mut System, eqs: &Equations, la: &rollgen_derive::LinearAnalysis) -> Check {
     let what = "A, B of every [linear.NAME] = central differences of the nonlinear equations".to_string();
     if la.linearization.models.is_empty() {
-        return Check { name: "linear", what, worst: None, tol: 1e-6, note: "no [linear.NAME]".into() };
+        return Check {
+            name: "linear",
+            what,
+            worst: None,
+            tol: 1e-6,
+            note: "no [linear.NAME]".into(),
+        };
     }
     let us = input_symbols(sys, eqs);
     let force = generalized_force(sys, eqs, &us);
@@ -524,7 +568,13 @@ fn linear(sys: &mut System, eqs: &Equations, la: &rollgen_derive::LinearAnalysis
             rollgen_derive::control::numeric(&sys.pool, &m.a, &b0),
             rollgen_derive::control::numeric(&sys.pool, &m.b, &b0),
         ) else {
-            return Check { name: "linear", what, worst: Some(f64::INFINITY), tol: 1e-6, note: format!("{}: not finite at the point", m.name) };
+            return Check {
+                name: "linear",
+                what,
+                worst: Some(f64::INFINITY),
+                tol: 1e-6,
+                note: format!("{}: not finite at the point", m.name),
+            };
         };
         let columns: Vec<(SymId, DMatrix<f64>, usize)> = m
             .state_vars
@@ -537,7 +587,12 @@ fn linear(sys: &mut System, eqs: &Equations, la: &rollgen_derive::LinearAnalysis
                 };
                 (c, a.clone(), j)
             })
-            .chain(m.inputs.iter().enumerate().filter_map(|(j, u)| sys.pool.find_sym(u).map(|s| (s, bm.clone(), j))))
+            .chain(
+                m.inputs
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(j, u)| sys.pool.find_sym(u).map(|s| (s, bm.clone(), j))),
+            )
             .collect();
         for (s, exact, j) in columns {
             let x0 = b0.get(s).unwrap_or(0.0);
@@ -545,7 +600,10 @@ fn linear(sys: &mut System, eqs: &Equations, la: &rollgen_derive::LinearAnalysis
             let (mut bp, mut bn) = (b0.clone(), b0.clone());
             bp.set(s, x0 + h);
             bn.set(s, x0 - h);
-            let (Some(fp), Some(fm)) = (xdot(sys, eqs, &force, m0.as_ref(), m, &bp), xdot(sys, eqs, &force, m0.as_ref(), m, &bn)) else {
+            let (Some(fp), Some(fm)) = (
+                xdot(sys, eqs, &force, m0.as_ref(), m, &bp),
+                xdot(sys, eqs, &force, m0.as_ref(), m, &bn),
+            ) else {
                 worst = f64::INFINITY;
                 continue;
             };
@@ -559,13 +617,25 @@ fn linear(sys: &mut System, eqs: &Equations, la: &rollgen_derive::LinearAnalysis
             }
         }
     }
-    Check { name: "linear", what, worst: Some(worst), tol: 1e-6, note: String::new() }
+    Check {
+        name: "linear",
+        what,
+        worst: Some(worst),
+        tol: 1e-6,
+        note: String::new(),
+    }
 }
 
 fn equilibrium(sys: &mut System, eqs: &Equations, la: &rollgen_derive::LinearAnalysis) -> Check {
     let what = "the operating point's accelerations are zero (M̄⁻¹(B̄u + R − N̄))".to_string();
     if sys.operating_point.is_none() {
-        return Check { name: "equilibrium", what, worst: None, tol: 1e-9, note: "no [operating_point]".into() };
+        return Check {
+            name: "equilibrium",
+            what,
+            worst: None,
+            tol: 1e-9,
+            note: "no [operating_point]".into(),
+        };
     }
     let us = input_symbols(sys, eqs);
     let force = generalized_force(sys, eqs, &us);
@@ -597,6 +667,10 @@ fn equilibrium(sys: &mut System, eqs: &Equations, la: &rollgen_derive::LinearAna
         what,
         worst: Some(worst),
         tol: 1e-9,
-        note: if unbalanced.is_empty() { String::new() } else { format!("{} row(s) declared unbalanced left out", unbalanced.len()) },
+        note: if unbalanced.is_empty() {
+            String::new()
+        } else {
+            format!("{} row(s) declared unbalanced left out", unbalanced.len())
+        },
     }
 }

@@ -165,10 +165,18 @@ fn the_sweep_locates_v_d_and_the_weave_and_capsize_speeds_to_1e_9() {
     // Table 2's list of critical speeds, 0.684283078892 m/s.
     let vd: Vec<&control::Coalescence> = sw.coalescences.iter().filter(|c| c.to_complex).collect();
     assert!(!vd.is_empty(), "{:?}", sw.coalescences);
-    assert!((vd[0].value - 0.684283078892).abs() < 1e-9, "v_d = {} ({:?})", vd[0].value, sw.coalescences);
+    assert!(
+        (vd[0].value - 0.684283078892).abs() < 1e-9,
+        "v_d = {} ({:?})",
+        vd[0].value,
+        sw.coalescences
+    );
     // There the two eigenvalues are equal: the discriminant of that pair vanishes.
     let e = control::eigenvalues(&lateral_a(&sys, &la, vd[0].value));
-    let mut near: Vec<_> = e.iter().map(|z| ((z.re - vd[0].eigenvalue).hypot(z.im), *z)).collect();
+    let mut near: Vec<_> = e
+        .iter()
+        .map(|z| ((z.re - vd[0].eigenvalue).hypot(z.im), *z))
+        .collect();
     near.sort_by(|a, b| a.0.total_cmp(&b.0));
     assert!((near[0].1 - near[1].1).norm() < 1e-4, "{near:?}");
     assert!(control::classify(&lateral_a(&sys, &la, 5.0)) == control::Stability::Stable);

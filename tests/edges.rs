@@ -25,7 +25,12 @@ fn json_numbers(v: &serde_json::Value, out: &mut BTreeSet<String>) {
     match v {
         serde_json::Value::Number(n) => {
             let x = n.as_f64().unwrap();
-            for s in [fmt_num(x), fmt_num(-x), format!("{x:.6e}"), format!("{}", x as i64)] {
+            for s in [
+                fmt_num(x),
+                fmt_num(-x),
+                format!("{x:.6e}"),
+                format!("{}", x as i64),
+            ] {
                 out.insert(s);
             }
         }
@@ -99,14 +104,20 @@ fn the_bicycles_json_says_what_its_text_says() {
 
 #[test]
 fn analyze_succeeds_on_every_shipped_spec_and_the_unicycle_robot() {
-    for spec in specs().into_iter().chain([root().join("tests/stranger/unicycle_robot.toml")]) {
+    for spec in specs()
+        .into_iter()
+        .chain([root().join("tests/stranger/unicycle_robot.toml")])
+    {
         let text = analyze(&spec, false);
         assert!(text.starts_with("analysis of"), "{}", spec.display());
     }
     // The unicycle robot's exact analyses exceed their budget: numeric, with a note that says
     // which stage stopped and what to do.
     let text = analyze(&root().join("tests/stranger/unicycle_robot.toml"), false);
-    assert!(text.contains("the exact analysis of [linear.balance] (7 states, 2 inputs) stopped"), "{text}");
+    assert!(
+        text.contains("the exact analysis of [linear.balance] (7 states, 2 inputs) stopped"),
+        "{text}"
+    );
     assert!(text.contains("keep fewer states or inputs"), "{text}");
     assert!(text.contains("eigenvalues:"), "{text}");
 }
@@ -121,7 +132,10 @@ fn eval_json(state: &str) -> Result<serde_json::Value, String> {
 fn eval_refuses_a_configuration_off_the_constraints_and_solves_left_out_coordinates() {
     // A pitch that lifts the front wheel off the ground.
     let e = eval_json("phi=0.1,thetaRd=-15,thetaB=0.3").unwrap_err();
-    assert!(e.contains("violates a configuration constraint: the height of the contact point of `front_wheel`"), "{e}");
+    assert!(
+        e.contains("violates a configuration constraint: the height of the contact point of `front_wheel`"),
+        "{e}"
+    );
     assert!(e.contains("leave the dependent coordinates (thetaB) out"), "{e}");
     let v = eval_json("phi=0.1,thetaRd=-15,delta=0.05").unwrap();
     assert_eq!(v["solved"], serde_json::json!(["thetaB"]));
@@ -138,7 +152,11 @@ fn evals_dependent_accelerations_are_the_rates_derivatives() {
     let at = |sign: f64| {
         let mut s = Vec::new();
         for n in names {
-            let (q, qd, qdd) = (v["q"][n].as_f64().unwrap(), v["qd"][n].as_f64().unwrap(), v["qdd"][n].as_f64().unwrap());
+            let (q, qd, qdd) = (
+                v["q"][n].as_f64().unwrap(),
+                v["qd"][n].as_f64().unwrap(),
+                v["qdd"][n].as_f64().unwrap(),
+            );
             s.push(format!("{n}={}", q + sign * h * qd + 0.5 * h * h * qdd));
         }
         for n in ["phi", "thetaR", "delta"] {
@@ -151,7 +169,10 @@ fn evals_dependent_accelerations_are_the_rates_derivatives() {
     for n in ["thetaB", "x", "y", "psi", "thetaF"] {
         let fd = (p["qd"][n].as_f64().unwrap() - m["qd"][n].as_f64().unwrap()) / (2.0 * h);
         let qdd = v["qdd"][n].as_f64().unwrap();
-        assert!((fd - qdd).abs() <= 1e-6 * qdd.abs().max(1.0), "{n}: finite difference {fd} against {qdd}");
+        assert!(
+            (fd - qdd).abs() <= 1e-6 * qdd.abs().max(1.0),
+            "{n}: finite difference {fd} against {qdd}"
+        );
     }
 }
 
@@ -160,14 +181,20 @@ fn a_spectrum_magnitude_of_unknown_normalisation_is_not_compared() {
     let r = rollgen::study::run(&root().join("model-specs/studies/mass_ratio.toml"), &|_, _| {}).unwrap();
     let md = rollgen::study::markdown(&r);
     assert!(!md.contains("(thesis 25.24)"), "{md}");
-    assert!(md.contains("Not compared") && md.contains("a-2 alphad peak magnitude = 25.24"), "{md}");
+    assert!(
+        md.contains("Not compared") && md.contains("a-2 alphad peak magnitude = 25.24"),
+        "{md}"
+    );
     // Frequencies are the same quantity in the same unit: still side by side.
     assert!(md.contains("(thesis 19.373)"), "{md}");
 }
 
 #[test]
 fn special_files_are_refused_and_their_content_never_shown() {
-    let e = rollgen_derive::derive_file(std::path::Path::new("/proc/self/environ")).err().unwrap().render();
+    let e = rollgen_derive::derive_file(std::path::Path::new("/proc/self/environ"))
+        .err()
+        .unwrap()
+        .render();
     assert!(e.contains("special file"), "{e}");
     for (k, v) in std::env::vars() {
         if v.len() > 6 {
@@ -182,11 +209,21 @@ fn a_finding_status_is_agrees_or_disagrees() {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     let text = std::fs::read_to_string(root().join("model-specs/scenarios/disk_wobble.toml")).unwrap();
-    let text = text.replace("\"../disk_ground.toml\"", &format!("\"{}\"", root().join("model-specs/disk_ground.toml").display()));
+    let text = text.replace(
+        "\"../disk_ground.toml\"",
+        &format!("\"{}\"", root().join("model-specs/disk_ground.toml").display()),
+    );
     let p = d.join("s.toml");
-    std::fs::write(&p, format!("{text}\n[[finding]]\nstatus = \"x\"\nsource = \"s\"\nrollgen = \"r\"\n")).unwrap();
+    std::fs::write(
+        &p,
+        format!("{text}\n[[finding]]\nstatus = \"x\"\nsource = \"s\"\nrollgen = \"r\"\n"),
+    )
+    .unwrap();
     let e = rollgen::simulate::run(&p, &mut |_| {}).err().unwrap();
-    assert!(e.contains("unknown variant `x`, expected `agrees` or `disagrees`"), "{e}");
+    assert!(
+        e.contains("unknown variant `x`, expected `agrees` or `disagrees`"),
+        "{e}"
+    );
     assert!(e.contains("s.toml:"), "{e}");
 }
 
@@ -199,17 +236,29 @@ fn every_option_of_every_subcommand_has_help_and_completions_are_printed() {
             if a.get_id() == "help" {
                 continue;
             }
-            assert!(a.get_help().is_some(), "`rollgen {} {}` has no help text", sub.get_name(), a.get_id());
+            assert!(
+                a.get_help().is_some(),
+                "`rollgen {} {}` has no help text",
+                sub.get_name(),
+                a.get_id()
+            );
         }
     }
     for shell in ["bash", "zsh", "fish"] {
         let mut out = Vec::new();
         let mut err = Vec::new();
-        let mut io = rollgen::cli::Io { out: &mut out, err: &mut err, progress: false };
+        let mut io = rollgen::cli::Io {
+            out: &mut out,
+            err: &mut err,
+            progress: false,
+        };
         let code = rollgen::cli::main(["rollgen", "completions", shell].map(Into::into), &mut io);
         let text = String::from_utf8(out).unwrap();
         assert_eq!(code, 0);
-        assert!(text.contains("rollgen") && text.contains("verify") && text.contains("simulate"), "{shell}");
+        assert!(
+            text.contains("rollgen") && text.contains("verify") && text.contains("simulate"),
+            "{shell}"
+        );
     }
 }
 
@@ -217,20 +266,39 @@ fn every_option_of_every_subcommand_has_help_and_completions_are_printed() {
 fn help_examples_stand_on_their_own_lines() {
     let mut out = Vec::new();
     let mut err = Vec::new();
-    let mut io = rollgen::cli::Io { out: &mut out, err: &mut err, progress: false };
+    let mut io = rollgen::cli::Io {
+        out: &mut out,
+        err: &mut err,
+        progress: false,
+    };
     rollgen::cli::main(["rollgen", "analyze", "--help"].map(Into::into), &mut io);
     let text = String::from_utf8(out).unwrap();
-    assert!(text.lines().any(|l| l.trim() == "rollgen analyze model-specs/gyrover_system1.toml"), "{text}");
+    assert!(
+        text.lines()
+            .any(|l| l.trim() == "rollgen analyze model-specs/gyrover_system1.toml"),
+        "{text}"
+    );
 }
 
 #[test]
 fn reproduce_outside_the_repository_names_specs() {
     let mut out = Vec::new();
     let mut err = Vec::new();
-    let mut io = rollgen::cli::Io { out: &mut out, err: &mut err, progress: false };
+    let mut io = rollgen::cli::Io {
+        out: &mut out,
+        err: &mut err,
+        progress: false,
+    };
     let dir = std::env::temp_dir().join(format!("rollgen-nowhere-{}", std::process::id()));
     let code = rollgen::cli::main(
-        ["rollgen".into(), "reproduce".into(), "--out".into(), dir.join("out").into_os_string(), "--specs".into(), dir.join("model-specs").into_os_string()],
+        [
+            "rollgen".into(),
+            "reproduce".into(),
+            "--out".into(),
+            dir.join("out").into_os_string(),
+            "--specs".into(),
+            dir.join("model-specs").into_os_string(),
+        ],
         &mut io,
     );
     let e = String::from_utf8(err).unwrap();
@@ -255,7 +323,10 @@ fn a_run_that_would_write_too_much_is_refused_before_it_starts() {
     std::fs::write(&p, text).unwrap();
     let t0 = std::time::Instant::now();
     let e = rollgen::simulate::run(&p, &mut |_| {}).err().unwrap();
-    assert!(e.contains("would write about") && e.contains("MAX_OUTPUT_BYTES") && e.contains("--allow-large"), "{e}");
+    assert!(
+        e.contains("would write about") && e.contains("MAX_OUTPUT_BYTES") && e.contains("--allow-large"),
+        "{e}"
+    );
     assert!(e.contains("big.toml:"), "{e}");
     // Refused up front: no integration of 10⁶ samples took place (a hang detector, not a
     // speed claim).
@@ -277,9 +348,16 @@ fn a_run_that_would_take_minutes_is_stopped_with_its_estimate() {
     std::fs::write(&p, text).unwrap();
     let t0 = std::time::Instant::now();
     let e = rollgen::simulate::run(&p, &mut |_| {}).err().unwrap();
-    assert!(e.contains("would take about") && e.contains("MAX_WALL_SECONDS") && e.contains("--allow-long"), "{e}");
+    assert!(
+        e.contains("would take about") && e.contains("MAX_WALL_SECONDS") && e.contains("--allow-long"),
+        "{e}"
+    );
     assert!(e.contains("long.toml:"), "{e}");
-    assert!(t0.elapsed().as_secs() < 50, "stopped only after {:?}", t0.elapsed());
+    assert!(
+        t0.elapsed().as_secs() < 50,
+        "stopped only after {:?}",
+        t0.elapsed()
+    );
 }
 
 #[test]
@@ -300,7 +378,11 @@ fn scenario_values_may_carry_their_units_and_are_checked_against_their_quantity(
         .unwrap();
         p
     };
-    let si = write("si", "R = 0.2", "beta = 1.3962634015954636\ngammad = 6.283185307179586");
+    let si = write(
+        "si",
+        "R = 0.2",
+        "beta = 1.3962634015954636\ngammad = 6.283185307179586",
+    );
     let units = write("units", "R = \"20 cm\"", "beta = \"80 deg\"\ngammad = \"60 rpm\"");
     let (_, a) = rollgen::simulate::run(&si, &mut |_| {}).unwrap();
     let (_, b) = rollgen::simulate::run(&units, &mut |_| {}).unwrap();
@@ -312,8 +394,14 @@ fn scenario_values_may_carry_their_units_and_are_checked_against_their_quantity(
     }
     // The wrong dimension, a word for a number and an unknown unit: located at the value.
     for (init, want) in [
-        ("beta = \"80 m\"", "`beta` is a quantity in rad or 1 (dimensionless), but this value is in m"),
-        ("gammad = \"6 m/s\"", "`gammad` is a quantity in s^-1, but this value is in m s^-1"),
+        (
+            "beta = \"80 m\"",
+            "`beta` is a quantity in rad or 1 (dimensionless), but this value is in m",
+        ),
+        (
+            "gammad = \"6 m/s\"",
+            "`gammad` is a quantity in s^-1, but this value is in m s^-1",
+        ),
         ("beta = \"eighty deg\"", "is not a number followed by its unit"),
         ("beta = \"80 banana\"", "the unit `banana` does not parse"),
     ] {
@@ -324,7 +412,10 @@ fn scenario_values_may_carry_their_units_and_are_checked_against_their_quantity(
     }
     let p = write("badparam", "R = \"20 kg\"", "beta = 1.5");
     let e = rollgen::simulate::run(&p, &mut |_| {}).err().unwrap();
-    assert!(e.contains("`R` is a quantity in m, but this value is in kg"), "{e}");
+    assert!(
+        e.contains("`R` is a quantity in m, but this value is in kg"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -334,9 +425,21 @@ fn a_parameter_in_a_unit_that_is_not_si_is_refused() {
     std::fs::create_dir_all(&d).unwrap();
     let text = std::fs::read_to_string(root().join("model-specs/disk_ground.toml")).unwrap();
     for (from, to, want) in [
-        ("value = 1.25, unit = \"kg\"", "value = 1250, unit = \"g\"", "unit `g` is not an SI unit (1 g = 0.001 kg)"),
-        ("value = 0.17, unit = \"m\"", "value = 170, unit = \"mm\"", "unit `mm` is not an SI unit (1 mm = 0.001 m)"),
-        ("value = 6.0, unit = \"rad/s\"", "value = 57.3, unit = \"rpm\"", "unit `rpm` is not an SI unit (1 rpm = 0.10472 s^-1)"),
+        (
+            "value = 1.25, unit = \"kg\"",
+            "value = 1250, unit = \"g\"",
+            "unit `g` is not an SI unit (1 g = 0.001 kg)",
+        ),
+        (
+            "value = 0.17, unit = \"m\"",
+            "value = 170, unit = \"mm\"",
+            "unit `mm` is not an SI unit (1 mm = 0.001 m)",
+        ),
+        (
+            "value = 6.0, unit = \"rad/s\"",
+            "value = 57.3, unit = \"rpm\"",
+            "unit `rpm` is not an SI unit (1 rpm = 0.10472 s^-1)",
+        ),
     ] {
         assert!(text.contains(from));
         let p = d.join("s.toml");
@@ -359,7 +462,10 @@ fn a_file_over_the_size_limit_or_with_nul_bytes_is_refused_at_its_line() {
     std::fs::write(&p, &big).unwrap();
     let e = rollgen_derive::derive_file(&p).err().unwrap().render();
     let at_line = max / line.len() + 1;
-    assert!(e.contains("MAX_FILE_BYTES") && e.contains(&format!("big.toml:{at_line}:")), "{e}");
+    assert!(
+        e.contains("MAX_FILE_BYTES") && e.contains(&format!("big.toml:{at_line}:")),
+        "{e}"
+    );
     let p = d.join("nul.toml");
     std::fs::write(&p, "[model]\nname = \"x\0y\"\n").unwrap();
     let e = rollgen_derive::derive_file(&p).err().unwrap().render();
@@ -371,13 +477,24 @@ fn eval_succeeds_on_every_shipped_spec_at_its_zero_state_and_at_a_lean() {
     // Found by the Python package's tests: a prescribed rate's acceleration was unbound.
     for spec in specs() {
         for state in ["", "beta=1.3"] {
-            let mut args = vec!["eval".to_string(), spec.display().to_string(), "--json".to_string()];
+            let mut args = vec![
+                "eval".to_string(),
+                spec.display().to_string(),
+                "--json".to_string(),
+            ];
             if !state.is_empty() {
                 args.extend(["--state".to_string(), state.to_string()]);
             }
             let o = crate::hostile::run(&args).unwrap();
-            let refused = o.err.contains("violates") || o.err.contains("is not a coordinate") || o.err.contains("not a state");
-            assert!(o.code == 0 || (!state.is_empty() && refused), "{}: {}", spec.display(), o.err);
+            let refused = o.err.contains("violates")
+                || o.err.contains("is not a coordinate")
+                || o.err.contains("not a state");
+            assert!(
+                o.code == 0 || (!state.is_empty() && refused),
+                "{}: {}",
+                spec.display(),
+                o.err
+            );
         }
     }
 }
@@ -387,10 +504,16 @@ fn a_coalescence_beside_a_simple_eigenvalue_at_the_same_point_is_located() {
     // The upright disk's lean pair, real below the critical spin and imaginary above, meets at
     // 0, where the heading mode's simple eigenvalue 0 also is: the meeting is the stability
     // change, located at the same spin (the pair, not the heading mode, decides).
-    let args: Vec<String> = ["analyze", "model-specs/disk_ground.toml", "--sweep", "Omega0=0..10", "--json"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let args: Vec<String> = [
+        "analyze",
+        "model-specs/disk_ground.toml",
+        "--sweep",
+        "Omega0=0..10",
+        "--json",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     let mut args = args;
     args[1] = root().join(&args[1]).display().to_string();
     let o = crate::hostile::run(&args).unwrap();
@@ -400,6 +523,9 @@ fn a_coalescence_beside_a_simple_eigenvalue_at_the_same_point_is_located() {
     let meet = sw["coalescences"][0]["value"].as_f64().unwrap();
     let crossing = sw["crossings"][0]["value"].as_f64().unwrap();
     assert_eq!(sw["coalescences"].as_array().unwrap().len(), 1, "{sw}");
-    assert!((meet - crossing).abs() < 1e-9, "meets at {meet}, stability changes at {crossing}");
+    assert!(
+        (meet - crossing).abs() < 1e-9,
+        "meets at {meet}, stability changes at {crossing}"
+    );
     assert_eq!(sw["coalescences"][0]["becomes"], "complex pair");
 }

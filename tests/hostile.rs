@@ -132,15 +132,17 @@ pub fn located(err: &str, args: &[String]) -> bool {
         l.split(|c: char| c.is_whitespace()).any(|w| {
             let mut p = w.trim_end_matches(':').rsplitn(3, ':');
             let (c, l, f) = (p.next(), p.next(), p.next());
-            let digits = |s: Option<&str>| s.is_some_and(|s| !s.is_empty() && s.chars().all(|c| c.is_ascii_digit()));
+            let digits =
+                |s: Option<&str>| s.is_some_and(|s| !s.is_empty() && s.chars().all(|c| c.is_ascii_digit()));
             digits(c) && digits(l) && f.is_some_and(|f| !f.is_empty())
         })
     });
     // A file of the command line that cannot be opened as a whole is located by the command line.
-    let unreadable_argument = args
-        .iter()
-        .filter(|a| a.contains('/'))
-        .any(|a| err.lines().next().is_some_and(|l| l.contains("cannot read") && l.contains(a.as_str())));
+    let unreadable_argument = args.iter().filter(|a| a.contains('/')).any(|a| {
+        err.lines()
+            .next()
+            .is_some_and(|l| l.contains("cannot read") && l.contains(a.as_str()))
+    });
     let usage = err.starts_with("error: ") && err.contains("Usage:");
     // An option's value at fault: the option is its location (`--params: m is given twice`).
     let option = err.lines().any(|l| l.starts_with("--") && l.contains(':'));

@@ -421,7 +421,10 @@ fn one(w: &Path, k: usize, kind: Kind, seed: &Path, rng_seed: u64) -> (Class, Op
     SLOWEST_MS.fetch_max(o.elapsed.as_millis() as u64, std::sync::atomic::Ordering::Relaxed);
     LARGEST_OUTPUT.fetch_max(written, std::sync::atomic::Ordering::Relaxed);
     if written > expr::limits::MAX_OUTPUT_BYTES {
-        return (Class::OversizeOutput, Some(format!("{}: wrote {written} bytes", describe())));
+        return (
+            Class::OversizeOutput,
+            Some(format!("{}: wrote {written} bytes", describe())),
+        );
     }
     if o.elapsed > Duration::from_secs(60) {
         return (Class::Hang, Some(format!("{}: took {:?}", describe(), o.elapsed)));

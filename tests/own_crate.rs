@@ -20,7 +20,10 @@ fn the_example_crate_builds_its_own_spec_and_runs_it() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stdout}\n{stderr}");
-    assert!(!stderr.contains("warning"), "the example builds without warnings:\n{stderr}");
+    assert!(
+        !stderr.contains("warning"),
+        "the example builds without warnings:\n{stderr}"
+    );
     assert!(stdout.starts_with("model hoop_with_mass ("), "{stdout}");
     let value = |name: &str| -> f64 {
         stdout
@@ -63,7 +66,11 @@ fn the_example_crate_builds_its_own_spec_and_runs_it() {
     let (_, run) = rollgen::simulate::run(&scenario, &mut |_| {}).unwrap();
     for n in &names {
         let sim = *run.column(n).unwrap().last().unwrap();
-        assert!((sim - value(n)).abs() < 1e-10, "{n}: simulate {sim} vs the crate {}", value(n));
+        assert!(
+            (sim - value(n)).abs() < 1e-10,
+            "{n}: simulate {sim} vs the crate {}",
+            value(n)
+        );
     }
     let (mut sys, eqs) = rollgen_derive::derive_file(&dir.join("specs/hoop_with_mass.toml")).unwrap();
     let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();

@@ -537,7 +537,11 @@ fn method_ii_the_initial_velocity_carries_the_wheel_the_closed_form_distance() {
     let (sc, run) = scenario("method_ii_climb");
     assert_eq!(run.events.len(), 1, "the wheel stops");
     let (m, r, i, g, phi, c) = (1.25f64, 0.17f64, 0.036125f64, 9.81f64, 0.1745329252f64, 0.2f64);
-    let gammad = sc.initial.iter().find(|(k, _)| k.get_ref() == "gammad").map(|(_, v)| v.get_ref().parts().unwrap());
+    let gammad = sc
+        .initial
+        .iter()
+        .find(|(k, _)| k.get_ref() == "gammad")
+        .map(|(_, v)| v.get_ref().parts().unwrap());
     let v0 = r * gammad.unwrap().0;
     let l = v0 * v0 * (m * r * r + i) / (2.0 * r * (m * g * r * phi.sin() - c));
     let t = v0 * (m * r * r + i) / (r * (m * g * r * phi.sin() - c));

@@ -33,9 +33,15 @@ fn unlike_terms_are_named_with_both_sides() {
         "{e}"
     );
     let e = error_of(&disk_with(r#""R*sin(beta)"]"#, r#""R*sin(beta) + m"]"#));
-    assert!(e.contains("origin of frame B (z)") && e.contains("which is kg"), "{e}");
+    assert!(
+        e.contains("origin of frame B (z)") && e.contains("which is kg"),
+        "{e}"
+    );
     let e = error_of(&disk_with(r#"unit = "m/s^2""#, r#"unit = "m/s""#));
-    assert!(e.contains("the gravity vector: `-g` is in m s^-1, but it must be in m s^-2"), "{e}");
+    assert!(
+        e.contains("the gravity vector: `-g` is in m s^-1, but it must be in m s^-2"),
+        "{e}"
+    );
     let e = error_of(&disk_with(r#"{ y = "beta" }"#, r#"{ y = "beta + R" }"#));
     assert!(e.contains("enters a rotation angle of frame B"), "{e}");
 }
@@ -54,14 +60,24 @@ fn the_energies_are_checked_in_joules() {
     let bad = sys.pool.add(&[t2, mr]);
     let e = rollgen_derive::units::check_energy(&sys, bad, v);
     assert_eq!(e.len(), 1);
-    assert!(e[0].message.contains("enters the kinetic energy T beside"), "{}", e[0].message);
+    assert!(
+        e[0].message.contains("enters the kinetic energy T beside"),
+        "{}",
+        e[0].message
+    );
 }
 
 #[test]
 fn gravity_along_plus_z_is_refused_where_wheels_roll() {
     // The bicycle benchmark's axes are z down; rollgen's ground has +z up. A disk written with
     // gravity along +z would have its contact at the top of the rim.
-    let e = error_of(&disk_with(r#"vector = ["0", "0", "-g"]"#, r#"vector = ["0", "0", "g"]"#));
-    assert!(e.starts_with("my_disk.toml:52:10: error: gravity points up, along +z of O"), "{e}");
+    let e = error_of(&disk_with(
+        r#"vector = ["0", "0", "-g"]"#,
+        r#"vector = ["0", "0", "g"]"#,
+    ));
+    assert!(
+        e.starts_with("my_disk.toml:52:10: error: gravity points up, along +z of O"),
+        "{e}"
+    );
     assert!(e.contains("write the frames with z up"), "{e}");
 }

@@ -33,7 +33,12 @@ fn verify_passes_on_five_specs_outside_the_repository() {
     std::fs::copy(root().join("tests/stranger/unicycle_robot.toml"), &unicycle).unwrap();
     let specs = [
         unicycle,
-        copy_of(&d, "disk_ground.toml", "my_heavy_disk", &[("value = 1.25", "value = 3.5"), ("value = 0.17", "value = 0.3")]),
+        copy_of(
+            &d,
+            "disk_ground.toml",
+            "my_heavy_disk",
+            &[("value = 1.25", "value = 3.5"), ("value = 0.17", "value = 0.3")],
+        ),
         copy_of(&d, "twip.toml", "my_pendulum_robot", &[]),
         copy_of(&d, "sphere_two_body.toml", "my_sphere", &[]),
         copy_of(&d, "bicycle_whipple.toml", "my_bicycle", &[]),
@@ -43,7 +48,10 @@ fn verify_passes_on_five_specs_outside_the_repository() {
         let table = rollgen::verify::table(&p.display().to_string(), &checks);
         eprintln!("{table}");
         assert!(checks.iter().all(|c| c.passed()), "{table}");
-        assert!(checks.iter().filter(|c| c.worst.is_some()).count() >= 5, "{table}");
+        assert!(
+            checks.iter().filter(|c| c.worst.is_some()).count() >= 5,
+            "{table}"
+        );
     }
 }
 

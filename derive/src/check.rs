@@ -503,9 +503,7 @@ pub fn check_file(
         }
     }
     for (abbr, q) in &file.abbreviations {
-        match expr::budget::run(CHECK_LIMITS, || {
-            quantity(sys, eqs, la, q.get_ref())
-        }) {
+        match expr::budget::run(CHECK_LIMITS, || quantity(sys, eqs, la, q.get_ref())) {
             Ok(Ok(e)) => known.push((abbr.clone(), e)),
             Ok(Err(msg)) => errors.push(Diagnostic::at(fid, q.span(), msg)),
             Err(ex) => errors.push(Diagnostic::at(
@@ -542,23 +540,22 @@ pub fn check_file(
                 continue;
             }
         };
-        let derived = match expr::budget::run(CHECK_LIMITS, || {
-            quantity(sys, eqs, la, item.quantity.get_ref())
-        }) {
-            Ok(Ok(e)) => e,
-            Ok(Err(msg)) => {
-                errors.push(Diagnostic::at(fid, item.quantity.span(), msg));
-                continue;
-            }
-            Err(ex) => {
-                errors.push(Diagnostic::at(
-                    fid,
-                    item.quantity.span(),
-                    format!("computing the quantity stopped: {ex}"),
-                ));
-                continue;
-            }
-        };
+        let derived =
+            match expr::budget::run(CHECK_LIMITS, || quantity(sys, eqs, la, item.quantity.get_ref())) {
+                Ok(Ok(e)) => e,
+                Ok(Err(msg)) => {
+                    errors.push(Diagnostic::at(fid, item.quantity.span(), msg));
+                    continue;
+                }
+                Err(ex) => {
+                    errors.push(Diagnostic::at(
+                        fid,
+                        item.quantity.span(),
+                        format!("computing the quantity stopped: {ex}"),
+                    ));
+                    continue;
+                }
+            };
         let parse = |sys: &mut System, s: &Spanned<String>, errors: &mut Vec<Diagnostic>| -> Option<ExprId> {
             let r = expr::parse(&mut sys.pool, s.get_ref(), &mut |n| {
                 known.iter().find(|(k, _)| k == n).map(|(_, e)| *e)

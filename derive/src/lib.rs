@@ -35,13 +35,13 @@
 
 // The stages, each a folder (its mod.rs says what comes in and what goes out), from the floor
 // up; `check` compares the results with the published literature.
-pub mod model;
-pub mod front;
-pub mod mechanics;
-pub mod linsys;
-pub mod relations;
-pub mod emit;
 pub mod check;
+pub mod emit;
+pub mod front;
+pub mod linsys;
+pub mod mechanics;
+pub mod model;
+pub mod relations;
 
 // Every stage module also at the crate root, as before the folders (`rollgen_derive::diag`,
 // `crate::analysis`): the paths users and the other crates use.

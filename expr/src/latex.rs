@@ -7,8 +7,8 @@
 //! coordinate's name, whatever the derivative symbol happens to be called.
 
 use crate::num::Q;
-use crate::pool::{ExprId, Func, Node, Pool, SymId, SymKind};
 use crate::pool::order::Order;
+use crate::pool::{ExprId, Func, Node, Pool, SymId, SymKind};
 use crate::print::Fraction;
 
 /// Choices of notation.

@@ -90,7 +90,6 @@ impl fmt::Debug for Text<'_> {
     }
 }
 
-
 /// A product split for printing: `sign · (num_coeff · up) / (den_coeff · down)`, the exponents
 /// of `down` negated so that every exponent is positive.
 pub(crate) struct Fraction {

@@ -34,8 +34,8 @@
 
 use crate::num::Q;
 use crate::poly::{Mono, Poly};
-use crate::pool::{ExprId, Func, Node, Pool};
 use crate::pool::order::Order;
+use crate::pool::{ExprId, Func, Node, Pool};
 use rustc_hash::{FxHashMap, FxHashSet};
 use std::collections::{BTreeMap, BTreeSet};
 

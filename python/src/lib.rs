@@ -9,12 +9,12 @@ use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, 
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rollgen_derive::LinearAnalysis;
 use rollgen_derive::equations::Equations;
 use rollgen_derive::system::System;
+use rollgen_derive::LinearAnalysis;
 use runtime::DynModel;
-use std::path::PathBuf;
 use std::cell::RefCell;
+use std::path::PathBuf;
 use std::sync::Arc;
 
 pyo3::create_exception!(_rollgen, SpecError, PyValueError, "A spec, scenario or study that rollgen refuses; the message is the located diagnostic the command line prints.");
@@ -127,7 +127,12 @@ impl Model {
         }
     }
 
-    fn inputs_for<'py>(&self, py: Python<'py>, u: Option<&Bound<'py, PyAny>>, rows: Option<usize>) -> PyResult<(bool, Vec<f64>)> {
+    fn inputs_for<'py>(
+        &self,
+        py: Python<'py>,
+        u: Option<&Bound<'py, PyAny>>,
+        rows: Option<usize>,
+    ) -> PyResult<(bool, Vec<f64>)> {
         let nu = self.inputs.len();
         match u {
             None => Ok((false, vec![0.0; nu])),
@@ -212,7 +217,11 @@ impl Model {
         let mut out = vec![0.0; xs.len()];
         let bound = self.model.bind_rhs(&p).map_err(err)?;
         for (k, (xr, dr)) in xs.chunks(n.max(1)).zip(out.chunks_mut(n.max(1))).enumerate() {
-            let ur = if per_row { &us[k * nu..(k + 1) * nu] } else { &us[..] };
+            let ur = if per_row {
+                &us[k * nu..(k + 1) * nu]
+            } else {
+                &us[..]
+            };
             bound(xr, ur, &ud, dr).map_err(|e| match rows {
                 Some(_) => err(format!("row {k}: {e}")),
                 None => err(e),
@@ -228,15 +237,30 @@ impl Model {
     /// A callable `f(t, x)` for `scipy.integrate.solve_ivp`, with the parameters and a
     /// constant input fixed.
     #[pyo3(signature = (params=None, u=None))]
-    fn ode<'py>(&self, py: Python<'py>, params: Option<&Bound<'py, PyDict>>, u: Option<&Bound<'py, PyAny>>) -> PyResult<Ode> {
+    fn ode<'py>(
+        &self,
+        py: Python<'py>,
+        params: Option<&Bound<'py, PyDict>>,
+        u: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Ode> {
         let p = self.values(params)?;
         let (_, us) = self.inputs_for(py, u, None)?;
-        Ok(Ode { model: self.model.clone(), params: p, u: us, n: self.states.len() })
+        Ok(Ode {
+            model: self.model.clone(),
+            params: p,
+            u: us,
+            n: self.states.len(),
+        })
     }
 
     /// M̄(q) at the state x (q₂ × q₂).
     #[pyo3(signature = (x, params=None))]
-    fn mass_matrix<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, params: Option<&Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        params: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let p = self.values(params)?;
         let (_, xs) = self.one(py, x)?;
         let n2 = self.model.n_independent();
@@ -247,7 +271,13 @@ impl Model {
 
     /// The right side B̄ u + R − N̄ of M̄ q̈₂ = B̄ u + R − N̄ at the state x (q₂ entries).
     #[pyo3(signature = (x, u=None, params=None))]
-    fn forcing<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, u: Option<&Bound<'py, PyAny>>, params: Option<&Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn forcing<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        u: Option<&Bound<'py, PyAny>>,
+        params: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let p = self.values(params)?;
         let (_, xs) = self.one(py, x)?;
         let (_, us) = self.inputs_for(py, u, None)?;
@@ -259,7 +289,13 @@ impl Model {
 
     /// The total energy T + V at the state x.
     #[pyo3(signature = (x, u=None, params=None))]
-    fn energy<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, u: Option<&Bound<'py, PyAny>>, params: Option<&Bound<'py, PyDict>>) -> PyResult<f64> {
+    fn energy<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        u: Option<&Bound<'py, PyAny>>,
+        params: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<f64> {
         let p = self.values(params)?;
         let (_, xs) = self.one(py, x)?;
         let (_, us) = self.inputs_for(py, u, None)?;
@@ -270,7 +306,12 @@ impl Model {
     /// numpy A, B, C, D (a proper realization: with the spec's input-rate term E folded in)
     /// and E, and the state, input and output names.
     #[pyo3(signature = (name=None, params=None))]
-    fn _linearize<'py>(&self, py: Python<'py>, name: Option<String>, params: Option<&Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyDict>> {
+    fn _linearize<'py>(
+        &self,
+        py: Python<'py>,
+        name: Option<String>,
+        params: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let mut overrides = Vec::new();
         if let Some(d) = params {
             for (k, v) in d.iter() {
@@ -281,13 +322,20 @@ impl Model {
         let Derived { sys, la, .. } = &mut *g;
         let models = &la.linearization.models;
         if models.is_empty() {
-            return Err(PyValueError::new_err(format!("`{}` has no [linear.NAME] sections", sys.name)));
+            return Err(PyValueError::new_err(format!(
+                "`{}` has no [linear.NAME] sections",
+                sys.name
+            )));
         }
         let k = match &name {
             None => 0,
             Some(n) => models.iter().position(|m| m.name == *n).ok_or_else(|| {
                 let names: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
-                PyKeyError::new_err(format!("`{n}` is not a linear model of `{}`; they are {}", sys.name, names.join(", ")))
+                PyKeyError::new_err(format!(
+                    "`{n}` is not a linear model of `{}`; they are {}",
+                    sys.name,
+                    names.join(", ")
+                ))
             })?,
         };
         let b = rollgen_derive::control::bindings(sys, &overrides).map_err(|e| PyKeyError::new_err(e))?;
@@ -296,15 +344,33 @@ impl Model {
         let d = PyDict::new(py);
         let num = |mat: &expr::Matrix| -> PyResult<Vec<Vec<f64>>> {
             let v = rollgen_derive::control::numeric(&sys.pool, mat, &b).map_err(err)?;
-            Ok((0..v.nrows()).map(|i| (0..v.ncols()).map(|j| v[(i, j)]).collect()).collect())
+            Ok((0..v.nrows())
+                .map(|i| (0..v.ncols()).map(|j| v[(i, j)]).collect())
+                .collect())
         };
         let (nx, nu, ny) = (m.state.len(), m.inputs.len(), m.outputs.len());
-        for (key, mat, shape) in [("A", &ra, [nx, nx]), ("B", &rb, [nx, nu]), ("C", &rc, [ny, nx]), ("D", &rd, [ny, nu]), ("E", &m.e, [nx, nu])] {
+        for (key, mat, shape) in [
+            ("A", &ra, [nx, nx]),
+            ("B", &rb, [nx, nu]),
+            ("C", &rc, [ny, nx]),
+            ("D", &rd, [ny, nu]),
+            ("E", &m.e, [nx, nu]),
+        ] {
             // An empty matrix keeps its shape by the names (no inputs: B is nx × 0).
             let data = num(mat)?.concat();
-            let data = if data.is_empty() { vec![0.0; shape[0] * shape[1]] } else { data };
+            let data = if data.is_empty() {
+                vec![0.0; shape[0] * shape[1]]
+            } else {
+                data
+            };
             if data.len() != shape[0] * shape[1] {
-                return Err(err(format!("linear model `{}`: {key} has {} entries, not {} × {}", m.name, data.len(), shape[0], shape[1])));
+                return Err(err(format!(
+                    "linear model `{}`: {key} has {} entries, not {} × {}",
+                    m.name,
+                    data.len(),
+                    shape[0],
+                    shape[1]
+                )));
             }
             d.set_item(key, PyArray1::from_vec(py, data).reshape(shape)?)?;
         }
@@ -372,17 +438,29 @@ struct Ode {
 
 #[pymethods]
 impl Ode {
-    fn __call__<'py>(&self, py: Python<'py>, t: f64, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn __call__<'py>(
+        &self,
+        py: Python<'py>,
+        t: f64,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let _ = t;
         let a = floats(py, x)?;
         let ro = a.readonly();
         let xs = ro.as_slice().map_err(err)?;
         if xs.len() != self.n {
-            return Err(PyValueError::new_err(format!("x has {} entries; `{}` has {} states", xs.len(), self.model.name(), self.n)));
+            return Err(PyValueError::new_err(format!(
+                "x has {} entries; `{}` has {} states",
+                xs.len(),
+                self.model.name(),
+                self.n
+            )));
         }
         let ud = vec![0.0; self.u.len()];
         let mut out = vec![0.0; self.n];
-        self.model.rhs(&self.params, xs, &self.u, &ud, &mut out).map_err(err)?;
+        self.model
+            .rhs(&self.params, xs, &self.u, &ud, &mut out)
+            .map_err(err)?;
         Ok(PyArray1::from_vec(py, out))
     }
 }
@@ -391,7 +469,11 @@ impl Ode {
 /// outputs) as numpy arrays, and `events` (name, time).
 #[pyfunction]
 #[pyo3(signature = (scenario_path, params=None))]
-fn simulate<'py>(py: Python<'py>, scenario_path: PathBuf, params: Option<&Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyDict>> {
+fn simulate<'py>(
+    py: Python<'py>,
+    scenario_path: PathBuf,
+    params: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
     let mut extra = std::collections::BTreeMap::new();
     if let Some(d) = params {
         for (k, v) in d.iter() {
@@ -415,14 +497,22 @@ fn simulate<'py>(py: Python<'py>, scenario_path: PathBuf, params: Option<&Bound<
 #[pyfunction]
 fn _study_cases(path: PathBuf) -> PyResult<Vec<String>> {
     let l = rollgen::study::load_checked(&path).map_err(|d| SpecError::new_err(d.render()))?;
-    Ok(l.file.cases.iter().map(|c| c.get_ref().name.get_ref().clone()).collect())
+    Ok(l.file
+        .cases
+        .iter()
+        .map(|c| c.get_ref().name.get_ref().clone())
+        .collect())
 }
 
 /// Run a study's cases at `indices` (all when `None`): a dict with `columns`, `cases` (names)
 /// and `rows` (one list of floats per case, NaN where the case gives no value).
 #[pyfunction]
 #[pyo3(signature = (path, indices=None))]
-fn _study_run<'py>(py: Python<'py>, path: PathBuf, indices: Option<Vec<usize>>) -> PyResult<Bound<'py, PyDict>> {
+fn _study_run<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    indices: Option<Vec<usize>>,
+) -> PyResult<Bound<'py, PyDict>> {
     let r = py
         .detach(|| rollgen::study::run_selected(&path, indices.as_deref(), &|_, _| {}))
         .map_err(|d| SpecError::new_err(d.render()))?;
@@ -430,10 +520,18 @@ fn _study_run<'py>(py: Python<'py>, path: PathBuf, indices: Option<Vec<usize>>) 
     let rows: Vec<Vec<f64>> = r
         .cases
         .iter()
-        .map(|c| r.columns.iter().map(|k| c.values.get(k).copied().unwrap_or(f64::NAN)).collect())
+        .map(|c| {
+            r.columns
+                .iter()
+                .map(|k| c.values.get(k).copied().unwrap_or(f64::NAN))
+                .collect()
+        })
         .collect();
     d.set_item("columns", &r.columns)?;
-    d.set_item("cases", r.cases.iter().map(|c| c.case.name.clone()).collect::<Vec<_>>())?;
+    d.set_item(
+        "cases",
+        r.cases.iter().map(|c| c.case.name.clone()).collect::<Vec<_>>(),
+    )?;
     d.set_item("rows", rows)?;
     Ok(d)
 }

@@ -400,7 +400,13 @@ impl Dopri5 {
     /// short form of [`Dopri5::solve`]. With `Dopri5::default()` the tolerances are
     /// `rollgen simulate`'s defaults (rtol 1e-9, atol 1e-12), so a crate and a scenario with no
     /// `[integrator]` section give the same trajectory.
-    pub fn run(&self, f: &mut dyn Rhs, t0: f64, x0: &[f64], t_end: f64) -> Result<Solution, IntegrationError> {
+    pub fn run(
+        &self,
+        f: &mut dyn Rhs,
+        t0: f64,
+        x0: &[f64],
+        t_end: f64,
+    ) -> Result<Solution, IntegrationError> {
         self.solve(f, t0, x0, t_end, &[], &mut [], &mut |_| {})
     }
 

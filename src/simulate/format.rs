@@ -36,13 +36,22 @@ impl Value {
         let end = (1..=t.len())
             .rev()
             .filter(|&k| t.is_char_boundary(k))
-            .find(|&k| t[..k].trim_end().parse::<f64>().is_ok_and(|x| x.is_finite()) && !t[..k].ends_with(['e', 'E']))
-            .ok_or_else(|| format!("`{t}` is not a number followed by its unit (`80 deg`, `-16000 rpm`, `0.5 m`)"))?;
+            .find(|&k| {
+                t[..k].trim_end().parse::<f64>().is_ok_and(|x| x.is_finite()) && !t[..k].ends_with(['e', 'E'])
+            })
+            .ok_or_else(|| {
+                format!("`{t}` is not a number followed by its unit (`80 deg`, `-16000 rpm`, `0.5 m`)")
+            })?;
         let x: f64 = t[..end].trim_end().parse().expect("parsed above");
         match rollgen_derive::units::parse(&t[end..]) {
             Ok(Some(u)) => Ok((x, Some(u))),
-            Ok(None) => Err(format!("`{t}` gives no unit: write the number alone, in SI units, or a number and its unit")),
-            Err(e) => Err(format!("`{t}`: the unit `{}` does not parse: {e}", t[end..].trim())),
+            Ok(None) => Err(format!(
+                "`{t}` gives no unit: write the number alone, in SI units, or a number and its unit"
+            )),
+            Err(e) => Err(format!(
+                "`{t}`: the unit `{}` does not parse: {e}",
+                t[end..].trim()
+            )),
         }
     }
 }
@@ -79,8 +88,7 @@ pub struct ScenarioFile {
     pub finding: Vec<Finding>,
 }
 
-impl ScenarioFile {
-}
+impl ScenarioFile {}
 
 /// A comparison of the scenario with the source text; the numbers are asserted by the tests
 /// in `tests/simulation.rs`.
@@ -332,8 +340,16 @@ impl Loaded {
     /// A scenario's value of the quantity `name` of `sys` in SI: a bare number as written; a
     /// number with its unit converted, its dimension checked against the quantity's (a
     /// quantity of unknown dimension, a parameter without a unit, takes the unit's word).
-    pub fn si_value(&self, sys: &rollgen_derive::system::System, name: &Name, v: &Quantity) -> Result<f64, Diagnostic> {
-        let (x, unit) = v.get_ref().parts().map_err(|m| self.at(v.span(), m).label("not a quantity"))?;
+    pub fn si_value(
+        &self,
+        sys: &rollgen_derive::system::System,
+        name: &Name,
+        v: &Quantity,
+    ) -> Result<f64, Diagnostic> {
+        let (x, unit) = v
+            .get_ref()
+            .parts()
+            .map_err(|m| self.at(v.span(), m).label("not a quantity"))?;
         let Some(u) = unit else { return Ok(x) };
         if let Some(d) = rollgen_derive::units::dimension_of(sys, name.get_ref()) {
             if !u.dim.same(d) {
@@ -345,7 +361,15 @@ impl Loaded {
                     }
                 };
                 return Err(self
-                    .at(v.span(), format!("`{}` is a quantity in {}, but this value is in {}", name.get_ref(), words(d), words(u.dim)))
+                    .at(
+                        v.span(),
+                        format!(
+                            "`{}` is a quantity in {}, but this value is in {}",
+                            name.get_ref(),
+                            words(d),
+                            words(u.dim)
+                        ),
+                    )
                     .label("wrong unit")
                     .help(format!("give `{}` in a unit of {}", name.get_ref(), words(d))));
             }

@@ -231,7 +231,13 @@ fn prepare_on(
             }
             Err(v) => {
                 let d = l
-                    .at(spec_at.clone(), format!("the initial state violates a configuration constraint: the {} is {:.6e}, not 0", v.what, v.value))
+                    .at(
+                        spec_at.clone(),
+                        format!(
+                            "the initial state violates a configuration constraint: the {} is {:.6e}, not 0",
+                            v.what, v.value
+                        ),
+                    )
                     .label("the model")
                     .help("give the dependent coordinates values that satisfy it under [initial]");
                 return Err(l.fail(vec![d]));
@@ -426,7 +432,11 @@ fn prepare_on(
             .chain(inputs.iter())
             .map(|s| rollgen_derive::units::unit_text(ctx.sys, s))
             .chain(ctrl_names.iter().map(|_| String::new()))
-            .chain(filter_names.iter().map(|f| rollgen_derive::units::unit_text(ctx.sys, f.trim_end_matches("_filtered"))))
+            .chain(
+                filter_names
+                    .iter()
+                    .map(|f| rollgen_derive::units::unit_text(ctx.sys, f.trim_end_matches("_filtered"))),
+            )
             .collect(),
         names: names
             .iter()

@@ -299,7 +299,9 @@ mod tests {
     fn the_envelope_keeps_short_series_and_the_extremes_of_long_ones() {
         let short: Vec<(f64, f64)> = (0..100).map(|i| (i as f64, (i as f64).sin())).collect();
         assert_eq!(envelope(&short, 1000), short);
-        let long: Vec<(f64, f64)> = (0..1_000_000).map(|i| (i as f64, (i as f64 * 0.001).sin())).collect();
+        let long: Vec<(f64, f64)> = (0..1_000_000)
+            .map(|i| (i as f64, (i as f64 * 0.001).sin()))
+            .collect();
         let e = envelope(&long, 20_000);
         assert!(e.len() <= 20_000 && e.len() > 10_000, "{}", e.len());
         let max = |v: &[(f64, f64)]| v.iter().map(|p| p.1).fold(f64::MIN, f64::max);

@@ -192,7 +192,10 @@ fn tokenize(t: &str) -> Result<Vec<String>, String> {
     let mut joined: Vec<String> = Vec::new();
     let mut k = 0;
     while k < out.len() {
-        if out[k] == "^" && out.get(k + 1).is_some_and(|x| x == "-") && out.get(k + 2).is_some_and(|x| x == "^") {
+        if out[k] == "^"
+            && out.get(k + 1).is_some_and(|x| x == "-")
+            && out.get(k + 2).is_some_and(|x| x == "^")
+        {
             joined.push("^".into());
             joined.push(format!("-{}", out.get(k + 3).cloned().unwrap_or_default()));
             k += 4;
@@ -453,7 +456,12 @@ pub fn dimension_of(sys: &System, name: &str) -> Option<Dim> {
     if let Some(p) = sys.param(name) {
         return c.dims.by_sym.get(&p.sym).copied().flatten();
     }
-    let coord = |n: &str| sys.coords.iter().find(|c| c.name == n).and_then(|k| sys.pool.as_sym(k.q));
+    let coord = |n: &str| {
+        sys.coords
+            .iter()
+            .find(|c| c.name == n)
+            .and_then(|k| sys.pool.as_sym(k.q))
+    };
     if let Some(q) = coord(name) {
         return c.dims.by_sym.get(&q).copied().flatten();
     }
@@ -471,7 +479,9 @@ pub fn unit_text(sys: &System, name: &str) -> String {
     if let Some(p) = sys.param(name) {
         return p.unit.clone();
     }
-    let Some(d) = dimension_of(sys, name) else { return String::new() };
+    let Some(d) = dimension_of(sys, name) else {
+        return String::new();
+    };
     let per_s = |k: i32| match k {
         0 => String::new(),
         1 => "/s".to_string(),
@@ -526,7 +536,9 @@ fn unit_of(
             let msg = format!("{what} `{name}`: unit `{unit}`: {e}");
             let help = "SI units and the usual derived ones, e.g. `kg m^2`, `m/s^2`, `N m s/rad`, `rad/s`, `V`, `ohm`, `deg`, `rpm`; `1` for a pure number";
             errors.push(match at {
-                Some((f, span)) => Diagnostic::at(*f, span.clone(), msg).label("not a unit").help(help),
+                Some((f, span)) => Diagnostic::at(*f, span.clone(), msg)
+                    .label("not a unit")
+                    .help(help),
                 None => Diagnostic::global(msg).help(help),
             });
             None
@@ -633,16 +645,17 @@ impl Checker<'_> {
             return; // the first inconsistency is the one to fix
         }
         let msg = match self.dims.of(&self.sys.pool, e) {
-            Ok(Some(d)) if !d.same(want) => format!(
-                "{what}: `{}` is in {d}, but it must be in {want}",
-                self.text(e)
-            ),
+            Ok(Some(d)) if !d.same(want) => {
+                format!("{what}: `{}` is in {d}, but it must be in {want}", self.text(e))
+            }
             Ok(_) => return,
             Err(m) => self.mismatch(&m, what),
         };
         let help = "the units are the parameters' `unit` keys; a coordinate inside a rotation or a sine is an angle (dimensionless), one in a frame origin a length";
         self.errors.push(match self.loc(e, fallback) {
-            Some((f, span)) => Diagnostic::at(f, span, msg).label("dimensionally inconsistent").help(help),
+            Some((f, span)) => Diagnostic::at(f, span, msg)
+                .label("dimensionally inconsistent")
+                .help(help),
             None => Diagnostic::global(msg).help(help),
         });
     }
@@ -682,18 +695,33 @@ impl Checker<'_> {
             }
         }
         for b in &sys.bodies {
-            self.expect(b.mass, Dim::KG, &format!("the mass of body {}", b.name), Some(&b.at));
+            self.expect(
+                b.mass,
+                Dim::KG,
+                &format!("the mass of body {}", b.name),
+                Some(&b.at),
+            );
             let inertia = Dim::KG.mul(Dim::M.pow(2.0));
             for i in 0..3 {
                 for j in 0..3 {
                     let e = b.inertia.get(i, j);
                     if !self.sys.pool.is_zero(e) {
-                        self.expect(e, inertia, &format!("the inertia of body {}", b.name), Some(&b.at));
+                        self.expect(
+                            e,
+                            inertia,
+                            &format!("the inertia of body {}", b.name),
+                            Some(&b.at),
+                        );
                     }
                 }
             }
             for c in &b.center {
-                self.expect(*c, Dim::M, &format!("the mass centre of body {}", b.name), Some(&b.at));
+                self.expect(
+                    *c,
+                    Dim::M,
+                    &format!("the mass centre of body {}", b.name),
+                    Some(&b.at),
+                );
             }
         }
     }
@@ -731,11 +759,7 @@ impl Checker<'_> {
                 let Some(want) = self.generalized_force(*c) else {
                     continue;
                 };
-                let what = format!(
-                    "the force per unit `{}` on `{}`",
-                    inp.name,
-                    sys.coord(*c).name
-                );
+                let what = format!("the force per unit `{}` on `{}`", inp.name, sys.coord(*c).name);
                 self.expect(*e, want.div(du), &what, inp.at.as_ref());
             }
         }
@@ -768,8 +792,18 @@ pub fn check_energy(sys: &System, kinetic: ExprId, potential: ExprId) -> Vec<Dia
     let mut c = Checker::new(sys);
     // The units were checked when the spec was read (`check`).
     c.errors.clear();
-    c.expect(kinetic, Dim::joule(), "the kinetic energy T", sys.independent_at.as_ref());
-    c.expect(potential, Dim::joule(), "the potential energy V", sys.independent_at.as_ref());
+    c.expect(
+        kinetic,
+        Dim::joule(),
+        "the kinetic energy T",
+        sys.independent_at.as_ref(),
+    );
+    c.expect(
+        potential,
+        Dim::joule(),
+        "the potential energy V",
+        sys.independent_at.as_ref(),
+    );
     c.errors
 }
 

@@ -16,7 +16,6 @@ pub(crate) use crate::analysis_parts::{
 };
 pub use crate::analysis_parts::{poly_in, Analysis, KnownFactors, Transfer};
 
-
 /// Analyse one linear model: over common denominators (`crate::fraction_free`) when its
 /// entries allow, else on expressions; both give the same expressions.
 pub fn analyze(sys: &mut System, model: &LinearModel) -> Analysis {

@@ -296,4 +296,3 @@ impl KnownFactors {
         pool.div(t, b)
     }
 }
-

@@ -367,10 +367,21 @@ fn coalescences(
         }
         // The new pair on the complex side: the one whose real part is nearest two real
         // eigenvalues on the other side.
-        let (complex_side, real_side, to_complex) = if c1.len() > c0.len() { (&c1, e0, true) } else { (&c0, e1, false) };
+        let (complex_side, real_side, to_complex) = if c1.len() > c0.len() {
+            (&c1, e0, true)
+        } else {
+            (&c0, e1, false)
+        };
         let reals: Vec<f64> = real_side.iter().filter(|z| z.im == 0.0).map(|z| z.re).collect();
-        let dist = |z: &Complex<f64>| reals.iter().map(|r| (r - z.re).abs()).fold(f64::INFINITY, f64::min);
-        let Some(new) = complex_side.iter().min_by(|p, q| dist(p).total_cmp(&dist(q))) else { continue };
+        let dist = |z: &Complex<f64>| {
+            reals
+                .iter()
+                .map(|r| (r - z.re).abs())
+                .fold(f64::INFINITY, f64::min)
+        };
+        let Some(new) = complex_side.iter().min_by(|p, q| dist(p).total_cmp(&dist(q))) else {
+            continue;
+        };
         // The pair stays within its spread at the ends of the interval: the conjugate pair's
         // imaginary part on one side, the two real eigenvalues' distance to it on the other.
         let mut reals_near: Vec<f64> = reals.iter().map(|r| (r - new.re).abs()).collect();
@@ -378,7 +389,11 @@ fn coalescences(
         let spread = new.im.abs().max(reals_near.get(1).copied().unwrap_or(0.0));
         let radius = 2.0 * spread + 1e-12 * new.norm().max(1.0);
         let (value, eigenvalue) = locate_coalescence(*p0, *p1, new.re, radius, to_complex, tol, &eig_of)?;
-        out.push(Coalescence { value, eigenvalue, to_complex });
+        out.push(Coalescence {
+            value,
+            eigenvalue,
+            to_complex,
+        });
     }
     Ok(out)
 }

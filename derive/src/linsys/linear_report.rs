@@ -504,7 +504,11 @@ pub fn analyze_text(sys: &mut System, la: &crate::LinearAnalysis, b: &Bindings) 
         for s in &rel.solutions {
             let inputs = inputs_in(sys, *s);
             let value = if !inputs.is_empty() {
-                format!("  (a function of the input{} {})", if inputs.len() > 1 { "s" } else { "" }, inputs.join(", "))
+                format!(
+                    "  (a function of the input{} {})",
+                    if inputs.len() > 1 { "s" } else { "" },
+                    inputs.join(", ")
+                )
             } else {
                 match sys.pool.eval(*s, b) {
                     Ok(v) => format!("  (= {v:.6e} at the spec's values)"),
@@ -552,7 +556,15 @@ pub fn analyze_json(sys: &mut System, la: &crate::LinearAnalysis, b: &Bindings) 
         });
         if an.at_values.is_some() {
             // No exact analysis: the symbolic fields are absent (null), not empty or zero.
-            for k in ["charpoly", "ctrb", "ctrb_det", "ctrb_rank", "obsv", "obsv_det", "obsv_rank"] {
+            for k in [
+                "charpoly",
+                "ctrb",
+                "ctrb_det",
+                "ctrb_rank",
+                "obsv",
+                "obsv_det",
+                "obsv_rank",
+            ] {
                 o[k] = Value::Null;
             }
             o["numeric"] = numeric_only_json(sys, an, b);

@@ -87,10 +87,12 @@ fn sqrt_assuming(form: Form, p: &mut Pool, e: ExprId, positive: &[ExprId]) -> Ex
 /// spec written with z down, as the bicycle benchmark's axes are, would put the contact at the
 /// top of the rim and turn the gravity torque's sign). Checked at the parameters' values.
 pub fn check_ground(sys: &System) -> Vec<Diagnostic> {
-    let rolling = sys
-        .constraints
-        .iter()
-        .any(|c| matches!(c, Constraint::RollingDisk { .. } | Constraint::RollingSphere { .. }));
+    let rolling = sys.constraints.iter().any(|c| {
+        matches!(
+            c,
+            Constraint::RollingDisk { .. } | Constraint::RollingSphere { .. }
+        )
+    });
     if !rolling {
         return vec![];
     }

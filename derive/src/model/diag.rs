@@ -62,7 +62,9 @@ impl Sources {
         // (`/proc/self/environ`): refused by place, and by a size that lies, below.
         if let Ok(real) = std::fs::canonicalize(path) {
             if ["/proc", "/sys", "/dev"].iter().any(|d| real.starts_with(d)) {
-                return Err(fail("it is a special file of the system, not a file a user wrote".into()));
+                return Err(fail(
+                    "it is a special file of the system, not a file a user wrote".into(),
+                ));
             }
         }
         // At most the limit and one byte more is read, whatever the file says its size is.
@@ -71,7 +73,9 @@ impl Sources {
             .and_then(|f| f.take(max + 1).read_to_end(&mut bytes))
             .map_err(|e| fail(e.to_string()))?;
         if meta.len() == 0 && !bytes.is_empty() {
-            return Err(fail("it reports a size of 0 but has content: a special file, not a file a user wrote".into()));
+            return Err(fail(
+                "it reports a size of 0 but has content: a special file, not a file a user wrote".into(),
+            ));
         }
         // Shown as written, with `folder/..` pairs taken out (an `extends` of
         // `../model-specs/x.toml` from `specs/a.toml` is `model-specs/x.toml`).
@@ -80,15 +84,29 @@ impl Sources {
         // (the text kept for the excerpt stops there, so nothing past it is shown).
         if bytes.len() as u64 > max {
             let size = meta.len().max(bytes.len() as u64);
-            return Err(self.at_byte(path, &bytes, max as usize, what, format!(
-                "it has {}{size} bytes, more than the limit of {max} (MAX_FILE_BYTES)",
-                if meta.len() > max { "" } else { "at least " }
-            ), "the limit is passed here", "split the file (a spec may `extends` another) or shorten it"));
+            return Err(self.at_byte(
+                path,
+                &bytes,
+                max as usize,
+                what,
+                format!(
+                    "it has {}{size} bytes, more than the limit of {max} (MAX_FILE_BYTES)",
+                    if meta.len() > max { "" } else { "at least " }
+                ),
+                "the limit is passed here",
+                "split the file (a spec may `extends` another) or shorten it",
+            ));
         }
         if let Some(at) = bytes.iter().position(|&b| b == 0) {
-            return Err(self.at_byte(path, &bytes, at, what,
+            return Err(self.at_byte(
+                path,
+                &bytes,
+                at,
+                what,
                 "it contains NUL bytes: a binary file, not a TOML text".into(),
-                "a NUL byte", "give a TOML text file"));
+                "a NUL byte",
+                "give a TOML text file",
+            ));
         }
         match String::from_utf8(bytes) {
             Ok(text) => Ok(self.add(path, text)),
@@ -110,7 +128,16 @@ impl Sources {
     /// A refusal of the file at `path` located at byte `at` of its content: the file is kept
     /// only up to that byte (lossily decoded), so the excerpt shows the lines before it.
     #[allow(clippy::too_many_arguments)]
-    fn at_byte(&mut self, path: &Path, bytes: &[u8], at: usize, what: &str, msg: String, label: &str, help: &str) -> Diagnostic {
+    fn at_byte(
+        &mut self,
+        path: &Path,
+        bytes: &[u8],
+        at: usize,
+        what: &str,
+        msg: String,
+        label: &str,
+        help: &str,
+    ) -> Diagnostic {
         let mut text = String::from_utf8_lossy(&bytes[..at]).into_owned();
         let end = text.len();
         text.push(' ');

@@ -24,11 +24,20 @@ fn main() {
     };
     // rollgen simulate's defaults (rtol 1e-9, atol 1e-12): the same trajectory as a scenario
     // with no [integrator] section.
-    let sol = Dopri5::default().run(&mut f, 0.0, &x0, 2.0).expect("the hoop integrates");
+    let sol = Dopri5::default()
+        .run(&mut f, 0.0, &x0, 2.0)
+        .expect("the hoop integrates");
     let energy = |x: &[f64]| hoop::Model::energy(&p, x, &[]).expect("finite");
-    println!("model {} ({})", <hoop::Model as runtime::Model>::NAME, hoop::FINGERPRINT);
+    println!(
+        "model {} ({})",
+        <hoop::Model as runtime::Model>::NAME,
+        hoop::FINGERPRINT
+    );
     for (name, v) in hoop::STATE_NAMES.iter().zip(&sol.x_end) {
         println!("{name} = {v:.12}");
     }
-    println!("energy drift {:.3e}", (energy(&sol.x_end) - energy(&x0)).abs() / energy(&x0).abs());
+    println!(
+        "energy drift {:.3e}",
+        (energy(&sol.x_end) - energy(&x0)).abs() / energy(&x0).abs()
+    );
 }

@@ -10,7 +10,6 @@ use std::cell::RefCell;
 use std::cmp::Ordering;
 use std::rc::Rc;
 
-
 /// A pair of `(child, rational)`: a term and its coefficient, or a base and its exponent.
 pub(crate) type Pairs = Rc<[(ExprId, Q)]>;
 
