@@ -129,7 +129,7 @@ pub fn matlab(sys: &System, eqs: &Equations) -> String {
 /// [`matrices`] in `dialect`.
 fn render(sys: &System, eqs: &Equations, dialect: Dialect) -> (Vec<String>, String, String) {
     let pool = &sys.pool;
-    let mats = matrices(sys, eqs);
+    let mats = matrices(eqs);
     let roots: Vec<ExprId> = mats.iter().flat_map(|(_, _, m)| m.data.iter().copied()).collect();
     let shared = shared_nodes(pool, &roots);
     let mut p = Printer {
@@ -258,9 +258,8 @@ fn quoted(v: &[String]) -> String {
 }
 
 /// The matrices written, with their Python names and comments.
-fn matrices(sys: &System, eqs: &Equations) -> Vec<(&'static str, &'static str, Matrix)> {
+fn matrices(eqs: &Equations) -> Vec<(&'static str, &'static str, Matrix)> {
     let col = |v: &[ExprId]| Matrix::column(v.to_vec());
-    let _ = sys;
     vec![
         (
             "Mbar",
