@@ -838,6 +838,80 @@ pub fn bodies(
     })
 }
 
+/// The generated linear models: each model's function, its `LINEAR` entry and its arm of the
+/// `linear` dispatch (by name, into flat slices).
+fn linear_parts(
+    pool: &Pool,
+    linear: &[LinearModel],
+    analyses: &[Analysis],
+    linear_bodies: Vec<TokenStream>,
+) -> (TokenStream, Vec<TokenStream>, TokenStream) {
+    let mut linear_items = TokenStream::new();
+    let mut linear_consts = Vec::new();
+    let mut linear_arms = Vec::new();
+    for ((m, an), body) in linear.iter().zip(analyses).zip(linear_bodies) {
+        let (k, ni, no) = (an.a.rows, an.b.cols, an.c.rows);
+        let (kl, nil, nol) = (ix(k), ix(ni), ix(no));
+        let fname = format_ident!("linear_{}", m.name);
+        let dd = doc(&format!(
+            "Linear model `{}` ({}) about the operating point: ẋ = A x + B u, y = C x + D u, with x = [{}] (deviations), u = [{}], y = [{}]{}.",
+            m.name,
+            m.title,
+            names_list(&m.state),
+            names_list(&m.inputs),
+            names_list(&m.outputs),
+            if m.has_input_rate(pool) {
+                match m.input_rate {
+                    crate::system::InputRate::Neglect => "; the u̇ term E is neglected, as the spec states",
+                    crate::system::InputRate::Keep => "; the u̇ term is kept: the state is x − E u and B, D are B + A E, D + C E",
+                }
+            } else {
+                ""
+            }
+        ));
+        let lname = &m.name;
+        let (kk, kni, nok, noni) = (ix(k * k), ix(k * ni), ix(no * k), ix(no * ni));
+        linear_consts.push(quote!((#lname, #kl, #nil, #nol)));
+        linear_arms.push(quote! {
+            #lname => {
+                check_len("A", a, #kk)?;
+                check_len("B", b, #kni)?;
+                check_len("C", c, #nok)?;
+                check_len("D", d, #noni)?;
+                let mut aa = [[0.0; #kl]; #kl];
+                let mut bb = [[0.0; #nil]; #kl];
+                let mut cc = [[0.0; #kl]; #nol];
+                let mut dd = [[0.0; #nil]; #nol];
+                #fname(p, &mut aa, &mut bb, &mut cc, &mut dd);
+                ::runtime::model::flatten(&aa, a);
+                ::runtime::model::flatten(&bb, b);
+                ::runtime::model::flatten(&cc, c);
+                ::runtime::model::flatten(&dd, d);
+                Ok(true)
+            }
+        });
+        linear_items.extend(quote! {
+            #dd
+            #[allow(non_snake_case, unused_variables, clippy::all)]
+            pub fn #fname(p: &Params, a: &mut [[f64; #kl]; #kl], b: &mut [[f64; #nil]; #kl], c: &mut [[f64; #kl]; #nol], d: &mut [[f64; #nil]; #nol]) {
+                #body
+            }
+        });
+    }
+
+    let linear_dispatch = if linear_arms.is_empty() {
+        quote!(Ok(false))
+    } else {
+        quote! {
+            match name {
+                #(#linear_arms)*
+                _ => Ok(false),
+            }
+        }
+    };
+    (linear_items, linear_consts, linear_dispatch)
+}
+
 /// The generated module of one model, formatted, with its header.
 pub fn generate(
     sys: &mut System,
@@ -947,70 +1021,7 @@ pub fn generate(
     };
     let (state_index, input_index) = (by_name(state_names), by_name(input_names));
 
-    // Linear models.
-    let mut linear_items = TokenStream::new();
-    let mut linear_consts = Vec::new();
-    let mut linear_arms = Vec::new();
-    for ((m, an), body) in linear.iter().zip(analyses).zip(linear_bodies) {
-        let (k, ni, no) = (an.a.rows, an.b.cols, an.c.rows);
-        let (kl, nil, nol) = (ix(k), ix(ni), ix(no));
-        let fname = format_ident!("linear_{}", m.name);
-        let dd = doc(&format!(
-            "Linear model `{}` ({}) about the operating point: ẋ = A x + B u, y = C x + D u, with x = [{}] (deviations), u = [{}], y = [{}]{}.",
-            m.name,
-            m.title,
-            names_list(&m.state),
-            names_list(&m.inputs),
-            names_list(&m.outputs),
-            if m.has_input_rate(pool) {
-                match m.input_rate {
-                    crate::system::InputRate::Neglect => "; the u̇ term E is neglected, as the spec states",
-                    crate::system::InputRate::Keep => "; the u̇ term is kept: the state is x − E u and B, D are B + A E, D + C E",
-                }
-            } else {
-                ""
-            }
-        ));
-        let lname = &m.name;
-        let (kk, kni, nok, noni) = (ix(k * k), ix(k * ni), ix(no * k), ix(no * ni));
-        linear_consts.push(quote!((#lname, #kl, #nil, #nol)));
-        linear_arms.push(quote! {
-            #lname => {
-                check_len("A", a, #kk)?;
-                check_len("B", b, #kni)?;
-                check_len("C", c, #nok)?;
-                check_len("D", d, #noni)?;
-                let mut aa = [[0.0; #kl]; #kl];
-                let mut bb = [[0.0; #nil]; #kl];
-                let mut cc = [[0.0; #kl]; #nol];
-                let mut dd = [[0.0; #nil]; #nol];
-                #fname(p, &mut aa, &mut bb, &mut cc, &mut dd);
-                ::runtime::model::flatten(&aa, a);
-                ::runtime::model::flatten(&bb, b);
-                ::runtime::model::flatten(&cc, c);
-                ::runtime::model::flatten(&dd, d);
-                Ok(true)
-            }
-        });
-        linear_items.extend(quote! {
-            #dd
-            #[allow(non_snake_case, unused_variables, clippy::all)]
-            pub fn #fname(p: &Params, a: &mut [[f64; #kl]; #kl], b: &mut [[f64; #nil]; #kl], c: &mut [[f64; #kl]; #nol], d: &mut [[f64; #nil]; #nol]) {
-                #body
-            }
-        });
-    }
-
-    let linear_dispatch = if linear_arms.is_empty() {
-        quote!(Ok(false))
-    } else {
-        quote! {
-            match name {
-                #(#linear_arms)*
-                _ => Ok(false),
-            }
-        }
-    };
+    let (linear_items, linear_consts, linear_dispatch) = linear_parts(pool, linear, analyses, linear_bodies);
     let title = format!("{} — {}", sys.title, sys.source);
     let mass_doc = doc(&format!("M̄(q), row-major over q₂ = [{}].", names_list(&q2)));
     let force_doc = doc(&format!(
