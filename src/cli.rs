@@ -256,6 +256,40 @@ enum Cmd {
         /// The model spec file (TOML).
         spec: PathBuf,
     },
+    /// Export a spec as an FMU (FMI 3.0, Model Exchange and Co-Simulation): DIR/NAME.fmu.
+    ///
+    /// The parameters are tunable parameters with their units and descriptions, the
+    /// integrated state the continuous states (`der(x)` their derivatives), the spec's inputs
+    /// inputs, and the inputs applied and the spec's `[linear.*]` outputs outputs. Without
+    /// --scenario the model starts at its operating point with the importer's inputs; with
+    /// it, the scenario's controllers, actuators and `[[stop]]`s are inside the FMU, its
+    /// initial state the start values and its integrator Co-Simulation's, and the inputs are
+    /// added to the controllers' commands. A changed parameter designs the controllers again
+    /// at it, as a study's case does.
+    ///
+    /// No compiler runs: the FMU carries the generic runtime library (build it once with
+    /// `cargo build --release -p rollgen-fmu`; it is looked for beside this executable or at
+    /// ROLLGEN_FMU_LIBRARY) and the spec, which the library derives when instantiated.
+    ///
+    /// Examples:
+    ///   rollgen fmu model-specs/disk_ground.toml --out fmus
+    ///   rollgen fmu model-specs/gyrover_system2.toml --scenario model-specs/scenarios/incline_state_feedback.toml --out fmus
+    ///   python -c "import fmpy; print(fmpy.simulate_fmu('fmus/disk_ground.fmu', output=['beta']))"
+    #[command(verbatim_doc_comment)]
+    Fmu {
+        /// The model spec file (TOML).
+        spec: PathBuf,
+        /// The output folder (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// A scenario of this spec whose controllers, initial state and integrator go into
+        /// the FMU.
+        #[arg(long, value_name = "FILE")]
+        scenario: Option<PathBuf>,
+        /// Overwrite files in DIR that rollgen did not write.
+        #[arg(long)]
+        force: bool,
+    },
     /// Print a shell completion script for rollgen.
     ///
     /// Examples:
@@ -388,6 +422,27 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             if checks.iter().any(|c| !c.passed()) {
                 return Err(format!("{}: some checks failed", spec.display()));
             }
+            Ok(())
+        }
+        Cmd::Fmu {
+            spec,
+            out,
+            scenario,
+            force,
+        } => {
+            let lib = crate::fmu::export::library()?;
+            let mut dir = crate::output::OutDir::open(&out, force)?;
+            let e = crate::fmu::export(&spec, scenario.as_deref(), &mut dir, &lib)?;
+            putln!(
+                io.out,
+                "{}: FMI 3.0 (Model Exchange, Co-Simulation), {} variables ({} parameters, {} continuous states), {} bytes, token {}",
+                e.path.display(),
+                e.variables,
+                e.parameters,
+                e.states,
+                e.bytes,
+                e.token
+            );
             Ok(())
         }
         Cmd::Completions { shell } => {

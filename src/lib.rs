@@ -4,6 +4,7 @@ pub mod args;
 pub mod cli;
 pub mod configuration;
 pub mod cost;
+pub mod fmu;
 pub mod output;
 pub mod simulate;
 pub mod study;

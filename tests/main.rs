@@ -9,6 +9,7 @@ mod common;
 mod derive_snapshots;
 mod edges;
 mod fail_corpus;
+mod fmu;
 mod hostile;
 mod linear_checks;
 mod mutation;

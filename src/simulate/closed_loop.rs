@@ -140,6 +140,9 @@ pub struct Prepared {
     pub(crate) configuration: Option<Configuration>,
     pub samples: usize,
     pub duration: f64,
+    /// Added to every input's command (after the control laws, before their limits): the
+    /// inputs an FMU's importer drives. Zero in a scenario run.
+    pub external: Vec<f64>,
 }
 
 impl Prepared {
@@ -221,6 +224,9 @@ impl Prepared {
             }
             u[law.input] += v;
         }
+        for (u, e) in u.iter_mut().zip(&self.external) {
+            *u += e;
+        }
         for law in &self.laws {
             if let Some([lo, hi]) = law.limit {
                 // `limit` is checked when the scenario is read: finite, lo ≤ hi.
@@ -265,10 +271,10 @@ impl Prepared {
         plant.rhs(&x[..nx], u, ud, &mut dx[..nx])
     }
 
-    /// Integrate over `[0, duration]`.
-    pub fn integrate(&self, progress: &mut dyn FnMut(f64)) -> Result<Run, String> {
-        let (nx, nu) = (self.nx, self.nu);
-        let mut scratch = Scratch {
+    /// The evaluation buffers of a run, with the plant's parameters bound.
+    fn scratch(&self) -> Result<Scratch<'_>, String> {
+        let nu = self.nu;
+        Ok(Scratch {
             ucmd: vec![0.0; nu],
             u: vec![0.0; nu],
             ud: vec![0.0; nu],
@@ -277,7 +283,37 @@ impl Prepared {
                 .plant
                 .bind()
                 .map_err(|e| format!("{}: the model's parameters are not usable: {e}", self.label))?,
-        };
+        })
+    }
+
+    /// The `[[stop]]` conditions as terminal events.
+    fn stop_events(&self) -> Vec<Event<'static>> {
+        let mut events: Vec<Event> = Vec::new();
+        for (i, below, above, reason, state) in &self.stops {
+            let i = *i;
+            let name = |cond: String| if reason.is_empty() { cond } else { reason.clone() };
+            if let Some(lo) = *below {
+                events.push(Event {
+                    name: name(format!("{state} < {lo}")),
+                    g: Box::new(move |_, x: &[f64]| x[i] - lo),
+                    terminal: true,
+                });
+            }
+            if let Some(hi) = *above {
+                events.push(Event {
+                    name: name(format!("{state} > {hi}")),
+                    g: Box::new(move |_, x: &[f64]| hi - x[i]),
+                    terminal: true,
+                });
+            }
+        }
+        events
+    }
+
+    /// Integrate over `[0, duration]`.
+    pub fn integrate(&self, progress: &mut dyn FnMut(f64)) -> Result<Run, String> {
+        let (nx, nu) = (self.nx, self.nu);
+        let mut scratch = self.scratch()?;
         let duration = self.duration;
         let deadline = crate::cost::Deadline::start(format!("{}: error: this run", self.label));
         let mut calls = 0u32;
@@ -290,59 +326,9 @@ impl Prepared {
         };
         let ns = self.samples;
         let times: Vec<f64> = (0..ns).map(|i| duration * i as f64 / (ns - 1) as f64).collect();
-        let mut events: Vec<Event> = Vec::new();
-        for (i, below, above, reason, state) in &self.stops {
-            let i = *i;
-            if let Some(lo) = *below {
-                events.push(Event {
-                    name: if reason.is_empty() {
-                        format!("{state} < {lo}")
-                    } else {
-                        reason.clone()
-                    },
-                    g: Box::new(move |_, x: &[f64]| x[i] - lo),
-                    terminal: true,
-                });
-            }
-            if let Some(hi) = *above {
-                events.push(Event {
-                    name: if reason.is_empty() {
-                        format!("{state} > {hi}")
-                    } else {
-                        reason.clone()
-                    },
-                    g: Box::new(move |_, x: &[f64]| hi - x[i]),
-                    terminal: true,
-                });
-            }
-        }
+        let mut events = self.stop_events();
         let mut report = |t: f64| progress(t / duration);
-        let sol = match self.method {
-            Method::Dopri5 => self.solver.solve(
-                &mut rhs,
-                0.0,
-                &self.x0,
-                duration,
-                &times,
-                &mut events,
-                &mut report,
-            ),
-            Method::Dop853 => runtime::integrate::Dop853 {
-                rtol: self.solver.rtol,
-                atol: self.solver.atol,
-                max_steps: self.solver.max_steps,
-                ..Default::default()
-            }
-            .solve(
-                &mut rhs,
-                0.0,
-                &self.x0,
-                duration,
-                &times,
-                &mut events,
-                &mut report,
-            ),
-        }
+        let sol = self.solve(&mut rhs, 0.0, &self.x0, duration, &times, &mut events, &mut report)
         .map_err(|e: IntegrationError| {
             format!(
                 "{}: error: the integration failed {e}\n  the state's names: [{}]\n  help: a tighter [integrator] rtol and atol, a shorter duration, or a [[stop]] before the model leaves its valid range",
@@ -389,6 +375,158 @@ impl Prepared {
             t_end: sol.t_end,
             drift,
         })
+    }
+}
+
+impl Prepared {
+    /// Integrate with the scenario's method and tolerances.
+    #[allow(clippy::too_many_arguments)]
+    fn solve(
+        &self,
+        rhs: &mut dyn runtime::integrate::Rhs,
+        t0: f64,
+        x0: &[f64],
+        t1: f64,
+        times: &[f64],
+        events: &mut [Event<'_>],
+        report: &mut dyn FnMut(f64),
+    ) -> Result<runtime::integrate::Solution, IntegrationError> {
+        solve_with(&self.solver, self.method, rhs, t0, x0, t1, times, events, report)
+    }
+
+    // The closed loop as an outside integrator or an FMU drives it: the integrated vector
+    // `[plant | actuators | controller integrators | filters]`, its vector field, and steps.
+
+    /// The integrated vector's initial value.
+    pub fn initial(&self) -> &[f64] {
+        &self.x0
+    }
+
+    /// How many entries of the integrated vector are the plant's own state.
+    pub fn n_plant(&self) -> usize {
+        self.nx
+    }
+
+    /// The names of the integrated vector's entries: the plant's states, `INPUT_actuator`
+    /// for each kinematic input's actuator, then the controller and filter states.
+    pub fn state_names(&self) -> Vec<String> {
+        let (nx, nu) = (self.nx, self.nu);
+        let mut v: Vec<String> = self.names[..nx].to_vec();
+        for j in 0..nu {
+            if self.kin_slot[j].is_some() {
+                v.push(format!("{}_actuator", self.names[nx + j]));
+            }
+        }
+        v.extend(self.names[nx + nu..].iter().cloned());
+        v
+    }
+
+    /// The units of [`Prepared::state_names`] (`""` where none is known).
+    pub fn state_units(&self) -> Vec<String> {
+        let (nx, nu) = (self.nx, self.nu);
+        let mut v: Vec<String> = self.units[..nx].to_vec();
+        for j in 0..nu {
+            if self.kin_slot[j].is_some() {
+                v.push(self.units[nx + j].clone());
+            }
+        }
+        v.extend(self.units[nx + nu..].iter().cloned());
+        v
+    }
+
+    /// The model's inputs, in order, with their units.
+    pub fn inputs(&self) -> Vec<(String, String)> {
+        let r = self.nx..self.nx + self.nu;
+        self.names[r.clone()]
+            .iter()
+            .cloned()
+            .zip(self.units[r].iter().cloned())
+            .collect()
+    }
+
+    /// The nonlinear plant's parameter names and the run's values, in the model's order.
+    pub fn plant_params(&self) -> Option<(Vec<String>, Vec<f64>)> {
+        match &self.plant {
+            Plant::Nonlinear { model, params, .. } => Some((
+                model.param_names().iter().map(|s| s.to_string()).collect(),
+                params.clone(),
+            )),
+            Plant::Linear { .. } => None,
+        }
+    }
+
+    /// The vector field of the closed loop at (t, x).
+    pub fn field(&self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), String> {
+        let mut scratch = self.scratch()?;
+        self.rhs(t, x, dx, &mut scratch)
+    }
+
+    /// The inputs applied to the plant at (t, x): an actuator's state, else the command.
+    pub fn applied(&self, t: f64, x: &[f64], u: &mut [f64]) {
+        self.command(&self.sources(), t, x, u);
+        for (j, u) in u.iter_mut().enumerate() {
+            if let Some(s) = self.kin_slot[j] {
+                *u = x[s];
+            }
+        }
+    }
+
+    /// Advance `x` from `t0` to `t1` with the scenario's method and tolerances (`tol`
+    /// replaces its rtol when given), stopping early at a `[[stop]]`: returns the time
+    /// reached and the stop's reason when one fired.
+    pub fn advance(
+        &self,
+        t0: f64,
+        x: &mut [f64],
+        t1: f64,
+        tol: Option<f64>,
+    ) -> Result<(f64, Option<String>), String> {
+        let mut scratch = self.scratch()?;
+        let mut rhs = |t: f64, x: &[f64], dx: &mut [f64]| self.rhs(t, x, dx, &mut scratch);
+        let mut events = self.stop_events();
+        let mut solver = self.solver.clone();
+        if let Some(r) = tol {
+            solver.rtol = r;
+        }
+        let sol = solve_with(
+            &solver,
+            self.method,
+            &mut rhs,
+            t0,
+            x,
+            t1,
+            &[],
+            &mut events,
+            &mut |_| {},
+        )
+        .map_err(|e| format!("the integration failed {e}"))?;
+        x.copy_from_slice(&sol.x_end);
+        Ok((sol.t_end, sol.events.first().map(|(n, _, _)| n.clone())))
+    }
+}
+
+/// Integrate with a method and its tolerances.
+#[allow(clippy::too_many_arguments)]
+fn solve_with(
+    solver: &Dopri5,
+    method: Method,
+    rhs: &mut dyn runtime::integrate::Rhs,
+    t0: f64,
+    x0: &[f64],
+    t1: f64,
+    times: &[f64],
+    events: &mut [Event<'_>],
+    report: &mut dyn FnMut(f64),
+) -> Result<runtime::integrate::Solution, IntegrationError> {
+    match method {
+        Method::Dopri5 => solver.solve(rhs, t0, x0, t1, times, events, report),
+        Method::Dop853 => runtime::integrate::Dop853 {
+            rtol: solver.rtol,
+            atol: solver.atol,
+            max_steps: solver.max_steps,
+            ..Default::default()
+        }
+        .solve(rhs, t0, x0, t1, times, events, report),
     }
 }
 

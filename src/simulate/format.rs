@@ -330,6 +330,8 @@ pub struct Loaded {
     pub file: FileId,
     pub path: PathBuf,
     pub sc: ScenarioFile,
+    /// The spec to use instead of the one `[scenario] spec` names (an FMU's copy of it).
+    pub spec_override: Option<PathBuf>,
 }
 
 impl Loaded {
@@ -382,6 +384,9 @@ impl Loaded {
     }
     /// The spec file named by `[scenario] spec`, relative to the scenario.
     pub fn spec_path(&self) -> PathBuf {
+        if let Some(p) = &self.spec_override {
+            return p.clone();
+        }
         self.path
             .parent()
             .unwrap_or(Path::new("."))
@@ -398,12 +403,27 @@ impl Loaded {
 
 /// Read a scenario and check what needs only the file.
 pub fn load(path: &Path) -> Result<Loaded, Diagnostics> {
-    let (sources, file, sc) = rollgen_derive::diag::parse_file::<ScenarioFile>(path, "scenario")?;
+    let parsed = rollgen_derive::diag::parse_file::<ScenarioFile>(path, "scenario")?;
+    checked(path, parsed)
+}
+
+/// A scenario's text read and checked as [`load`] does a file's (`path` labels its
+/// diagnostics and resolves `[scenario] spec`).
+pub fn load_text(path: &Path, text: String) -> Result<Loaded, Diagnostics> {
+    let parsed = rollgen_derive::diag::parse_text::<ScenarioFile>(path, text)?;
+    checked(path, parsed)
+}
+
+fn checked(
+    path: &Path,
+    (sources, file, sc): (rollgen_derive::diag::Sources, FileId, ScenarioFile),
+) -> Result<Loaded, Diagnostics> {
     let l = Loaded {
         sources,
         file,
         path: path.to_path_buf(),
         sc,
+        spec_override: None,
     };
     let errors = check(&l);
     if errors.is_empty() {

@@ -452,6 +452,7 @@ fn prepare_on(
         configuration,
         samples: l.samples(),
         duration,
+        external: vec![0.0; nu],
     };
     // Every plotted series is a column of the run.
     for p in &sc.plot {

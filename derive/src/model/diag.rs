@@ -180,6 +180,23 @@ pub fn parse_file<T: serde::de::DeserializeOwned>(
         Ok(id) => id,
         Err(d) => return Err(Diagnostics::new(sources, vec![d])),
     };
+    parse_source(sources, id)
+}
+
+/// As [`parse_file`], for a text already in memory (labelled with `path` in diagnostics).
+pub fn parse_text<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    text: String,
+) -> Result<(Sources, FileId, T), Diagnostics> {
+    let mut sources = Sources::default();
+    let id = sources.add(path, text);
+    parse_source(sources, id)
+}
+
+fn parse_source<T: serde::de::DeserializeOwned>(
+    sources: Sources,
+    id: FileId,
+) -> Result<(Sources, FileId, T), Diagnostics> {
     match toml::from_str::<T>(&sources.get(id).text) {
         Ok(v) => Ok((sources, id, v)),
         Err(e) => {
