@@ -95,20 +95,25 @@ def main():
     assert np.allclose(lam(0.0, x), rhs(0.0, x), rtol=1e-9, atol=1e-12), (lam(0.0, x), rhs(0.0, x))
     lam_call = [per_call(lambda: lam(0.0, x), 2000) for _ in range(3)]
     print(f"   lambdify + numpy rhs: {min(lam_call) * 1e6:.1f} to {max(lam_call) * 1e6:.1f} µs a call")
-    # gyrover_ground open loop falls flat (a singular M̄) within 0.5 s: the integrations are of
-    # the simplified Gyrover (System[2], gyrover_system2, 10 states) for 5 s and of the rolling
-    # disk's wobble (disk_wobble.toml) for 10 s.
-    for spec, T in [("gyrover_system2", 5.0), ("disk_ground", 10.0)]:
-        solve(rollgen.load(ROOT / "model-specs" / f"{spec}.toml"), T)
+    # gyrover_ground open loop falls flat (a singular M̄) within a second: its integration is
+    # 0.4 s from β = π/2 − 0.01, γ̇ = 15 rad/s (5,342 evaluations); then the simplified Gyrover
+    # (System[2], gyrover_system2, 10 states) for 5 s and the rolling disk's wobble
+    # (disk_wobble.toml) for 10 s, from β = 80°, γ̇ = 15 rad/s.
+    for spec, T, beta in [
+        ("gyrover_ground", 0.4, np.pi / 2 - 0.01),
+        ("gyrover_system2", 5.0, 1.3962634015954636),
+        ("disk_ground", 10.0, 1.3962634015954636),
+    ]:
+        solve(rollgen.load(ROOT / "model-specs" / f"{spec}.toml"), T, beta)
     return 0
 
 
-def solve(m, T):
+def solve(m, T, beta):
     from scipy.integrate import solve_ivp
 
     f, lam = m.ode(), lambdified_rhs(m)
     x = np.zeros(len(m.states))
-    x[m.states.index("beta")] = 1.3962634015954636
+    x[m.states.index("beta")] = beta
     x[m.states.index("gammad")] = 15.0
     print(f"model {m.name}: {len(m.states)} states, backend {m.backend}")
     a_t, b_t = [], []
