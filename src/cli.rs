@@ -256,6 +256,37 @@ enum Cmd {
         /// The model spec file (TOML).
         spec: PathBuf,
     },
+    /// Find a steady motion: the shape (lean, steer, pitch) constant, the cyclic coordinates
+    /// (positions, heading, wheel angles: those absent from M̄, N̄ and B̄) turning at constant
+    /// rates, the dependent coordinates on their configuration constraints.
+    ///
+    /// The variables are the shape coordinates, the cyclic rates, the inputs and (with
+    /// --guess) parameters; --fix holds some, the rest are solved by Newton's method with
+    /// the exact symbolic Jacobian (damped when a full step does not lower the residual).
+    /// The equations are F = B̄u + R − N̄ = 0 and the configuration constraints, less the rows
+    /// every steady motion satisfies (the disk's heading and spin equations); their count
+    /// must equal the unknowns'. Prints every value, the residual, and the linearisation
+    /// about the motion (the shape coordinates and the rates) with its eigenvalues and
+    /// stability; zero eigenvalues are the directions along the family of steady motions.
+    ///
+    /// Examples:
+    ///   rollgen steady model-specs/disk_ground.toml --fix beta=1.2,gammad=15
+    ///   rollgen steady model-specs/bicycle_whipple.toml --fix delta=0.02,T_phi=0,T_delta=0 --guess phi=0.05,thetaRd=-20
+    #[command(verbatim_doc_comment)]
+    Steady {
+        /// The model spec file (TOML).
+        spec: PathBuf,
+        /// Variables held at these values: NAME=VALUE,... (constant expressions such as pi/3).
+        #[arg(long, value_name = "NAME=VALUE,...")]
+        fix: Option<String>,
+        /// Start values of unknowns (default: the operating point); a parameter named here is
+        /// solved for.
+        #[arg(long, value_name = "NAME=VALUE,...")]
+        guess: Option<String>,
+        /// Print JSON: {"values", "residual", "eigenvalues", "stable", …}.
+        #[arg(long)]
+        json: bool,
+    },
     /// Export a spec as an FMU (FMI 3.0, Model Exchange and Co-Simulation): DIR/NAME.fmu.
     ///
     /// The parameters are tunable parameters with their units and descriptions, the
@@ -421,6 +452,24 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             );
             if checks.iter().any(|c| !c.passed()) {
                 return Err(format!("{}: some checks failed", spec.display()));
+            }
+            Ok(())
+        }
+        Cmd::Steady {
+            spec,
+            fix,
+            guess,
+            json,
+        } => {
+            let fix = crate::args::assignments("--fix", fix.as_deref())?;
+            let guess = crate::args::assignments("--guess", guess.as_deref())?;
+            let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
+            let st = crate::steady::solve(&mut sys, &eqs, &fix, &guess)
+                .map_err(|e| format!("{}: error: {e}", spec.display()))?;
+            if json {
+                putln!(io.out, "{}", crate::steady::json(&sys.name, &st));
+            } else {
+                put!(io.out, "{}", crate::steady::text(&sys.name, &st));
             }
             Ok(())
         }

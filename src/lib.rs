@@ -7,6 +7,7 @@ pub mod cost;
 pub mod fmu;
 pub mod output;
 pub mod simulate;
+pub mod steady;
 pub mod study;
 pub mod verify;
 

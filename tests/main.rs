@@ -20,6 +20,7 @@ mod published_errata;
 mod runtime_path;
 mod seed_models;
 mod simulation;
+mod steady;
 mod terminal;
 mod textbook;
 mod units;

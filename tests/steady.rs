@@ -1,0 +1,270 @@
+//! `rollgen steady`: steady motions against an independent closed form (the rolling disk),
+//! the published capsize speed (the bicycle's hands-free turns shrink onto it), and the
+//! nonlinear simulation started on them (they stay on their circles).
+
+use crate::common::*;
+use rollgen::steady::{self, Steady};
+
+fn solve(spec: &str, fix: &[(&str, f64)], guess: &[(&str, f64)]) -> Result<Steady, String> {
+    let (mut sys, eqs) = derive(&root().join("model-specs").join(format!("{spec}.toml")));
+    let own = |v: &[(&str, f64)]| v.iter().map(|(n, x)| (n.to_string(), *x)).collect::<Vec<_>>();
+    steady::solve(&mut sys, &eqs, &own(fix), &own(guess))
+}
+
+fn value(st: &Steady, name: &str) -> f64 {
+    st.values
+        .iter()
+        .find(|v| v.0 == name)
+        .unwrap_or_else(|| panic!("no {name}"))
+        .1
+}
+
+/// The rolling disk's steady motions, derived independently of rollgen (Newton–Euler about
+/// the centre, checked against a separate Lagrangian with multipliers and by integrating
+/// those equations): (I_x + mR²) sβ cβ α̇² + (2I_x + mR²) sβ γ̇ α̇ + m g R cβ = 0, so the two
+/// roots in α̇, the slow (gyroscopic precession) one first.
+fn disk_roots(beta: f64, gammad: f64) -> (f64, f64) {
+    let (m, r, ix, g) = (1.25, 0.17, 0.009031, 9.81);
+    let (s, c) = (beta.sin(), beta.cos());
+    let a = (ix + m * r * r) * s * c;
+    let b = (2.0 * ix + m * r * r) * s * gammad;
+    let k = m * g * r * c;
+    let q = -0.5 * (b + b.signum() * (b * b - 4.0 * a * k).sqrt());
+    let (r1, r2) = (k / q, q / a);
+    if r1.abs() < r2.abs() {
+        (r1, r2)
+    } else {
+        (r2, r1)
+    }
+}
+
+#[test]
+fn the_rolling_disk_circles_as_its_closed_form_says() {
+    for (beta, gammad) in [(1.2, 15.0), (0.9, 8.0), (2.0, -12.0)] {
+        let (slow, fast) = disk_roots(beta, gammad);
+        let st = solve("disk_ground", &[("beta", beta), ("gammad", gammad)], &[]).unwrap();
+        let a = value(&st, "alphad");
+        assert!(
+            (a - slow).abs() <= 1e-12 * slow.abs(),
+            "β = {beta}: {a} vs {slow}"
+        );
+        let st = solve(
+            "disk_ground",
+            &[("beta", beta), ("gammad", gammad)],
+            &[("alphad", fast * 1.1)],
+        )
+        .unwrap();
+        let a = value(&st, "alphad");
+        assert!(
+            (a - fast).abs() <= 1e-12 * fast.abs(),
+            "β = {beta}: {a} vs {fast}"
+        );
+        // The heading and spin equations hold at every steady motion and are left out.
+        assert_eq!(st.equations, ["the beta equation"]);
+        assert_eq!(st.cyclic, ["X", "Y", "alpha", "gamma"]);
+    }
+}
+
+/// Simulate `spec` for `duration` from the steady motion `st` (its shape and rates; every
+/// other state 0); the worst drift of the shape and of the rates.
+fn simulate_from(spec: &str, st: &Steady, duration: f64) -> (f64, rollgen::simulate::Run) {
+    let spec_path = root().join("model-specs").join(format!("{spec}.toml"));
+    let mut text = format!(
+        "[scenario]\nname = \"steady\"\nspec = \"{}\"\nduration = {duration:?}\nsamples = 401\n\n[integrator]\nmethod = \"dop853\"\nrtol = 1e-12\natol = 1e-14\n\n[initial]\n",
+        spec_path.display()
+    );
+    for (n, x, kind, _) in &st.values {
+        if matches!(kind, steady::Kind::Shape | steady::Kind::Rate) {
+            text.push_str(&format!("{n} = {x:?}\n"));
+        }
+    }
+    // The parameters as solved (or fixed), the inputs held at their steady values.
+    text.push_str("\n[params]\n");
+    for (n, x, kind, _) in &st.values {
+        if *kind == steady::Kind::Parameter {
+            text.push_str(&format!("{n} = {x:?}\n"));
+        }
+    }
+    for (n, x, kind, _) in &st.values {
+        if *kind == steady::Kind::Input && *x != 0.0 {
+            text.push_str(&format!("\n[[control]]\ninput = \"{n}\"\noffset = {x:?}\n"));
+        }
+    }
+    let l = rollgen::simulate::format::load_text(&std::env::temp_dir().join("steady.toml"), text)
+        .map_err(|d| d.render())
+        .unwrap();
+    let prep = rollgen::simulate::prepare_loaded(&l, &Default::default())
+        .map_err(|d| d.render())
+        .unwrap();
+    let run = prep.integrate(&mut |_| {}).unwrap();
+    assert_eq!(run.t_end, duration);
+    let mut worst = 0.0f64;
+    for (n, x, kind, _) in &st.values {
+        if matches!(kind, steady::Kind::Shape | steady::Kind::Rate) {
+            for v in run.column(n).unwrap() {
+                worst = worst.max((v - x).abs());
+            }
+        }
+    }
+    (worst, run)
+}
+
+/// The largest distance of the path (X, Y) from the circle of radius ρ about the centroid
+/// of its points over whole turns (the path closes on itself).
+fn off_circle(run: &rollgen::simulate::Run, x: &str, y: &str, rho: f64) -> f64 {
+    let (xs, ys) = (run.column(x).unwrap(), run.column(y).unwrap());
+    // The circle through three samples, then every sample's distance from it.
+    let p = |k: usize| (xs[k], ys[k]);
+    let n = xs.len();
+    let ((ax, ay), (bx, by), (cx, cy)) = (p(0), p(n / 3), p(2 * n / 3));
+    let d = 2.0 * (ax * (by - cy) + bx * (cy - ay) + cx * (ay - by));
+    let ux =
+        ((ax * ax + ay * ay) * (by - cy) + (bx * bx + by * by) * (cy - ay) + (cx * cx + cy * cy) * (ay - by))
+            / d;
+    let uy =
+        ((ax * ax + ay * ay) * (cx - bx) + (bx * bx + by * by) * (ax - cx) + (cx * cx + cy * cy) * (bx - ax))
+            / d;
+    (0..n)
+        .map(|k| (((xs[k] - ux).powi(2) + (ys[k] - uy).powi(2)).sqrt() - rho).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_disk_started_on_its_steady_motion_stays_on_its_circle() {
+    let (beta, gammad) = (1.2, 15.0);
+    let st = solve("disk_ground", &[("beta", beta), ("gammad", gammad)], &[]).unwrap();
+    let (drift, run) = simulate_from("disk_ground", &st, 20.0);
+    assert!(drift < 1e-8, "{drift:e}");
+    // The centre's circle: ρ_G = R |γ̇ + α̇ cos β| / |α̇| (the independent derivation).
+    let a = value(&st, "alphad");
+    let rho = 0.17 * (gammad + a * beta.cos()).abs() / a.abs();
+    assert!((rho - 2.44337042793).abs() < 1e-10);
+    let off = off_circle(&run, "X", "Y", rho);
+    assert!(off < 1e-8, "{off:e}");
+}
+
+#[test]
+fn the_bicycles_hands_free_turns_shrink_onto_the_capsize_speed() {
+    // No applied torques, a fixed steer angle; lean, pitch and speed solved. As δ → 0 the
+    // speed tends to where the upright stiffness is singular: the capsize speed of
+    // Meijaard et al. 2007, 6.02426201539 m/s, with an error in δ²; Richardson's
+    // extrapolation from δ = 1e-3 and 1e-4 removes it.
+    let rr = 0.3;
+    let mut guess = vec![("phi", 0.05), ("thetaRd", -20.0)];
+    let mut speeds = Vec::new();
+    for delta in [0.04, 0.02, 0.01, 1e-3, 1e-4] {
+        // Continued over the steer angle: each solution is the next guess.
+        let g: Vec<(&str, f64)> = guess.clone();
+        let st = solve(
+            "bicycle_whipple",
+            &[("delta", delta), ("T_phi", 0.0), ("T_delta", 0.0)],
+            &g,
+        )
+        .unwrap();
+        assert!(st.residual < 1e-12, "{}", st.residual);
+        assert_eq!(
+            st.identically,
+            [
+                "the thetaR equation",
+                "height of the contact point of `rear_wheel`"
+            ]
+        );
+        guess = vec![("phi", value(&st, "phi")), ("thetaRd", value(&st, "thetaRd"))];
+        speeds.push((delta, -value(&st, "thetaRd") * rr));
+    }
+    let (d1, v1) = speeds[3];
+    let (d2, v2) = speeds[4];
+    let v0 = v2 + (v2 - v1) / (d1 * d1 - d2 * d2) * d2 * d2;
+    assert!((v0 - 6.02426201539).abs() < 1e-9, "{v0}");
+    // Larger steer, slower turn (the family bends below the capsize speed).
+    assert!(speeds.windows(2).all(|w| w[0].1 < w[1].1), "{speeds:?}");
+}
+
+#[test]
+fn a_bicycle_started_on_its_hands_free_turn_stays_on_its_circle() {
+    let st = solve(
+        "bicycle_whipple",
+        &[("delta", 0.02), ("T_phi", 0.0), ("T_delta", 0.0)],
+        &[("phi", 0.05), ("thetaRd", -20.0)],
+    )
+    .unwrap();
+    // Just below the capsize speed the turn is unstable (a slow real eigenvalue, 7.3e-3/s):
+    // over 20 s a rounding error grows by e^0.15, far from 1e-8.
+    assert!(!st.stable);
+    let (drift, run) = simulate_from("bicycle_whipple", &st, 20.0);
+    assert!(drift < 1e-8, "{drift:e}");
+    // The rear contact point's circle: ρ = v / ψ̇, with ψ̇ from the simulated heading.
+    let psi = run.column("psi").unwrap();
+    let psid = (psi[psi.len() - 1] - psi[0]) / 20.0;
+    let rho = (value(&st, "thetaRd") * 0.3 / psid).abs();
+    let off = off_circle(&run, "x", "y", rho);
+    assert!(off < 1e-8, "ρ = {rho}: {off:e}");
+}
+
+#[test]
+fn gyrover_turns_steadily_without_friction_and_not_with_it() {
+    let fix = [("beta", 1.4), ("gammad", 10.0), ("mu_s", 0.0), ("mu_g", 0.0)];
+    let st = solve("gyrover_ground", &fix, &[("alphad", -0.1)]).unwrap();
+    assert!(value(&st, "alphad") < -0.1, "it turns toward its lean");
+    // Unstable: the linearisation has λ = ±8.7508 (and oscillations at 17.6 and 928 rad/s).
+    assert!(!st.stable);
+    let lmax = st.eigenvalues.iter().map(|l| l.re).fold(f64::MIN, f64::max);
+    assert!((lmax - 8.7508).abs() < 1e-3, "{lmax}");
+    // The simulation started on it (the flywheel tilt held by the torque u2 = −0.88 N m the
+    // solution gives) stays on it until rounding errors, grown at that rate, show; and they
+    // grow at that rate: a second path to the eigenvalue, through the nonlinear model.
+    let (drift, _) = simulate_from("gyrover_ground", &st, 1.5);
+    assert!(drift < 1e-8, "{drift:e}");
+    let (_, run) = simulate_from("gyrover_ground", &st, 5.0);
+    let betad = run.column("betad").unwrap();
+    let (k1, k2) = (280, 320); // t = 3.5 s and 4.0 s
+    let rate = (betad[k2] / betad[k1]).abs().ln() / (run.t[k2] - run.t[k1]);
+    assert!((rate - lmax).abs() < 1e-2 * lmax, "{rate} vs {lmax}");
+    // With the precession friction of Table 2.2 (μ_s = 1 N m s/rad) no input acts on the
+    // heading: no steady turn at this lean, and the error says so with its residual.
+    let e = solve(
+        "gyrover_ground",
+        &[("beta", 1.4), ("gammad", 10.0)],
+        &[("alphad", -0.1)],
+    )
+    .err()
+    .unwrap();
+    assert!(
+        e.starts_with("no steady motion near this guess: Newton's residual stayed at"),
+        "{e}"
+    );
+}
+
+#[test]
+fn steady_refuses_what_does_not_make_a_square_system_and_names_both_sides() {
+    let e = solve("disk_ground", &[("beta", 1.2)], &[]).err().unwrap();
+    assert!(
+        e.starts_with("1 equations (the beta equation) but 2 unknowns (alphad, gammad)"),
+        "{e}"
+    );
+    assert!(
+        e.contains("every steady motion satisfies the alpha equation"),
+        "{e}"
+    );
+    let e = solve("disk_ground", &[("alpha", 1.0)], &[]).err().unwrap();
+    assert!(e.contains("`alpha` is cyclic"), "{e}");
+    let e = solve("disk_ground", &[("betad", 1.0)], &[]).err().unwrap();
+    assert!(
+        e.contains("`betad` is a shape rate: it is 0 in every steady motion"),
+        "{e}"
+    );
+    let e = solve("disk_ground", &[("bogus", 1.0)], &[]).err().unwrap();
+    assert!(
+        e.contains("`bogus` is not a variable") && e.contains("alphad"),
+        "{e}"
+    );
+    let e = solve("disk_ground", &[("beta", 1.2)], &[("beta", 1.0)])
+        .err()
+        .unwrap();
+    assert!(e.contains("both fixed (--fix) and guessed (--guess)"), "{e}");
+    // On the incline the heading is part of the shape: no steady turning.
+    let e = solve("gyrover_system2", &[("beta", 1.4), ("alphad", 1.0)], &[])
+        .err()
+        .unwrap();
+    assert!(e.contains("`alphad` is a shape rate"), "{e}");
+}
