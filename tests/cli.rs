@@ -182,3 +182,25 @@ fn eval_prints_the_numeric_equations_and_names_bad_input() {
         "{err}"
     );
 }
+
+#[test]
+fn steady_prints_the_motion_and_its_json_has_the_documented_keys() {
+    let args = ["steady", "model-specs/disk_ground.toml", "--fix", "beta=1.2,gammad=15"];
+    let (ok, text, err) = rollgen(&args);
+    assert!(ok, "{err}");
+    assert!(text.contains("solved: alphad = -1.017975756759"), "{text}");
+    assert!(text.contains("stable: no eigenvalue in the right half-plane"), "{text}");
+    let (ok, json, _) = rollgen(&[&args[..], &["--json"]].concat());
+    assert!(ok);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!((v["values"]["alphad"].as_f64().unwrap() + 1.017975756759).abs() < 1e-11);
+    assert_eq!(v["values"]["beta"], 1.2);
+    assert!(v["residual"].as_f64().unwrap() < 1e-12);
+    assert_eq!(v["eigenvalues"].as_array().unwrap().len(), 4);
+    assert_eq!(v["stable"], true);
+    // Garbage: a bad value, a non-square system; located at the option or the spec.
+    let (ok, _, err) = rollgen(&["steady", "model-specs/disk_ground.toml", "--fix", "beta=abc"]);
+    assert!(!ok && err.contains("--fix beta: `abc`"), "{err}");
+    let (ok, _, err) = rollgen(&["steady", "model-specs/disk_ground.toml"]);
+    assert!(!ok && err.contains("model-specs/disk_ground.toml: error: 1 equations"), "{err}");
+}
