@@ -61,6 +61,25 @@ pub fn assignments(option: &str, s: Option<&str>) -> Result<Vec<(String, f64)>, 
     Ok(out)
 }
 
+/// `NAME=FROM..TO` with finite FROM ≠ TO, in either order (a continuation's direction).
+pub fn range(option: &str, s: &str) -> Result<(String, f64, f64), String> {
+    let (k, v) = s
+        .split_once('=')
+        .ok_or_else(|| format!("{option}: `{s}`: expected NAME=FROM..TO"))?;
+    let (a, b) = v
+        .split_once("..")
+        .ok_or_else(|| format!("{option}: `{s}`: expected NAME=FROM..TO"))?;
+    let k = k.trim();
+    if k.is_empty() {
+        return Err(format!("{option}: `{s}`: the name is missing"));
+    }
+    let (a, b) = (constant(option, a)?, constant(option, b)?);
+    if a == b {
+        return Err(format!("{option}: `{s}`: the range is empty"));
+    }
+    Ok((k.to_string(), a, b))
+}
+
 /// `PARAM=LO..HI` with finite LO < HI.
 pub fn sweep(s: &str) -> Result<(String, f64, f64), String> {
     let bad = || format!("--sweep: `{s}`: expected PARAM=LO..HI");

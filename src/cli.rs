@@ -272,6 +272,15 @@ enum Cmd {
     /// Examples:
     ///   rollgen steady model-specs/disk_ground.toml --fix beta=1.2,gammad=15
     ///   rollgen steady model-specs/bicycle_whipple.toml --fix delta=0.02,T_phi=0,T_delta=0 --guess phi=0.05,thetaRd=-20
+    ///
+    /// With --continue NAME=FROM..TO the family through the motion at NAME = FROM is traced
+    /// by pseudo-arclength continuation (through folds) until NAME leaves the range, with its
+    /// stability, and its events located to 1e-10 on their own conditions: folds, Hopf
+    /// points, real eigenvalues crossing zero, and real pairs meeting to become complex.
+    /// With --out DIR the branch is written as CSV with its bifurcation diagram (stable
+    /// solid, unstable dashed, events marked).
+    ///   rollgen steady model-specs/bicycle_whipple.toml --fix T_phi=0,T_delta=0 --continue thetaRd=-0.5..-33.3 --out out
+    ///   rollgen steady model-specs/disk_ground.toml --fix beta=1.2 --continue gammad=15..2 --out out
     #[command(verbatim_doc_comment)]
     Steady {
         /// The model spec file (TOML).
@@ -283,9 +292,19 @@ enum Cmd {
         /// solved for.
         #[arg(long, value_name = "NAME=VALUE,...")]
         guess: Option<String>,
-        /// Print JSON: {"values", "residual", "eigenvalues", "stable", …}.
+        /// Print JSON: {"values", "residual", "eigenvalues", "stable", …}; with --continue,
+        /// {"variable", "points", "events"}.
         #[arg(long)]
         json: bool,
+        /// Trace the family over NAME from FROM to TO (either direction).
+        #[arg(long = "continue", value_name = "NAME=FROM..TO")]
+        continue_: Option<String>,
+        /// With --continue: write the branch (CSV) and its bifurcation diagram here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Overwrite files in DIR that rollgen did not write.
+        #[arg(long)]
+        force: bool,
     },
     /// Export a spec as an FMU (FMI 3.0, Model Exchange and Co-Simulation): DIR/NAME.fmu.
     ///
@@ -460,10 +479,33 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             fix,
             guess,
             json,
+            continue_,
+            out,
+            force,
         } => {
             let fix = crate::args::assignments("--fix", fix.as_deref())?;
             let guess = crate::args::assignments("--guess", guess.as_deref())?;
             let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
+            if let Some(c) = continue_ {
+                let (var, from, to) = crate::args::range("--continue", &c)?;
+                let b = crate::steady::branch::trace(&mut sys, &eqs, &fix, &guess, &var, from, to)
+                    .map_err(|e| format!("{}: error: {e}", spec.display()))?;
+                if let Some(dir) = out {
+                    let mut d = crate::output::OutDir::open(&dir, force)?;
+                    let stem = format!("{}_{var}_branch", sys.name);
+                    d.write(&format!("{stem}.csv"), b.csv().as_bytes())?;
+                    b.figure(&mut d, &stem, &sys.name)?;
+                }
+                if json {
+                    putln!(io.out, "{}", b.json());
+                } else {
+                    put!(io.out, "{}", b.text(&sys.name));
+                }
+                return Ok(());
+            }
+            if out.is_some() {
+                return Err("--out: only with --continue (a single steady motion is printed)".into());
+            }
             let st = crate::steady::solve(&mut sys, &eqs, &fix, &guess)
                 .map_err(|e| format!("{}: error: {e}", spec.display()))?;
             if json {

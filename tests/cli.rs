@@ -185,11 +185,19 @@ fn eval_prints_the_numeric_equations_and_names_bad_input() {
 
 #[test]
 fn steady_prints_the_motion_and_its_json_has_the_documented_keys() {
-    let args = ["steady", "model-specs/disk_ground.toml", "--fix", "beta=1.2,gammad=15"];
+    let args = [
+        "steady",
+        "model-specs/disk_ground.toml",
+        "--fix",
+        "beta=1.2,gammad=15",
+    ];
     let (ok, text, err) = rollgen(&args);
     assert!(ok, "{err}");
     assert!(text.contains("solved: alphad = -1.017975756759"), "{text}");
-    assert!(text.contains("stable: no eigenvalue in the right half-plane"), "{text}");
+    assert!(
+        text.contains("stable: no eigenvalue in the right half-plane"),
+        "{text}"
+    );
     let (ok, json, _) = rollgen(&[&args[..], &["--json"]].concat());
     assert!(ok);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
@@ -202,5 +210,8 @@ fn steady_prints_the_motion_and_its_json_has_the_documented_keys() {
     let (ok, _, err) = rollgen(&["steady", "model-specs/disk_ground.toml", "--fix", "beta=abc"]);
     assert!(!ok && err.contains("--fix beta: `abc`"), "{err}");
     let (ok, _, err) = rollgen(&["steady", "model-specs/disk_ground.toml"]);
-    assert!(!ok && err.contains("model-specs/disk_ground.toml: error: 1 equations"), "{err}");
+    assert!(
+        !ok && err.contains("model-specs/disk_ground.toml: error: 1 equations"),
+        "{err}"
+    );
 }

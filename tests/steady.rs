@@ -268,3 +268,65 @@ fn steady_refuses_what_does_not_make_a_square_system_and_names_both_sides() {
         .unwrap();
     assert!(e.contains("`alphad` is a shape rate"), "{e}");
 }
+
+#[test]
+fn the_upright_bicycle_branch_has_the_benchmarks_critical_speeds() {
+    // Straight running, no torques, continued over the rear wheel's rate from v = 0.15 to
+    // 10 m/s (θ̇_R = −v / r_R): the coalescence v_d, the weave (Hopf) and capsize (a real
+    // eigenvalue crossing zero) speeds of Meijaard et al. 2007, located on the branch.
+    let (mut sys, eqs) = derive(&root().join("model-specs/bicycle_whipple.toml"));
+    let fix: Vec<(String, f64)> = [("T_phi", 0.0), ("T_delta", 0.0)]
+        .iter()
+        .map(|(n, x)| (n.to_string(), *x))
+        .collect();
+    let b = steady::branch::trace(&mut sys, &eqs, &fix, &[], "thetaRd", -0.5, -10.0 / 0.3).unwrap();
+    let speed = |e: &steady::branch::Event| -e.point.lambda * 0.3;
+    for e in &b.events {
+        eprintln!("{:?} v = {:.12} {:?}", e.kind, speed(e), e.eigenvalue);
+    }
+    use steady::branch::EventKind::*;
+    let find = |k| {
+        b.events
+            .iter()
+            .filter(|e| e.kind == k)
+            .map(speed)
+            .collect::<Vec<f64>>()
+    };
+    let vd = find(Coalescence);
+    let weave = find(Hopf);
+    let capsize = find(RealZero);
+    assert!(vd.iter().any(|v| (v - 0.684283078892).abs() < 1e-9), "{vd:?}");
+    assert_eq!(weave.len(), 1, "{weave:?}");
+    assert!((weave[0] - 4.29238253634).abs() < 1e-9, "{weave:?}");
+    assert_eq!(capsize.len(), 1, "{capsize:?}");
+    assert!((capsize[0] - 6.02426201539).abs() < 1e-9, "{capsize:?}");
+    assert!(find(Fold).is_empty());
+}
+
+#[test]
+fn the_disks_family_turns_back_at_its_fold_where_the_two_roots_meet() {
+    // β = 1.2 held, γ̇ from 15 rad/s down: the slow root's branch meets the fast root's where
+    // the closed form's discriminant vanishes, (2I_x + mR²)² γ̇² sβ = 4 (I_x + mR²) m g R cβ²,
+    // turns back there, and returns to γ̇ = 15 on the fast root.
+    let (m, r, ix, g, beta) = (1.25f64, 0.17f64, 0.009031f64, 9.81f64, 1.2f64);
+    let fold = (4.0 * (ix + m * r * r) * m * g * r * beta.cos().powi(2) / beta.sin()).sqrt()
+        / (2.0 * ix + m * r * r);
+    let (mut sys, eqs) = derive(&root().join("model-specs/disk_ground.toml"));
+    let fix = vec![("beta".to_string(), beta)];
+    let b = steady::branch::trace(&mut sys, &eqs, &fix, &[], "gammad", 15.0, 2.0).unwrap();
+    let folds: Vec<f64> = b
+        .events
+        .iter()
+        .filter(|e| e.kind == steady::branch::EventKind::Fold)
+        .map(|e| e.point.lambda)
+        .collect();
+    assert_eq!(folds.len(), 1, "{folds:?}");
+    assert!((folds[0] - fold).abs() < 1e-9 * fold, "{} vs {fold}", folds[0]);
+    let last = b.points.last().unwrap();
+    let alphad = last.values[b.names.iter().position(|n| n == "alphad").unwrap()];
+    let (_, fast) = disk_roots(beta, last.lambda);
+    assert!(
+        (alphad - fast).abs() < 1e-9 * fast.abs(),
+        "back on the fast root: {alphad} vs {fast}"
+    );
+}

@@ -18,6 +18,8 @@
 //! evaluating them at random steady configurations, reported, and left out, so that the
 //! system is square when the motion is determined.
 
+pub mod branch;
+
 use expr::{Bindings, ExprId, SymId};
 use nalgebra::{Complex, DMatrix, DVector};
 use rollgen_derive::linear::{generalized_force, input_symbols};
@@ -84,6 +86,8 @@ pub struct Problem<'a> {
     /// Independent shape coordinates (symbol, rate symbol), dependent shape symbols.
     indep_shape: Vec<(SymId, SymId)>,
     dep_shape: Vec<SymId>,
+    /// ∂e/∂s, made once (a branch asks for the same derivatives at every point).
+    derivatives: std::collections::HashMap<(ExprId, SymId), ExprId>,
 }
 
 /// The coordinates whose symbol appears in `used` (M̄, F, f) but whose value changes none
@@ -253,7 +257,18 @@ impl<'a> Problem<'a> {
             base,
             indep_shape,
             dep_shape,
+            derivatives: Default::default(),
         })
+    }
+
+    /// ∂e/∂s (cached).
+    pub(crate) fn derivative(&mut self, e: ExprId, s: SymId) -> ExprId {
+        if let Some(d) = self.derivatives.get(&(e, s)) {
+            return *d;
+        }
+        let d = self.sys.pool.diff(e, s);
+        self.derivatives.insert((e, s), d);
+        d
     }
 
     fn var(&self, name: &str) -> Result<usize, String> {
@@ -345,7 +360,7 @@ impl Problem<'_> {
     /// iterations, or the residual it stalled at.
     fn newton(&mut self, rows: &[usize], unknown: &[usize], value: &mut [f64]) -> Result<(usize, f64), f64> {
         let es: Vec<ExprId> = rows.iter().map(|r| self.rows[*r].1).collect();
-        let jac: Vec<ExprId> = es
+        let pairs: Vec<(ExprId, SymId)> = es
             .iter()
             .flat_map(|e| {
                 unknown
@@ -353,8 +368,8 @@ impl Problem<'_> {
                     .map(|u| (*e, self.vars[*u].sym))
                     .collect::<Vec<_>>()
             })
-            .map(|(e, s)| self.sys.pool.diff(e, s))
             .collect();
+        let jac: Vec<ExprId> = pairs.into_iter().map(|(e, s)| self.derivative(e, s)).collect();
         let norm = |r: &[f64]| r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let residual = |p: &Self, v: &[f64]| p.eval(&es, v).map(|r| norm(&r)).unwrap_or(f64::INFINITY);
         let mut r = self.eval(&es, value).map_err(|_| f64::INFINITY)?;
@@ -476,6 +491,104 @@ impl Problem<'_> {
     }
 }
 
+/// A steady problem made square: the start values, which variables are held, the unknowns
+/// and the rows solved (the others hold at every steady motion).
+pub(crate) struct Setup {
+    pub value: Vec<f64>,
+    pub fixed: Vec<bool>,
+    pub unknown: Vec<usize>,
+    pub rows: Vec<usize>,
+    pub identically: Vec<usize>,
+}
+
+impl Problem<'_> {
+    /// Hold the `fix` values and start from `guess` (a parameter named there is solved for);
+    /// the system must be square. `extra` more unknowns than rows are allowed (a branch's
+    /// continued variable is one).
+    pub(crate) fn setup(
+        &mut self,
+        fix: &[(String, f64)],
+        guess: &[(String, f64)],
+        extra: usize,
+    ) -> Result<Setup, String> {
+        let mut value = self.start()?;
+        let n = self.vars.len();
+        let mut fixed: Vec<bool> = self.vars.iter().map(|v| v.kind == Kind::Parameter).collect();
+        for (k, x) in fix {
+            let i = self.var(k)?;
+            value[i] = *x;
+            fixed[i] = true;
+        }
+        for (k, x) in guess {
+            let i = self.var(k)?;
+            if fix.iter().any(|(f, _)| f == k) {
+                return Err(format!(
+                    "`{k}` is both fixed (--fix) and guessed (--guess): a variable is one or the other"
+                ));
+            }
+            value[i] = *x;
+            fixed[i] = false;
+        }
+        let unknown: Vec<usize> = (0..n).filter(|i| !fixed[*i]).collect();
+        let identically = self.identically_zero(&value, &fixed);
+        let rows: Vec<usize> = (0..self.rows.len())
+            .filter(|r| !identically.contains(r))
+            .collect();
+        if rows.len() + extra != unknown.len() {
+            let names = |v: Vec<String>| {
+                if v.is_empty() {
+                    "none".to_string()
+                } else {
+                    v.join(", ")
+                }
+            };
+            return Err(format!(
+                "{} equations ({}) but {} unknowns ({}): the system is not square\n  help: {} (--fix NAME=VALUE holds a variable, --guess NAME=VALUE frees one, a parameter too); every steady motion satisfies {}",
+                rows.len(),
+                names(rows.iter().map(|r| self.rows[*r].0.clone()).collect()),
+                unknown.len() - extra,
+                names(unknown.iter().map(|u| self.vars[*u].name.clone()).collect()),
+                if rows.len() + extra > unknown.len() { "free more variables" } else { "fix more variables" },
+                names(identically.iter().map(|r| self.rows[*r].0.clone()).collect()),
+            ));
+        }
+        let es: Vec<ExprId> = rows.iter().map(|r| self.rows[*r].1).collect();
+        self.eval(&es, &value)
+            .map_err(|e| format!("the equations cannot be evaluated at the start: {e}"))?;
+        Ok(Setup {
+            value,
+            fixed,
+            unknown,
+            rows,
+            identically,
+        })
+    }
+
+    /// The linearisation's eigenvalues, how many are zero, and stability.
+    pub(crate) fn spectrum(
+        &mut self,
+        value: &[f64],
+    ) -> Result<(Vec<String>, DMatrix<f64>, Vec<Complex<f64>>, usize, bool), String> {
+        let (state, a) = self.linearize(value)?;
+        let eigenvalues = rollgen_derive::control::eigenvalues(&a);
+        let big = eigenvalues.iter().fold(1.0f64, |m, l| m.max(l.norm()));
+        let zeros = eigenvalues.iter().filter(|l| l.norm() <= ZERO * big).count();
+        let stable = eigenvalues.iter().all(|l| l.re <= ZERO * big);
+        Ok((state, a, eigenvalues, zeros, stable))
+    }
+
+    fn no_steady_motion(&self, r: f64, unknown: &[usize], value: &[f64]) -> String {
+        let at: Vec<String> = unknown
+            .iter()
+            .map(|u| format!("{} = {:.6}", self.vars[*u].name, value[*u]))
+            .collect();
+        format!(
+            "no steady motion near this guess: Newton's residual stayed at {r:.3e} (from {})\n  help: another --guess, or fix other variables",
+            at.join(", ")
+        )
+    }
+}
+
 /// Find the steady motion with the `fix` values held, every other shape coordinate, cyclic
 /// rate and input solved for, from the operating point with `guess` over it. Parameters keep
 /// their values unless `guess` names them (then they are solved for).
@@ -486,60 +599,17 @@ pub fn solve(
     guess: &[(String, f64)],
 ) -> Result<Steady, String> {
     let mut p = Problem::new(sys, eqs)?;
-    let mut value = p.start()?;
-    let n = p.vars.len();
-    let mut fixed: Vec<bool> = p.vars.iter().map(|v| v.kind == Kind::Parameter).collect();
-    for (k, x) in fix {
-        let i = p.var(k)?;
-        value[i] = *x;
-        fixed[i] = true;
-    }
-    for (k, x) in guess {
-        let i = p.var(k)?;
-        if fix.iter().any(|(f, _)| f == k) {
-            return Err(format!(
-                "`{k}` is both fixed (--fix) and guessed (--guess): a variable is one or the other"
-            ));
-        }
-        value[i] = *x;
-        fixed[i] = false;
-    }
-    let unknown: Vec<usize> = (0..n).filter(|i| !fixed[*i]).collect();
-    let identically = p.identically_zero(&value, &fixed);
-    let rows: Vec<usize> = (0..p.rows.len()).filter(|r| !identically.contains(r)).collect();
-    if rows.len() != unknown.len() {
-        let names = |v: Vec<String>| {
-            if v.is_empty() {
-                "none".to_string()
-            } else {
-                v.join(", ")
-            }
-        };
-        return Err(format!(
-            "{} equations ({}) but {} unknowns ({}): the system is not square\n  help: {} (--fix NAME=VALUE holds a variable, --guess NAME=VALUE frees one, a parameter too); every steady motion satisfies {}",
-            rows.len(),
-            names(rows.iter().map(|r| p.rows[*r].0.clone()).collect()),
-            unknown.len(),
-            names(unknown.iter().map(|u| p.vars[*u].name.clone()).collect()),
-            if rows.len() > unknown.len() { "free more variables" } else { "fix more variables" },
-            names(identically.iter().map(|r| p.rows[*r].0.clone()).collect()),
-        ));
-    }
-    let es: Vec<ExprId> = rows.iter().map(|r| p.rows[*r].1).collect();
-    p.eval(&es, &value)
-        .map_err(|e| format!("the equations cannot be evaluated at the start: {e}"))?;
-    let (iterations, residual) = p.newton(&rows, &unknown, &mut value).map_err(|r| {
-        let at: Vec<String> = unknown.iter().map(|u| format!("{} = {:.6}", p.vars[*u].name, value[*u])).collect();
-        format!(
-            "no steady motion near this guess: Newton's residual stayed at {r:.3e} (from {})\n  help: another --guess, or fix other variables",
-            at.join(", ")
-        )
-    })?;
-    let (state, a) = p.linearize(&value)?;
-    let eigenvalues = rollgen_derive::control::eigenvalues(&a);
-    let big = eigenvalues.iter().fold(1.0f64, |m, l| m.max(l.norm()));
-    let zeros = eigenvalues.iter().filter(|l| l.norm() <= ZERO * big).count();
-    let stable = eigenvalues.iter().all(|l| l.re <= ZERO * big);
+    let Setup {
+        mut value,
+        fixed,
+        unknown,
+        rows,
+        identically,
+    } = p.setup(fix, guess, 0)?;
+    let (iterations, residual) = p
+        .newton(&rows, &unknown, &mut value)
+        .map_err(|r| p.no_steady_motion(r, &unknown, &value))?;
+    let (state, a, eigenvalues, zeros, stable) = p.spectrum(&value)?;
     Ok(Steady {
         values: p
             .vars
@@ -581,7 +651,7 @@ impl Problem<'_> {
             let ds: Vec<ExprId> = es
                 .iter()
                 .flat_map(|e| by.iter().map(|b| (*e, *b)).collect::<Vec<_>>())
-                .map(|(e, b)| p.sys.pool.diff(e, b))
+                .map(|(e, b)| p.derivative(e, b))
                 .collect();
             Ok(DMatrix::from_row_slice(es.len(), by.len(), &p.eval(&ds, value)?))
         };
