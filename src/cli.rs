@@ -874,6 +874,8 @@ fn reproduce(out: &Path, specs: &Path, force: bool, io: &mut Io) -> Result<(), S
             md += &format!("![{}]({})\n\n", rel.display(), rel.display());
         }
     }
+    putln!(io.err, "steady motions");
+    md += &crate::steady::report::section(specs, &mut dir, out)?;
     md += "## Derived equations (LaTeX)\n\n";
     md += &sections;
     let report = dir.write("report.md", md.as_bytes())?;

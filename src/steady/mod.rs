@@ -19,6 +19,7 @@
 //! system is square when the motion is determined.
 
 pub mod branch;
+pub mod report;
 
 use expr::{Bindings, ExprId, SymId};
 use nalgebra::{Complex, DMatrix, DVector};
