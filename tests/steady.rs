@@ -330,3 +330,30 @@ fn the_disks_family_turns_back_at_its_fold_where_the_two_roots_meet() {
         "back on the fast root: {alphad} vs {fast}"
     );
 }
+
+#[test]
+fn a_leaned_circle_written_with_atan2_balances_and_is_the_solvers() {
+    // The operating point: β = atan2(S, C), α̇ = W, γ̇ written algebraically in S, C and
+    // √(S² + C²). Linearising about it needs sin(atan2) and cos(atan2) simplified.
+    let path = root().join("tests/steady-specs/disk_leaned_circle.toml");
+    let (mut sys, eqs) = derive(&path);
+    let la = rollgen_derive::analyze(&mut sys, &eqs)
+        .map_err(|d| d.render())
+        .unwrap();
+    assert!(la.linearization.residuals.is_empty());
+    // The same motion by `steady`: the spin it solves is the spec's.
+    let (s, c, w) = (0.9f64, 0.4f64, -1.5f64);
+    let beta = s.atan2(c);
+    let st = steady::solve(
+        &mut sys,
+        &eqs,
+        &[("beta".into(), beta), ("alphad".into(), w)],
+        &[],
+    )
+    .unwrap();
+    let (m, r, ix, g) = (1.25, 0.17, 0.009031, 9.81);
+    let h = (s * s + c * c).sqrt();
+    let spec = -(m * g * r * c * h + (ix + m * r * r) * w * w * s * c) / ((2.0 * ix + m * r * r) * w * s * h);
+    let solved = value(&st, "gammad");
+    assert!((solved - spec).abs() < 1e-12 * spec.abs(), "{solved} vs {spec}");
+}

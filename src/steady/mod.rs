@@ -318,7 +318,6 @@ impl Problem<'_> {
     /// Start values: the parameters' values, the operating point's coordinates, rates and
     /// inputs, 0 elsewhere.
     fn start(&self) -> Result<Vec<f64>, String> {
-        let b = self.bind(&vec![0.0; self.vars.len()]);
         let mut value: Vec<f64> = self
             .vars
             .iter()
@@ -335,7 +334,9 @@ impl Problem<'_> {
         let Some(op) = &self.sys.operating_point else {
             return Ok(value);
         };
-        let mut set = |name: String, e: ExprId| -> Result<(), String> {
+        // The parameters' values, then the coordinates (which rates and inputs may name).
+        let set = |value: &mut Vec<f64>, name: String, e: ExprId| -> Result<(), String> {
+            let b = self.bind(value);
             if let Some(i) = self.vars.iter().position(|v| v.name == name) {
                 value[i] = self
                     .sys
@@ -346,13 +347,13 @@ impl Problem<'_> {
             Ok(())
         };
         for (c, e) in &op.values {
-            set(self.sys.coord(*c).name.clone(), *e)?;
+            set(&mut value, self.sys.coord(*c).name.clone(), *e)?;
         }
         for (c, e) in &op.rates {
-            set(format!("{}d", self.sys.coord(*c).name), *e)?;
+            set(&mut value, format!("{}d", self.sys.coord(*c).name), *e)?;
         }
         for (u, e) in &op.inputs {
-            set(self.sys.pool.to_text(*u), *e)?;
+            set(&mut value, self.sys.pool.to_text(*u), *e)?;
         }
         Ok(value)
     }
@@ -554,8 +555,24 @@ impl Problem<'_> {
             ));
         }
         let es: Vec<ExprId> = rows.iter().map(|r| self.rows[*r].1).collect();
-        self.eval(&es, &value)
+        let r = self
+            .eval(&es, &value)
             .map_err(|e| format!("the equations cannot be evaluated at the start: {e}"))?;
+        if let Some(k) = r.iter().position(|x| !x.is_finite()) {
+            let at: Vec<String> = self
+                .vars
+                .iter()
+                .zip(&value)
+                .filter(|(v, _)| v.kind != Kind::Parameter)
+                .map(|(v, x)| format!("{} = {x}", v.name))
+                .collect();
+            return Err(format!(
+                "{} is {} at the start ({}): give a --guess where it is defined",
+                self.rows[rows[k]].0,
+                r[k],
+                at.join(", ")
+            ));
+        }
         Ok(Setup {
             value,
             fixed,

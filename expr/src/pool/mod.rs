@@ -797,7 +797,27 @@ impl Pool {
         }
     }
 
+    /// `sin`, `cos` and `tan` of `atan2(y, x)`: y/√(x² + y²), x/√(x² + y²) and y/x, exact
+    /// wherever atan2 is defined ((x, y) ≠ (0, 0); the quadrant is in the signs of y and x,
+    /// √ is the positive root), so a leaned state written with atan2 simplifies.
+    fn trig_of_atan2(&mut self, f: Func, a: ExprId) -> Option<ExprId> {
+        let Node::Atan2(y, x) = *self.node(a) else {
+            return None;
+        };
+        let (x2, y2) = (self.powi(x, 2), self.powi(y, 2));
+        let sum = self.add2(x2, y2);
+        let r = self.sqrt(sum);
+        Some(match f {
+            Func::Sin => self.div(y, r),
+            Func::Cos => self.div(x, r),
+            _ => self.div(y, x),
+        })
+    }
+
     pub fn sin(&mut self, a: ExprId) -> ExprId {
+        if let Some(v) = self.trig_of_atan2(Func::Sin, a) {
+            return v;
+        }
         if let Some(k) = self.pi_multiple(a) {
             if let Some(v) = self.sin_pi_multiple(&k) {
                 return v;
@@ -812,6 +832,9 @@ impl Pool {
     }
 
     pub fn cos(&mut self, a: ExprId) -> ExprId {
+        if let Some(v) = self.trig_of_atan2(Func::Cos, a) {
+            return v;
+        }
         if let Some(k) = self.pi_multiple(a) {
             let shifted = &k + &Q::frac(1, 2);
             if let Some(v) = self.sin_pi_multiple(&shifted) {
@@ -868,6 +891,9 @@ impl Pool {
     pub fn tan(&mut self, a: ExprId) -> ExprId {
         if self.is_zero(a) {
             return a;
+        }
+        if let Some(v) = self.trig_of_atan2(Func::Tan, a) {
+            return v;
         }
         if self.is_negative_form(a) {
             let na = self.neg(a);
@@ -1066,5 +1092,42 @@ impl ExprId {
     /// The id with the given arena index (ids are dense: `0..pool.len()`).
     pub fn from_index(i: usize) -> ExprId {
         ExprId(i as u32)
+    }
+}
+
+#[cfg(test)]
+mod atan2_tests {
+    use crate::{Bindings, Pool};
+
+    #[test]
+    fn sin_cos_and_tan_of_atan2_are_its_ratios_in_every_quadrant() {
+        let mut p = Pool::new();
+        for (f, want) in [
+            ("sin(atan2(y, x))", "y/sqrt(x^2 + y^2)"),
+            ("cos(atan2(y, x))", "x/sqrt(x^2 + y^2)"),
+            ("tan(atan2(y, x))", "y/x"),
+            ("sin(atan2(y, x))^2 + cos(atan2(y, x))^2", "1"),
+        ] {
+            let e = p.parse(f).unwrap();
+            let w = p.parse(want).unwrap();
+            let d = p.sub(e, w);
+            assert!(p.is_zero_exact(d), "{f}: {}", p.to_text(e));
+            // The numbers, by f64's own atan2, in all four quadrants.
+            let (x, y) = (p.sym("x"), p.sym("y"));
+            let (xs, ys) = (p.as_sym(x).unwrap(), p.as_sym(y).unwrap());
+            let plain = match f {
+                s if s.starts_with("sin(atan2(y, x))^2") => |_: f64, _: f64| 1.0,
+                s if s.starts_with("sin") => |x: f64, y: f64| y.atan2(x).sin(),
+                s if s.starts_with("cos") => |x: f64, y: f64| y.atan2(x).cos(),
+                _ => |x: f64, y: f64| y.atan2(x).tan(),
+            };
+            for (xv, yv) in [(0.3, 0.7), (-0.3, 0.7), (-0.3, -0.7), (0.3, -0.7), (2.0, 1e-9)] {
+                let mut b = Bindings::new();
+                b.set(xs, xv);
+                b.set(ys, yv);
+                let v = p.eval(e, &b).unwrap();
+                assert!((v - plain(xv, yv)).abs() < 1e-14, "{f} at ({xv}, {yv}): {v}");
+            }
+        }
     }
 }
