@@ -211,7 +211,7 @@ fn steady_prints_the_motion_and_its_json_has_the_documented_keys() {
     assert!(!ok && err.contains("--fix beta: `abc`"), "{err}");
     let (ok, _, err) = rollgen(&["steady", "model-specs/disk_ground.toml"]);
     assert!(
-        !ok && err.contains("model-specs/disk_ground.toml: error: 1 equations"),
+        !ok && err.contains("model-specs/disk_ground.toml: error: 1 equation "),
         "{err}"
     );
 }

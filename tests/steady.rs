@@ -239,7 +239,7 @@ fn gyrover_turns_steadily_without_friction_and_not_with_it() {
 fn steady_refuses_what_does_not_make_a_square_system_and_names_both_sides() {
     let e = solve("disk_ground", &[("beta", 1.2)], &[]).err().unwrap();
     assert!(
-        e.starts_with("1 equations (the beta equation) but 2 unknowns (alphad, gammad)"),
+        e.starts_with("1 equation (the beta equation) but 2 unknowns (alphad, gammad)"),
         "{e}"
     );
     assert!(

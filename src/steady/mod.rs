@@ -493,6 +493,15 @@ impl Problem<'_> {
     }
 }
 
+/// `1 equation`, `2 equations`.
+fn count(n: usize, what: &str) -> String {
+    if n == 1 {
+        format!("1 {what}")
+    } else {
+        format!("{n} {what}s")
+    }
+}
+
 /// A steady problem made square: the start values, which variables are held, the unknowns
 /// and the rows solved (the others hold at every steady motion).
 pub(crate) struct Setup {
@@ -545,10 +554,10 @@ impl Problem<'_> {
                 }
             };
             return Err(format!(
-                "{} equations ({}) but {} unknowns ({}): the system is not square\n  help: {} (--fix NAME=VALUE holds a variable, --guess NAME=VALUE frees one, a parameter too); every steady motion satisfies {}",
-                rows.len(),
+                "{} ({}) but {} ({}): the system is not square\n  help: {} (--fix NAME=VALUE holds a variable, --guess NAME=VALUE frees one, a parameter too); every steady motion satisfies {}",
+                count(rows.len(), "equation"),
                 names(rows.iter().map(|r| self.rows[*r].0.clone()).collect()),
-                unknown.len() - extra,
+                count(unknown.len() - extra, "unknown"),
                 names(unknown.iter().map(|u| self.vars[*u].name.clone()).collect()),
                 if rows.len() + extra > unknown.len() { "free more variables" } else { "fix more variables" },
                 names(identically.iter().map(|r| self.rows[*r].0.clone()).collect()),
