@@ -336,6 +336,9 @@ enum Cmd {
         /// the FMU.
         #[arg(long, value_name = "FILE")]
         scenario: Option<PathBuf>,
+        /// The FMI version: 3 (3.0) or 2 (2.0, for Simulink and the tools that read only 2.0).
+        #[arg(long, value_name = "3|2", default_value_t = 3)]
+        fmi_version: u8,
         /// Overwrite files in DIR that rollgen did not write.
         #[arg(long)]
         force: bool,
@@ -519,14 +522,15 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             spec,
             out,
             scenario,
+            fmi_version,
             force,
         } => {
             let lib = crate::fmu::export::library()?;
             let mut dir = crate::output::OutDir::open(&out, force)?;
-            let e = crate::fmu::export(&spec, scenario.as_deref(), &mut dir, &lib)?;
+            let e = crate::fmu::export(&spec, scenario.as_deref(), &mut dir, &lib, fmi_version)?;
             putln!(
                 io.out,
-                "{}: FMI 3.0 (Model Exchange, Co-Simulation), {} variables ({} parameters, {} continuous states), {} bytes, token {}",
+                "{}: FMI {fmi_version}.0 (Model Exchange, Co-Simulation), {} variables ({} parameters, {} continuous states), {} bytes, token {}",
                 e.path.display(),
                 e.variables,
                 e.parameters,

@@ -186,22 +186,24 @@ fn the_export_is_deterministic_and_refuses_what_it_cannot_trust() {
     let mut bytes = Vec::new();
     for k in 0..2 {
         let mut out = rollgen::output::OutDir::open(&d.join(format!("out{k}")), false).unwrap();
-        let e = rollgen::fmu::export(&spec, Some(&sc), &mut out, &fake).unwrap();
+        let e = rollgen::fmu::export(&spec, Some(&sc), &mut out, &fake, 3).unwrap();
         bytes.push(std::fs::read(&e.path).unwrap());
     }
     assert_eq!(bytes[0], bytes[1]);
     let mut out = rollgen::output::OutDir::open(&d.join("out2"), false).unwrap();
     // A scenario of another spec.
     let disk = root().join("model-specs/disk_ground.toml");
-    let e = rollgen::fmu::export(&disk, Some(&sc), &mut out, &fake)
+    let e = rollgen::fmu::export(&disk, Some(&sc), &mut out, &fake, 3)
         .err()
         .unwrap();
     assert!(e.contains("the scenario runs"), "{e}");
     // A library without this rollgen's mark.
     std::fs::write(&fake, b"\x7fELF rollgen-fmu-runtime 0.0.0\0").unwrap();
-    let e = rollgen::fmu::export(&disk, None, &mut out, &fake).err().unwrap();
+    let e = rollgen::fmu::export(&disk, None, &mut out, &fake, 3)
+        .err()
+        .unwrap();
     assert!(e.contains("not the FMU runtime library of this rollgen"), "{e}");
-    let e = rollgen::fmu::export(&disk, None, &mut out, &d.join("missing.so"))
+    let e = rollgen::fmu::export(&disk, None, &mut out, &d.join("missing.so"), 3)
         .err()
         .unwrap();
     assert!(e.contains("cargo build --release -p rollgen-fmu"), "{e}");

@@ -10,6 +10,8 @@
 
 #![allow(clippy::missing_safety_doc, clippy::too_many_arguments, non_snake_case)]
 
+mod fmi2;
+
 use rollgen::fmu::Core;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};

@@ -49,12 +49,13 @@ def out(tmp_path_factory):
     return tmp_path_factory.mktemp("fmus")
 
 
-def export(out, spec, scenario=None):
-    args = ["fmu", SPECS / f"{spec}.toml", "--out", out / (scenario or spec)]
+def export(out, spec, scenario=None, version=3):
+    d = out / f"{scenario or spec}_fmi{version}"
+    args = ["fmu", SPECS / f"{spec}.toml", "--out", d, "--fmi-version", version]
     if scenario:
         args += ["--scenario", SPECS / "scenarios" / f"{scenario}.toml"]
     cli(*args)
-    return out / (scenario or spec) / f"{spec}.fmu"
+    return d / f"{spec}.fmu"
 
 
 def reference(out, scenario):
@@ -84,22 +85,24 @@ def worst(result, times, ref, names):
     return w
 
 
+@pytest.mark.parametrize("version", [3, 2])
 @pytest.mark.parametrize("spec,scenario", CASES)
-def test_fmu_validates(out, spec, scenario):
-    for fmu in [export(out, spec), export(out, spec, scenario)]:
+def test_fmu_validates(out, spec, scenario, version):
+    for fmu in [export(out, spec, version=version), export(out, spec, scenario, version)]:
         assert validate_fmu(str(fmu)) == []
         md = fmpy.read_model_description(str(fmu))
-        assert md.fmiVersion == "3.0"
+        assert md.fmiVersion == f"{version}.0"
         assert md.modelExchange is not None and md.coSimulation is not None
         params = [v for v in md.modelVariables if v.causality == "parameter"]
         assert params and all(v.variability == "tunable" for v in params)
         assert all(v.description for v in params)
 
 
+@pytest.mark.parametrize("version", [3, 2])
 @pytest.mark.parametrize("spec,scenario", CASES)
 @pytest.mark.parametrize("kind", ["CoSimulation", "ModelExchange"])
-def test_fmu_follows_simulate(out, spec, scenario, kind):
-    fmu = export(out, spec, scenario)
+def test_fmu_follows_simulate(out, spec, scenario, kind, version):
+    fmu = export(out, spec, scenario, version)
     md, names = states(fmu)
     times, ref = reference(out, scenario)
     exp = md.defaultExperiment
@@ -112,7 +115,7 @@ def test_fmu_follows_simulate(out, spec, scenario, kind):
         relative_tolerance=1e-11 if kind == "ModelExchange" else None,
     )
     w = worst(r, times, ref, names)
-    print(f"{spec} + {scenario}, {kind}: worst |FMU - simulate| / max(1, |x|) = {w:.2e}")
+    print(f"{spec} + {scenario}, FMI {version}.0 {kind}: worst |FMU - simulate| / max(1, |x|) = {w:.2e}")
     assert w <= TOL, w
 
 
@@ -160,12 +163,18 @@ def test_a_changed_parameter_is_the_scenario_with_it(out):
     assert worst(r, data[:, 0], ref, names) <= TOL
 
 
-def run_logged(fmu, **kw):
+def run_logged(fmu, version=3, **kw):
     """simulate_fmu with a logger: (the exception or None, the messages logged)."""
     seen = []
 
-    def logger(env, status, category, message):
-        seen.append((status, message.decode()))
+    def logger(*args):
+        # FMI 3.0: (env, status, category, message); FMI 2.0: (env, instance, status,
+        # category, message as a printf format, and its argument).
+        if version == 3:
+            _, status, _, message = args
+        else:
+            status, message = args[2], args[5] if len(args) > 5 else args[4]
+        seen.append((status, message.decode() if isinstance(message, bytes) else str(message)))
 
     try:
         fmpy.simulate_fmu(str(fmu), logger=logger, **kw)
@@ -183,10 +192,12 @@ def run_logged(fmu, **kw):
         ({"m": 0.0, "I_x": 0.0}, "with the parameters set (m = 0, I_x = 0), the model cannot be prepared"),
     ],
 )
-def test_bad_parameters_are_errors_with_a_message(out, values, says):
-    fmu = export(out, "disk_ground")
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # FMPy's CVode callback re-raises
+@pytest.mark.parametrize("version", [3, 2])
+def test_bad_parameters_are_errors_with_a_message(out, values, says, version):
+    fmu = export(out, "disk_ground", version=version)
     for kind in ["CoSimulation", "ModelExchange"]:
-        err, seen = run_logged(fmu, fmi_type=kind, start_values=values, stop_time=0.1)
+        err, seen = run_logged(fmu, fmi_type=kind, start_values=values, stop_time=0.1, version=version)
         assert err is not None, values
         errors = [m for s, m in seen if s >= 3]
         assert any(says in m for m in errors), (values, seen)

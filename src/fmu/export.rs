@@ -16,8 +16,9 @@ pub struct Exported {
     pub token: String,
 }
 
-/// The platform folder of `binaries/` this build's library is for.
+/// The platform folder of `binaries/` this build's library is for, in FMI 3.0 and in 2.0.
 pub const PLATFORM: &str = "x86_64-linux";
+pub const PLATFORM_2: &str = "linux64";
 
 /// The text the runtime library carries, by which an export knows it for this rollgen's.
 pub const LIBRARY_MARK: &str = concat!("rollgen-fmu-runtime ", env!("CARGO_PKG_VERSION"), "\0");
@@ -39,13 +40,20 @@ pub fn library() -> Result<PathBuf, String> {
     Ok(here)
 }
 
-/// Export `spec` (with `scenario`'s controller when given) as an FMU into `out`.
+/// Export `spec` (with `scenario`'s controller when given) as an FMU into `out`; `version`
+/// is 3 (FMI 3.0) or 2 (FMI 2.0): the library carries both interfaces.
 pub fn export(
     spec: &Path,
     scenario: Option<&Path>,
     out: &mut OutDir,
     lib: &Path,
+    version: u8,
 ) -> Result<Exported, String> {
+    if version != 2 && version != 3 {
+        return Err(format!(
+            "--fmi-version {version}: rollgen writes FMI 3.0 (3) and 2.0 (2)"
+        ));
+    }
     let lib_bytes = std::fs::read(lib).map_err(|e| {
         format!(
             "the FMU runtime library {}: {e}\n  help: build it once with `cargo build --release -p rollgen-fmu` (it is written beside target/release/rollgen), or set ROLLGEN_FMU_LIBRARY",
@@ -117,11 +125,19 @@ pub fn export(
     let mut entries = vec![
         zip::Entry {
             path: "modelDescription.xml".into(),
-            bytes: xml::model_description(&core, &id, &tok).into_bytes(),
+            bytes: if version == 3 {
+                xml::model_description(&core, &id, &tok)
+            } else {
+                xml::model_description_2(&core, &id, &tok)
+            }
+            .into_bytes(),
             mode: 0o644,
         },
         zip::Entry {
-            path: format!("binaries/{PLATFORM}/{id}.so"),
+            path: format!(
+                "binaries/{}/{id}.so",
+                if version == 3 { PLATFORM } else { PLATFORM_2 }
+            ),
             bytes: lib_bytes,
             mode: 0o755,
         },

@@ -1,5 +1,5 @@
-//! FMU export: a spec (and optionally a scenario's controller) as an FMI 3.0 FMU for Model
-//! Exchange and Co-Simulation.
+//! FMU export: a spec (and optionally a scenario's controller) as an FMI 3.0 (or 2.0) FMU for
+//! Model Exchange and Co-Simulation.
 //!
 //! ```text
 //! spec (+ scenario) ─ export ─▶ NAME.fmu: modelDescription.xml (xml.rs)
@@ -539,6 +539,32 @@ fn per_second(unit: &str) -> String {
     }
 }
 
+/// The path of a `file:` URI (FMI 2.0's resource location): `file:///a%20b/resources` is
+/// `/a b/resources`; a plain path stays as it is.
+pub fn path_of_uri(uri: &str) -> PathBuf {
+    let rest = uri
+        .strip_prefix("file://localhost")
+        .or_else(|| uri.strip_prefix("file://"))
+        .or_else(|| uri.strip_prefix("file:"))
+        .unwrap_or(uri);
+    let b = rest.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut k = 0;
+    while k < b.len() {
+        let hex = |c: u8| (c as char).to_digit(16);
+        if b[k] == b'%' && k + 2 < b.len() {
+            if let (Some(h), Some(l)) = (hex(b[k + 1]), hex(b[k + 2])) {
+                out.push((h * 16 + l) as u8);
+                k += 3;
+                continue;
+            }
+        }
+        out.push(b[k]);
+        k += 1;
+    }
+    PathBuf::from(String::from_utf8_lossy(&out).into_owned())
+}
+
 /// `rel` under `root`, refused when it would leave it (`..`, an absolute path).
 fn inside(root: &Path, rel: &str) -> Result<PathBuf, String> {
     let p = Path::new(rel);
@@ -568,4 +594,22 @@ fn read_small(path: &Path) -> Result<Vec<u8>, String> {
         ));
     }
     Ok(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::path_of_uri;
+
+    #[test]
+    fn a_file_uri_is_its_path() {
+        assert_eq!(
+            path_of_uri("file:///tmp/a%20b/resources").to_str(),
+            Some("/tmp/a b/resources")
+        );
+        assert_eq!(
+            path_of_uri("file://localhost/x/resources").to_str(),
+            Some("/x/resources")
+        );
+        assert_eq!(path_of_uri("/plain/path%2").to_str(), Some("/plain/path%2"));
+    }
 }

@@ -158,3 +158,106 @@ fn esc(s: &str) -> String {
     }
     o
 }
+
+/// `modelDescription.xml` in FMI 2.0: the same variables and value references, as
+/// `ScalarVariable`s; the model structure by 1-based index (the variables are listed in
+/// value-reference order, so the index is the value reference + 1).
+pub fn model_description_2(core: &Core, id: &str, token: &str) -> String {
+    let (duration, samples, rtol) = core.experiment();
+    let units = unit_definitions(&core.vars);
+    let mut x = String::new();
+    let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        x,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{}" description="{}" generationTool="rollgen {}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        esc(core.name()),
+        esc(token),
+        esc(core.title()),
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(
+        x,
+        r#"  <ModelExchange modelIdentifier="{id}" completedIntegratorStepNotNeeded="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false"/>"#
+    );
+    let _ = writeln!(
+        x,
+        r#"  <CoSimulation modelIdentifier="{id}" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false"/>"#
+    );
+    if !units.is_empty() {
+        let _ = writeln!(x, "  <UnitDefinitions>");
+        for (name, base) in &units {
+            let _ = writeln!(x, r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#, esc(name));
+        }
+        let _ = writeln!(x, "  </UnitDefinitions>");
+    }
+    let step = duration / (samples.max(2) - 1) as f64;
+    let _ = writeln!(
+        x,
+        r#"  <DefaultExperiment startTime="0" stopTime="{}" tolerance="{}" stepSize="{}"/>"#,
+        num(duration),
+        num(rtol),
+        num(step)
+    );
+    let _ = writeln!(x, "  <ModelVariables>");
+    for v in &core.vars {
+        let _ = writeln!(x, "    {}", scalar_variable(v, &core.vars, &units));
+    }
+    let _ = writeln!(x, "  </ModelVariables>");
+    let _ = writeln!(x, "  <ModelStructure>");
+    let list = |x: &mut String, tag: &str, pick: &dyn Fn(&Variable) -> bool| {
+        let picked: Vec<&Variable> = core.vars.iter().filter(|v| pick(v)).collect();
+        if picked.is_empty() {
+            return;
+        }
+        let _ = writeln!(x, "    <{tag}>");
+        for v in picked {
+            let _ = writeln!(x, r#"      <Unknown index="{}"/>"#, v.vr + 1);
+        }
+        let _ = writeln!(x, "    </{tag}>");
+    };
+    let output = |v: &Variable| matches!(v.role, Role::Applied(_) | Role::Output(_));
+    let derivative = |v: &Variable| matches!(v.role, Role::Derivative(_));
+    list(&mut x, "Outputs", &output);
+    list(&mut x, "Derivatives", &derivative);
+    list(&mut x, "InitialUnknowns", &|v| output(v) || derivative(v));
+    let _ = writeln!(x, "  </ModelStructure>");
+    let _ = writeln!(x, "</fmiModelDescription>");
+    x
+}
+
+/// One `<ScalarVariable …><Real …/></ScalarVariable>`.
+fn scalar_variable(v: &Variable, all: &[Variable], units: &BTreeMap<String, String>) -> String {
+    let (causality, variability, initial) = match v.role {
+        Role::Time => ("independent", "continuous", None),
+        Role::Parameter(_) => ("parameter", "tunable", Some("exact")),
+        Role::State(_) => ("local", "continuous", Some("exact")),
+        Role::Derivative(_) => ("local", "continuous", None),
+        Role::Input(_) => ("input", "continuous", None),
+        Role::Applied(_) | Role::Output(_) => ("output", "continuous", None),
+    };
+    let mut s = format!(
+        r#"<ScalarVariable name="{}" valueReference="{}" causality="{causality}" variability="{variability}""#,
+        esc(&v.name),
+        v.vr
+    );
+    if let Some(i) = initial {
+        let _ = write!(s, r#" initial="{i}""#);
+    }
+    if !v.description.is_empty() {
+        let _ = write!(s, r#" description="{}""#, esc(&v.description));
+    }
+    s.push_str("><Real");
+    if units.contains_key(&v.unit) {
+        let _ = write!(s, r#" unit="{}""#, esc(&v.unit));
+    }
+    if let Some(x) = v.start {
+        let _ = write!(s, r#" start="{}""#, num(x));
+    }
+    if let Role::Derivative(i) = v.role {
+        if let Some(state) = all.iter().find(|w| w.role == Role::State(i)) {
+            let _ = write!(s, r#" derivative="{}""#, state.vr + 1);
+        }
+    }
+    s.push_str("/></ScalarVariable>");
+    s
+}
