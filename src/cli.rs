@@ -490,6 +490,7 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             let guess = crate::args::assignments("--guess", guess.as_deref())?;
             let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
             if let Some(c) = continue_ {
+                use crate::steady::branch::Outputs;
                 let (var, from, to) = crate::args::range("--continue", &c)?;
                 let b = crate::steady::branch::trace(&mut sys, &eqs, &fix, &guess, &var, from, to)
                     .map_err(|e| format!("{}: error: {e}", spec.display()))?;

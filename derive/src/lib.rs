@@ -50,7 +50,7 @@ pub use front::{resolve, spec, units};
 pub use linsys::{analysis, analysis_parts, control, fraction_free, linear, linear_report};
 pub use mechanics::{constraints, elimination, equations, kinematics, lagrange};
 pub use model::{diag, form, span_map, system, trace};
-pub use relations::{forces, steady};
+pub use relations::{forces, motion, steady};
 
 pub use diag::{Diagnostic, Diagnostics};
 pub use equations::Equations;

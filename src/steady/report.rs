@@ -2,7 +2,7 @@
 //! with its critical speeds beside Meijaard et al. 2007's, its hands-free turns over the steer
 //! angle, and the rolling disk's family over spin with its fold beside the closed form.
 
-use super::branch::{self, Branch, EventKind};
+use super::branch::{self, Branch, EventKind, Outputs};
 use crate::output::OutDir;
 use std::path::Path;
 

@@ -3,4 +3,5 @@
 //! degree allows.
 
 pub mod forces;
+pub mod motion;
 pub mod steady;
