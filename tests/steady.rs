@@ -357,3 +357,94 @@ fn a_leaned_circle_written_with_atan2_balances_and_is_the_solvers() {
     let solved = value(&st, "gammad");
     assert!((solved - spec).abs() < 1e-12 * spec.abs(), "{solved} vs {spec}");
 }
+
+#[test]
+fn an_operating_point_of_kind_steady_is_solved_when_the_spec_is_read() {
+    // tests/steady-specs/disk_steady_circle.toml: `kind = "steady"`, β = 1.2 and γ̇ = 15
+    // held, α̇ solved. The exact linear model about it has the solver's eigenvalues, and
+    // `verify` (finite differences of the nonlinear equations, the accelerations zero there)
+    // passes on it.
+    let path = root().join("tests/steady-specs/disk_steady_circle.toml");
+    let (mut sys, eqs) = derive(&path);
+    let la = rollgen_derive::analyze(&mut sys, &eqs)
+        .map_err(|d| d.render())
+        .unwrap();
+    let op = sys.operating_point.as_ref().unwrap();
+    assert!(op.solved);
+    let (slow, _) = disk_roots(1.2, 15.0);
+    let alphad = la
+        .linearization
+        .point
+        .iter()
+        .find(|(n, _)| n == "alphad")
+        .unwrap()
+        .1;
+    let alphad = sys.pool.eval(alphad, &expr::Bindings::new()).unwrap();
+    assert!((alphad - slow).abs() <= 1e-12 * slow.abs(), "{alphad} vs {slow}");
+    let bind = rollgen_derive::control::bindings(&sys, &[]).unwrap();
+    let a = rollgen_derive::control::numeric(&sys.pool, &la.analyses[0].a, &bind).unwrap();
+    let mut exact = rollgen_derive::control::eigenvalues(&a);
+    let (mut sys2, eqs2) = derive(&root().join("model-specs/disk_ground.toml"));
+    let st = steady::solve(
+        &mut sys2,
+        &eqs2,
+        &[("beta".into(), 1.2), ("gammad".into(), 15.0)],
+        &[],
+    )
+    .unwrap();
+    let mut numeric = st.eigenvalues.clone();
+    let key = |z: &nalgebra::Complex<f64>| (z.im * 1e6).round() as i64;
+    exact.sort_by_key(key);
+    numeric.sort_by_key(key);
+    assert_eq!(exact.len(), numeric.len());
+    for (x, y) in exact.iter().zip(&numeric) {
+        assert!(
+            (x - y).norm() < 1e-9 * y.norm().max(1.0),
+            "{exact:?} vs {numeric:?}"
+        );
+    }
+    let checks = rollgen::verify::verify(&path, None).unwrap();
+    assert!(
+        checks.iter().all(|c| c.passed()),
+        "{}",
+        rollgen::verify::table("disk_steady_circle", &checks)
+    );
+    // A steady point that does not exist is an error at the [operating_point].
+    let bad = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace(
+            "rates = { gamma = \"15\" }",
+            "rates = { gamma = \"15\" }\ninputs = {}\nunbalanced = []",
+        )
+        .replace(
+            "at = { beta = \"1.2\" }",
+            "at = { beta = \"1.2\", alpha = \"0\" }",
+        );
+    let p2 = std::env::temp_dir().join(format!("rollgen-steady-bad-{}.toml", std::process::id()));
+    std::fs::write(&p2, bad).unwrap();
+    let (mut sys3, eqs3) = derive(&p2);
+    let e = rollgen_derive::analyze(&mut sys3, &eqs3).err().unwrap().render();
+    assert!(
+        e.contains(":59:1: error: the steady operating point: `alpha` is cyclic"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_bicycles_exact_linearisation_about_a_turn_is_refused_at_its_limit_not_hung() {
+    // About a leaned turn the bicycle's exact linear model in every parameter exceeds
+    // MAX_TERMS (its trigonometry at 16-digit values does not simplify); the refusal is
+    // located at the [operating_point]. `rollgen steady` gives that linearisation
+    // numerically (`a_bicycle_started_on_its_hands_free_turn_stays_on_its_circle`).
+    let path = root().join("tests/steady-specs/bicycle_hands_free_turn.toml");
+    let (mut sys, eqs) = derive(&path);
+    let e = rollgen_derive::linearize(&mut sys, &eqs).err().unwrap().render();
+    assert!(
+        e.contains("bicycle_hands_free_turn.toml:122:1: error: the linearisation stopped"),
+        "{e}"
+    );
+    assert!(
+        sys.operating_point.as_ref().unwrap().solved,
+        "the steady point itself was solved"
+    );
+}

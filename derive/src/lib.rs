@@ -238,6 +238,19 @@ pub fn analyze(sys: &mut System, eqs: &Equations) -> Result<LinearAnalysis, Diag
     }
 }
 
+/// Solve a `kind = "steady"` operating point into its values (once): whether it did.
+fn steady_point(sys: &mut System, eqs: &Equations) -> Result<bool, Diagnostics> {
+    if sys
+        .operating_point
+        .as_ref()
+        .is_some_and(|o| o.steady.is_some() && !o.solved)
+    {
+        motion::operating_point(sys, eqs)?;
+        return Ok(true);
+    }
+    Ok(false)
+}
+
 /// Only the linearisation (no exact analyses): what `rollgen linearize` prints. The analyses
 /// are empty.
 pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<LinearAnalysis, Diagnostics> {
@@ -245,6 +258,7 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<LinearAnalysis, Di
     let blame = sys.largest_written().cloned();
     let fallback = sys.operating_point.as_ref().map(|o| o.at.clone());
     let r = expr::budget::run(expr::budget::Limits::ANALYSIS, || {
+        steady_point(sys, eqs)?;
         linear::linearize(sys, eqs).map(|linearization| LinearAnalysis {
             linearization,
             analyses: vec![],
@@ -300,6 +314,9 @@ fn analyze_model(sys: &mut System, m: &linear::LinearModel) -> analysis::Analysi
 
 fn analyze_in_budget(sys: &mut System, eqs: &Equations) -> Result<LinearAnalysis, Diagnostics> {
     let mut stages = trace::Stages::new(sys);
+    if steady_point(sys, eqs)? {
+        stages.done("the steady operating point", &sys.pool);
+    }
     let linearization = linear::linearize(sys, eqs)?;
     stages.done("linearisation", &sys.pool);
     let analyses = linearization

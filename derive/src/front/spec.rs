@@ -87,6 +87,15 @@ pub struct OperatingPointSpec {
     /// approximation, reported with its residual, never silent.
     #[serde(default)]
     pub unbalanced: Vec<Spanned<String>>,
+    /// `"steady"`: the point is a steady motion solved when the spec is read (`rollgen
+    /// steady`'s solver); `at`, `rates` and `inputs` hold the values fixed, `guess` starts the
+    /// others.
+    #[serde(default)]
+    pub kind: Option<Spanned<String>>,
+    /// With `kind = "steady"`: start values of the unknowns (coordinates, rates `NAMEd`,
+    /// inputs, or parameters, which are then solved for).
+    #[serde(default)]
+    pub guess: IndexMap<String, Expr>,
 }
 
 /// `[linear.NAME]`: which deviations form the state, which inputs are kept, the outputs.

@@ -316,6 +316,13 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
             residuals.push((sys.coord(eqs.independent[i]).name.clone(), r));
             continue;
         }
+        if !zero && op.solved {
+            // A solved steady point balances to rounding: its values are floats.
+            let b = crate::control::bindings(sys, &[]).unwrap_or_default();
+            if sys.pool.eval(r, &b).is_ok_and(|v| v.abs() <= 1e-9) {
+                continue;
+            }
+        }
         if !zero {
             let name = sys.coord(eqs.independent[i]).name.clone();
             let d = Diagnostic::at(op.at.0, op.at.1.clone(), format!(

@@ -154,6 +154,19 @@ pub struct OperatingPoint {
     /// Equations whose residual at the point is accepted (a stated approximation).
     pub unbalanced: Vec<CoordId>,
     pub at: Loc,
+    /// `kind = "steady"`: the values held and the guesses, by name; the point's values are
+    /// replaced by the solved steady motion when the spec is analysed.
+    pub steady: Option<SteadyPoint>,
+    /// The values are numbers from a solve: an equation balances to rounding (1e-9), not
+    /// exactly.
+    pub solved: bool,
+}
+
+/// The held values and guesses of a steady operating point.
+#[derive(Clone, Debug)]
+pub struct SteadyPoint {
+    pub fixed: Vec<(String, ExprId)>,
+    pub guess: Vec<(String, ExprId)>,
 }
 
 /// A component of a linear model's state: the deviation of a coordinate or of a rate.

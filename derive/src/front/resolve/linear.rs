@@ -267,6 +267,7 @@ fn operating_point(
             }
         }
     }
+    let steady = steady_point(r, f, spec, scope, &values, &rates, &inputs, &constant);
     OperatingPoint {
         unbalanced,
         description: spec.description.clone(),
@@ -274,7 +275,50 @@ fn operating_point(
         rates,
         inputs,
         at: (f, o.span()),
+        steady,
+        solved: false,
     }
+}
+
+/// `kind = "steady"`: the held values by name (coordinates, rates `NAMEd`, inputs) and the
+/// guesses; `None` for an operating point stated outright.
+#[allow(clippy::too_many_arguments)]
+fn steady_point(
+    r: &mut Resolver,
+    f: FileId,
+    spec: &spec::OperatingPointSpec,
+    scope: &Scope,
+    values: &[(CoordId, expr::ExprId)],
+    rates: &[(CoordId, expr::ExprId)],
+    inputs: &[(expr::ExprId, expr::ExprId)],
+    constant: &dyn Fn(&mut Resolver, expr::ExprId, &spec::Expr) -> bool,
+) -> Option<crate::system::SteadyPoint> {
+    let kind = spec.kind.as_ref()?;
+    if kind.get_ref() != "steady" {
+        let d = r.err(
+            f,
+            kind.span(),
+            format!("operating point kind `{}` is not known", kind.get_ref()),
+        );
+        r.errors.push(
+            d.label("unknown kind")
+                .help("`kind = \"steady\"` solves for a steady motion; leave `kind` out to state the point"),
+        );
+        return None;
+    }
+    let coord = |c: &CoordId| scope.coords[c.0 as usize].name.clone();
+    let mut fixed: Vec<(String, expr::ExprId)> = values.iter().map(|(c, e)| (coord(c), *e)).collect();
+    fixed.extend(rates.iter().map(|(c, e)| (format!("{}d", coord(c)), *e)));
+    fixed.extend(inputs.iter().map(|(u, e)| (r.pool.to_text(*u), *e)));
+    let mut guess = Vec::new();
+    for (name, e) in &spec.guess {
+        if let Some(x) = r.expr(f, e) {
+            if constant(r, x, e) {
+                guess.push((name.clone(), x));
+            }
+        }
+    }
+    Some(crate::system::SteadyPoint { fixed, guess })
 }
 
 fn linear_request(

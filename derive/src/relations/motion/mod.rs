@@ -722,3 +722,75 @@ impl Problem<'_> {
         Ok((state, a))
     }
 }
+
+/// An `[operating_point]` with `kind = "steady"`: the held values and guesses (evaluated at the
+/// parameters' values) solved for the steady motion, whose every shape coordinate, cyclic
+/// rate and input then replaces the point's values, as numbers (`solved`: its equations
+/// balance to rounding). A failure is located at the `[operating_point]`.
+pub fn operating_point(sys: &mut System, eqs: &Equations) -> Result<(), crate::Diagnostics> {
+    let Some(op) = sys.operating_point.clone() else {
+        return Ok(());
+    };
+    let Some(sp) = op.steady.clone() else {
+        return Ok(());
+    };
+    let fail = |sys: &System, msg: String| {
+        let d = crate::Diagnostic::at(op.at.0, op.at.1.clone(), msg).help(
+            "change the held values (`at`, `rates`, `inputs`) or the `guess`; `rollgen steady` explores them",
+        );
+        crate::Diagnostics::new(sys.sources.clone(), vec![d])
+    };
+    let b = crate::control::bindings(sys, &[]).map_err(|e| fail(sys, e))?;
+    let eval = |sys: &System, v: &[(String, ExprId)]| -> Result<Vec<(String, f64)>, String> {
+        v.iter()
+            .map(|(n, e)| {
+                sys.pool
+                    .eval(*e, &b)
+                    .map(|x| (n.clone(), x))
+                    .map_err(|x| format!("`{n}`: {x}"))
+            })
+            .collect()
+    };
+    let fix = eval(sys, &sp.fixed).map_err(|e| fail(sys, e))?;
+    let guess = eval(sys, &sp.guess).map_err(|e| fail(sys, e))?;
+    let st =
+        solve(sys, eqs, &fix, &guess).map_err(|e| fail(sys, format!("the steady operating point: {e}")))?;
+    let number = |sys: &mut System, x: f64| {
+        sys.pool
+            .parse(&format!("{x:?}"))
+            .expect("a float's shortest form parses")
+    };
+    let (mut values, mut rates, mut inputs) = (Vec::new(), Vec::new(), Vec::new());
+    for (name, x, kind, _) in &st.values {
+        match kind {
+            Kind::Shape => {
+                let found = sys.coord_ids().find(|c| sys.coord(*c).name == *name);
+                if let Some(c) = found {
+                    let e = number(sys, *x);
+                    values.push((c, e));
+                }
+            }
+            Kind::Rate => {
+                let coord = name.strip_suffix('d').unwrap_or(name);
+                let found = sys.coord_ids().find(|c| sys.coord(*c).name == coord);
+                if let Some(c) = found {
+                    let e = number(sys, *x);
+                    rates.push((c, e));
+                }
+            }
+            Kind::Input => {
+                if let Some(s) = sys.inputs.iter().find(|i| i.name == *name).map(|i| i.sym) {
+                    let (u, e) = (sys.pool.sym_expr(s), number(sys, *x));
+                    inputs.push((u, e));
+                }
+            }
+            Kind::Parameter => {}
+        }
+    }
+    let op = sys.operating_point.as_mut().expect("checked above");
+    op.values = values;
+    op.rates = rates;
+    op.inputs = inputs;
+    op.solved = true;
+    Ok(())
+}
