@@ -448,3 +448,43 @@ fn the_bicycles_exact_linearisation_about_a_turn_is_refused_at_its_limit_not_hun
         "the steady point itself was solved"
     );
 }
+
+#[test]
+fn a_scenario_starts_on_a_steady_operating_point_and_stays_there() {
+    let spec = root().join("tests/steady-specs/disk_steady_circle.toml");
+    let text = format!(
+        "[scenario]\nname = \"circle\"\nspec = \"{}\"\nduration = 20.0\nsamples = 201\nstart = \"operating_point\"\n\n[integrator]\nrtol = 1e-12\natol = 1e-14\n",
+        spec.display()
+    );
+    let l = rollgen::simulate::format::load_text(&std::env::temp_dir().join("circle.toml"), text.clone())
+        .map_err(|d| d.render())
+        .unwrap();
+    let run = rollgen::simulate::prepare_loaded(&l, &Default::default())
+        .map_err(|d| d.render())
+        .unwrap()
+        .integrate(&mut |_| {})
+        .unwrap();
+    let (slow, _) = disk_roots(1.2, 15.0);
+    for (name, want) in [("beta", 1.2), ("alphad", slow), ("gammad", 15.0)] {
+        let worst = run
+            .column(name)
+            .unwrap()
+            .iter()
+            .map(|v| (v - want).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-8, "{name}: {worst:e}");
+    }
+    // A start that is not known is located.
+    let bad = text.replace("start = \"operating_point\"", "start = \"upright\"");
+    let l = rollgen::simulate::format::load_text(&std::env::temp_dir().join("circle.toml"), bad)
+        .map_err(|d| d.render())
+        .unwrap();
+    let e = rollgen::simulate::prepare_loaded(&l, &Default::default())
+        .err()
+        .unwrap()
+        .render();
+    assert!(
+        e.contains("circle.toml:6:9: error: start `upright` is not known"),
+        "{e}"
+    );
+}

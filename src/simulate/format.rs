@@ -141,6 +141,10 @@ pub struct Header {
     /// the nonlinear model.
     #[serde(default)]
     pub linear: Option<Name>,
+    /// `"operating_point"`: the nonlinear model starts on the spec's operating point (a
+    /// steady turn of `kind = "steady"` too), `[initial]` perturbing it; default `"zero"`.
+    #[serde(default)]
+    pub start: Option<Name>,
 }
 
 /// The default number of output samples.

@@ -199,8 +199,24 @@ fn prepare_on(
         .label("unknown state")
         .help(format!("the states are {}", names.join(", ")))
     };
-    // A linear plant starts at its operating point; the nonlinear one at zero.
+    // A linear plant starts at its operating point; the nonlinear one at zero, or on the
+    // operating point with `start = "operating_point"`.
+    let on_point = match &sc.scenario.start {
+        None => false,
+        Some(s) if s.get_ref() == "zero" => false,
+        Some(s) if s.get_ref() == "operating_point" => true,
+        Some(s) => {
+            return Err(l.fail(vec![l
+                .at(s.span(), format!("start `{}` is not known", s.get_ref()))
+                .label("unknown start")
+                .help("`start = \"operating_point\"` starts on the spec's operating point, `\"zero\"` (the default) at zero")]))
+        }
+    };
     let mut x0: Vec<f64> = match &plant {
+        Plant::Nonlinear { .. } if on_point => names
+            .iter()
+            .map(|n| point.get(n).copied().unwrap_or(0.0))
+            .collect(),
         Plant::Nonlinear { .. } => vec![0.0; nx],
         Plant::Linear { xs, .. } => xs.clone(),
     };
