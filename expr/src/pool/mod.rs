@@ -804,6 +804,11 @@ impl Pool {
         let Node::Atan2(y, x) = *self.node(a) else {
             return None;
         };
+        // Not where the ratio's denominator is exactly zero (tan at x = 0, anything at the
+        // origin, where atan2 is not defined): the function stays as it is.
+        if self.is_zero(x) && (f == Func::Tan || self.is_zero(y)) {
+            return None;
+        }
         let (x2, y2) = (self.powi(x, 2), self.powi(y, 2));
         let sum = self.add2(x2, y2);
         let r = self.sqrt(sum);
@@ -1129,5 +1134,8 @@ mod atan2_tests {
                 assert!((v - plain(xv, yv)).abs() < 1e-14, "{f} at ({xv}, {yv}): {v}");
             }
         }
+        // Where the ratio would divide by an exact zero, the function stays.
+        let e = p.parse("tan(atan2(y, 0))").unwrap();
+        assert_eq!(p.to_text(e), "tan(atan2(y, 0))");
     }
 }
