@@ -4,7 +4,7 @@
 //! `file://` URI). A `[[stop]]` ending a Co-Simulation step is `fmi2Discard` with
 //! `fmi2Terminated` true, as the standard has it.
 
-use super::{slice, slice_mut, text};
+use super::{shared, text};
 use rollgen::fmu::Core;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -65,6 +65,10 @@ impl Instance {
     fn fail(&self, msg: &str) -> Status {
         log_to(self.log, self.env, &self.name, ERROR, "logStatusError", msg);
         ERROR
+    }
+    /// `fmi2OK`, or the error logged.
+    fn done(&self, r: Result<(), String>) -> Status {
+        r.map_or_else(|e| self.fail(&e), |()| OK)
     }
     fn info(&self, msg: &str) {
         if self.debug {
@@ -197,17 +201,13 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     _stop: f64,
 ) -> Status {
     with(c, |i| {
-        if tol_defined != 0 {
-            if !(tol.is_finite() && tol > 0.0) {
-                return i.fail(&format!("the tolerance {tol} is not a positive number"));
+        match shared::setup(&mut i.core, (tol_defined != 0).then_some(tol), start) {
+            Ok(t) => {
+                i.tol = t.or(i.tol);
+                OK
             }
-            i.tol = Some(tol);
+            Err(e) => i.fail(&e),
         }
-        if !start.is_finite() {
-            return i.fail(&format!("the start time {start} is not finite"));
-        }
-        i.core.t = start;
-        OK
     })
 }
 
@@ -245,16 +245,8 @@ pub unsafe extern "C" fn fmi2Reset(c: *mut c_void) -> Status {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetReal(c: *mut c_void, vr: *const u32, nvr: usize, values: *mut f64) -> Status {
     with(c, |i| {
-        let (Some(vr), Some(out)) = (slice(vr, nvr), slice_mut(values, nvr)) else {
-            return i.fail("fmi2GetReal: a null array");
-        };
-        for (r, o) in vr.iter().zip(out.iter_mut()) {
-            match i.core.get(*r) {
-                Ok(v) => *o = v,
-                Err(e) => return i.fail(&e),
-            }
-        }
-        OK
+        let r = shared::get_reals(&mut i.core, "fmi2GetReal", vr, nvr, values);
+        i.done(r)
     })
 }
 
@@ -266,15 +258,8 @@ pub unsafe extern "C" fn fmi2SetReal(
     values: *const f64,
 ) -> Status {
     with(c, |i| {
-        let (Some(vr), Some(vals)) = (slice(vr, nvr), slice(values, nvr)) else {
-            return i.fail("fmi2SetReal: a null array");
-        };
-        for (r, v) in vr.iter().zip(vals) {
-            if let Err(e) = i.core.set(*r, *v) {
-                return i.fail(&e);
-            }
-        }
-        OK
+        let r = shared::set_reals(&mut i.core, "fmi2SetReal", vr, nvr, values);
+        i.done(r)
     })
 }
 
@@ -395,67 +380,32 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetTime(c: *mut c_void, t: f64) -> Status {
     with(c, |i| {
-        if !t.is_finite() {
-            return i.fail(&format!("fmi2SetTime: {t} is not finite"));
-        }
-        i.core.t = t;
-        OK
+        let r = shared::set_time(&mut i.core, "fmi2SetTime", t);
+        i.done(r)
     })
-}
-
-fn states_len(i: &Instance, f: &str, n: usize) -> Result<(), Status> {
-    let want = i.core.n_states();
-    if n == want {
-        Ok(())
-    } else {
-        Err(i.fail(&format!("{f}: {n} states given, the model has {want}")))
-    }
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetContinuousStates(c: *mut c_void, x: *const f64, n: usize) -> Status {
     with(c, |i| {
-        if let Err(s) = states_len(i, "fmi2SetContinuousStates", n) {
-            return s;
-        }
-        let Some(x) = slice(x, n) else {
-            return i.fail("fmi2SetContinuousStates: a null array");
-        };
-        if let Some(k) = x.iter().position(|v| !v.is_finite()) {
-            return i.fail(&format!("fmi2SetContinuousStates: state {k} is {}", x[k]));
-        }
-        i.core.x.copy_from_slice(x);
-        OK
+        let r = shared::set_states(&mut i.core, "fmi2SetContinuousStates", x, n);
+        i.done(r)
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetContinuousStates(c: *mut c_void, x: *mut f64, n: usize) -> Status {
     with(c, |i| {
-        if let Err(s) = states_len(i, "fmi2GetContinuousStates", n) {
-            return s;
-        }
-        let Some(x) = slice_mut(x, n) else {
-            return i.fail("fmi2GetContinuousStates: a null array");
-        };
-        x.copy_from_slice(&i.core.x);
-        OK
+        let r = shared::get_states(&i.core, "fmi2GetContinuousStates", x, n);
+        i.done(r)
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDerivatives(c: *mut c_void, dx: *mut f64, n: usize) -> Status {
     with(c, |i| {
-        if let Err(s) = states_len(i, "fmi2GetDerivatives", n) {
-            return s;
-        }
-        let Some(dx) = slice_mut(dx, n) else {
-            return i.fail("fmi2GetDerivatives: a null array");
-        };
-        match i.core.derivatives(dx) {
-            Ok(()) => OK,
-            Err(e) => i.fail(&e),
-        }
+        let r = shared::derivatives(&mut i.core, "fmi2GetDerivatives", dx, n);
+        i.done(r)
     })
 }
 
@@ -473,14 +423,8 @@ pub unsafe extern "C" fn fmi2GetEventIndicators(c: *mut c_void, _e: *mut f64, n:
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: *mut c_void, x: *mut f64, n: usize) -> Status {
     with(c, |i| {
-        if let Err(s) = states_len(i, "fmi2GetNominalsOfContinuousStates", n) {
-            return s;
-        }
-        let Some(x) = slice_mut(x, n) else {
-            return i.fail("a null array");
-        };
-        x.fill(1.0);
-        OK
+        let r = shared::nominals(&i.core, "fmi2GetNominalsOfContinuousStates", x, n);
+        i.done(r)
     })
 }
 
@@ -489,18 +433,8 @@ pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: *mut c_void, x: *m
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DoStep(c: *mut c_void, t: f64, h: f64, _no_set: Boolean) -> Status {
     with(c, |i| {
-        if !(t.is_finite() && h.is_finite() && h >= 0.0) {
-            return i.fail(&format!("fmi2DoStep: a step of {h} s from t = {t} s"));
-        }
-        if (t - i.core.t).abs() > 1e-9 * t.abs().max(1.0) {
-            return i.fail(&format!(
-                "fmi2DoStep: the step starts at t = {t} s, but the FMU is at t = {} s",
-                i.core.t
-            ));
-        }
-        i.core.t = t;
         let tol = i.tol;
-        match i.core.step(t + h, tol) {
+        match shared::step(&mut i.core, "fmi2DoStep", t, h, tol) {
             Ok(None) => OK,
             Ok(Some(reason)) => {
                 i.info(&format!("t = {} s: {reason}; the simulation ends", i.core.t));

@@ -11,6 +11,7 @@
 #![allow(clippy::missing_safety_doc, clippy::too_many_arguments, non_snake_case)]
 
 mod fmi2;
+mod shared;
 
 use rollgen::fmu::Core;
 use std::ffi::{c_char, c_void, CStr, CString};
@@ -64,6 +65,10 @@ impl Instance {
     fn fail(&self, msg: &str) -> Status {
         self.log(ERROR, "logStatusError", msg);
         ERROR
+    }
+    /// `fmi3OK`, or the error logged.
+    fn done(&self, r: Result<(), String>) -> Status {
+        r.map_or_else(|e| self.fail(&e), |()| OK)
     }
 }
 
@@ -257,17 +262,13 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     _stop: f64,
 ) -> Status {
     with(inst, |i| {
-        if tol_defined {
-            if !(tol.is_finite() && tol > 0.0) {
-                return i.fail(&format!("the tolerance {tol} is not a positive number"));
+        match shared::setup(&mut i.core, tol_defined.then_some(tol), start) {
+            Ok(t) => {
+                i.tol = t.or(i.tol);
+                OK
             }
-            i.tol = Some(tol);
+            Err(e) => i.fail(&e),
         }
-        if !start.is_finite() {
-            return i.fail(&format!("the start time {start} is not finite"));
-        }
-        i.core.t = start;
-        OK
     })
 }
 
@@ -310,19 +311,13 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     nvalues: usize,
 ) -> Status {
     with(inst, |i| {
-        let (Some(vr), Some(out)) = (slice(vr, nvr), slice_mut(values, nvalues)) else {
-            return i.fail("fmi3GetFloat64: a null array");
-        };
         if nvr != nvalues {
             return i.fail(&format!("fmi3GetFloat64: {nvr} value references but room for {nvalues} values (every variable is a scalar)"));
         }
-        for (r, o) in vr.iter().zip(out.iter_mut()) {
-            match i.core.get(*r) {
-                Ok(v) => *o = v,
-                Err(e) => return i.fail(&e),
-            }
+        {
+            let r = shared::get_reals(&mut i.core, "fmi3GetFloat64", vr, nvr, values);
+            i.done(r)
         }
-        OK
     })
 }
 
@@ -335,20 +330,15 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     nvalues: usize,
 ) -> Status {
     with(inst, |i| {
-        let (Some(vr), Some(vals)) = (slice(vr, nvr), slice(values, nvalues)) else {
-            return i.fail("fmi3SetFloat64: a null array");
-        };
         if nvr != nvalues {
             return i.fail(&format!(
                 "fmi3SetFloat64: {nvr} value references but {nvalues} values (every variable is a scalar)"
             ));
         }
-        for (r, v) in vr.iter().zip(vals) {
-            if let Err(e) = i.core.set(*r, *v) {
-                return i.fail(&e);
-            }
+        {
+            let r = shared::set_reals(&mut i.core, "fmi3SetFloat64", vr, nvr, values);
+            i.done(r)
         }
-        OK
     })
 }
 
@@ -537,52 +527,24 @@ pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetTime(inst: *mut c_void, t: f64) -> Status {
     with(inst, |i| {
-        if !t.is_finite() {
-            return i.fail(&format!("fmi3SetTime: {t} is not finite"));
-        }
-        i.core.t = t;
-        OK
+        let r = shared::set_time(&mut i.core, "fmi3SetTime", t);
+        i.done(r)
     })
-}
-
-/// Check an importer's state vector length.
-fn states_len(i: &Instance, f: &str, n: usize) -> Result<(), Status> {
-    let want = i.core.n_states();
-    if n == want {
-        Ok(())
-    } else {
-        Err(i.fail(&format!("{f}: {n} states given, the model has {want}")))
-    }
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetContinuousStates(inst: *mut c_void, x: *const f64, n: usize) -> Status {
     with(inst, |i| {
-        if let Err(s) = states_len(i, "fmi3SetContinuousStates", n) {
-            return s;
-        }
-        let Some(x) = slice(x, n) else {
-            return i.fail("fmi3SetContinuousStates: a null array");
-        };
-        if let Some(k) = x.iter().position(|v| !v.is_finite()) {
-            return i.fail(&format!("fmi3SetContinuousStates: state {k} is {}", x[k]));
-        }
-        i.core.x.copy_from_slice(x);
-        OK
+        let r = shared::set_states(&mut i.core, "fmi3SetContinuousStates", x, n);
+        i.done(r)
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetContinuousStates(inst: *mut c_void, x: *mut f64, n: usize) -> Status {
     with(inst, |i| {
-        if let Err(s) = states_len(i, "fmi3GetContinuousStates", n) {
-            return s;
-        }
-        let Some(x) = slice_mut(x, n) else {
-            return i.fail("fmi3GetContinuousStates: a null array");
-        };
-        x.copy_from_slice(&i.core.x);
-        OK
+        let r = shared::get_states(&i.core, "fmi3GetContinuousStates", x, n);
+        i.done(r)
     })
 }
 
@@ -593,16 +555,8 @@ pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
     n: usize,
 ) -> Status {
     with(inst, |i| {
-        if let Err(s) = states_len(i, "fmi3GetContinuousStateDerivatives", n) {
-            return s;
-        }
-        let Some(dx) = slice_mut(dx, n) else {
-            return i.fail("fmi3GetContinuousStateDerivatives: a null array");
-        };
-        match i.core.derivatives(dx) {
-            Ok(()) => OK,
-            Err(e) => i.fail(&e),
-        }
+        let r = shared::derivatives(&mut i.core, "fmi3GetContinuousStateDerivatives", dx, n);
+        i.done(r)
     })
 }
 
@@ -613,14 +567,8 @@ pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
     n: usize,
 ) -> Status {
     with(inst, |i| {
-        if let Err(s) = states_len(i, "fmi3GetNominalsOfContinuousStates", n) {
-            return s;
-        }
-        let Some(x) = slice_mut(x, n) else {
-            return i.fail("a null array");
-        };
-        x.fill(1.0);
-        OK
+        let r = shared::nominals(&i.core, "fmi3GetNominalsOfContinuousStates", x, n);
+        i.done(r)
     })
 }
 
@@ -680,38 +628,23 @@ pub unsafe extern "C" fn fmi3DoStep(
                 *p = false;
             }
         }
-        if !(t.is_finite() && h.is_finite() && h >= 0.0) {
-            return i.fail(&format!("fmi3DoStep: a step of {h} s from t = {t} s"));
-        }
-        if (t - i.core.t).abs() > 1e-9 * t.abs().max(1.0) {
-            return i.fail(&format!(
-                "fmi3DoStep: the step starts at t = {t} s, but the FMU is at t = {} s",
-                i.core.t
-            ));
-        }
-        i.core.t = t;
         let tol = i.tol;
-        match i.core.step(t + h, tol) {
-            Ok(None) => {
-                if !last.is_null() {
-                    *last = i.core.t;
-                }
-                OK
-            }
+        let r = shared::step(&mut i.core, "fmi3DoStep", t, h, tol);
+        if !last.is_null() {
+            *last = i.core.t;
+        }
+        match r {
+            Ok(None) => OK,
             Ok(Some(reason)) => {
                 i.log(
                     OK,
                     "logEvents",
                     &format!("t = {} s: {reason}; the simulation ends", i.core.t),
                 );
-                if !terminate.is_null() {
-                    *terminate = true;
-                }
-                if !early.is_null() {
-                    *early = true;
-                }
-                if !last.is_null() {
-                    *last = i.core.t;
+                for p in [terminate, early] {
+                    if !p.is_null() {
+                        *p = true;
+                    }
                 }
                 OK
             }

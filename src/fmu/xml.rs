@@ -8,7 +8,6 @@ use std::fmt::Write;
 
 /// The model description of `core`, whose library is `binaries/*/ID.so`.
 pub fn model_description(core: &Core, id: &str, token: &str) -> String {
-    let (duration, samples, rtol) = core.experiment();
     let units = unit_definitions(&core.vars);
     let mut x = String::new();
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
@@ -28,21 +27,7 @@ pub fn model_description(core: &Core, id: &str, token: &str) -> String {
         x,
         r#"  <CoSimulation modelIdentifier="{id}" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUState="false" canSerializeFMUState="false" hasEventMode="false"/>"#
     );
-    if !units.is_empty() {
-        let _ = writeln!(x, "  <UnitDefinitions>");
-        for (name, base) in &units {
-            let _ = writeln!(x, r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#, esc(name));
-        }
-        let _ = writeln!(x, "  </UnitDefinitions>");
-    }
-    let step = duration / (samples.max(2) - 1) as f64;
-    let _ = writeln!(
-        x,
-        r#"  <DefaultExperiment startTime="0" stopTime="{}" tolerance="{}" stepSize="{}"/>"#,
-        num(duration),
-        num(rtol),
-        num(step)
-    );
+    units_and_experiment(&mut x, &units, core.experiment());
     let _ = writeln!(x, "  <ModelVariables>");
     for v in &core.vars {
         let _ = writeln!(x, "    {}", variable(v, &core.vars, &units));
@@ -68,16 +53,44 @@ pub fn model_description(core: &Core, id: &str, token: &str) -> String {
     x
 }
 
-/// One `<Float64 …/>`.
-fn variable(v: &Variable, all: &[Variable], units: &BTreeMap<String, String>) -> String {
-    let (causality, variability, initial) = match v.role {
+/// `<UnitDefinitions>` (when any) and `<DefaultExperiment>`, the same in both versions.
+fn units_and_experiment(
+    x: &mut String,
+    units: &BTreeMap<String, String>,
+    (duration, samples, rtol): (f64, usize, f64),
+) {
+    if !units.is_empty() {
+        let _ = writeln!(x, "  <UnitDefinitions>");
+        for (name, base) in units {
+            let _ = writeln!(x, r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#, esc(name));
+        }
+        let _ = writeln!(x, "  </UnitDefinitions>");
+    }
+    let step = duration / (samples.max(2) - 1) as f64;
+    let _ = writeln!(
+        x,
+        r#"  <DefaultExperiment startTime="0" stopTime="{}" tolerance="{}" stepSize="{}"/>"#,
+        num(duration),
+        num(rtol),
+        num(step)
+    );
+}
+
+/// A variable's causality, variability and initial (none: the default), both versions.
+fn kind(role: Role) -> (&'static str, &'static str, Option<&'static str>) {
+    match role {
         Role::Time => ("independent", "continuous", None),
         Role::Parameter(_) => ("parameter", "tunable", Some("exact")),
         Role::State(_) => ("local", "continuous", Some("exact")),
         Role::Derivative(_) => ("local", "continuous", None),
         Role::Input(_) => ("input", "continuous", None),
         Role::Applied(_) | Role::Output(_) => ("output", "continuous", None),
-    };
+    }
+}
+
+/// One `<Float64 …/>`.
+fn variable(v: &Variable, all: &[Variable], units: &BTreeMap<String, String>) -> String {
+    let (causality, variability, initial) = kind(v.role);
     let mut s = format!(
         r#"<Float64 name="{}" valueReference="{}" causality="{causality}" variability="{variability}""#,
         esc(&v.name),
@@ -163,7 +176,6 @@ fn esc(s: &str) -> String {
 /// `ScalarVariable`s; the model structure by 1-based index (the variables are listed in
 /// value-reference order, so the index is the value reference + 1).
 pub fn model_description_2(core: &Core, id: &str, token: &str) -> String {
-    let (duration, samples, rtol) = core.experiment();
     let units = unit_definitions(&core.vars);
     let mut x = String::new();
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
@@ -183,21 +195,7 @@ pub fn model_description_2(core: &Core, id: &str, token: &str) -> String {
         x,
         r#"  <CoSimulation modelIdentifier="{id}" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false"/>"#
     );
-    if !units.is_empty() {
-        let _ = writeln!(x, "  <UnitDefinitions>");
-        for (name, base) in &units {
-            let _ = writeln!(x, r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#, esc(name));
-        }
-        let _ = writeln!(x, "  </UnitDefinitions>");
-    }
-    let step = duration / (samples.max(2) - 1) as f64;
-    let _ = writeln!(
-        x,
-        r#"  <DefaultExperiment startTime="0" stopTime="{}" tolerance="{}" stepSize="{}"/>"#,
-        num(duration),
-        num(rtol),
-        num(step)
-    );
+    units_and_experiment(&mut x, &units, core.experiment());
     let _ = writeln!(x, "  <ModelVariables>");
     for v in &core.vars {
         let _ = writeln!(x, "    {}", scalar_variable(v, &core.vars, &units));
@@ -227,14 +225,7 @@ pub fn model_description_2(core: &Core, id: &str, token: &str) -> String {
 
 /// One `<ScalarVariable …><Real …/></ScalarVariable>`.
 fn scalar_variable(v: &Variable, all: &[Variable], units: &BTreeMap<String, String>) -> String {
-    let (causality, variability, initial) = match v.role {
-        Role::Time => ("independent", "continuous", None),
-        Role::Parameter(_) => ("parameter", "tunable", Some("exact")),
-        Role::State(_) => ("local", "continuous", Some("exact")),
-        Role::Derivative(_) => ("local", "continuous", None),
-        Role::Input(_) => ("input", "continuous", None),
-        Role::Applied(_) | Role::Output(_) => ("output", "continuous", None),
-    };
+    let (causality, variability, initial) = kind(v.role);
     let mut s = format!(
         r#"<ScalarVariable name="{}" valueReference="{}" causality="{causality}" variability="{variability}""#,
         esc(&v.name),
