@@ -485,40 +485,7 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             continue_,
             out,
             force,
-        } => {
-            let fix = crate::args::assignments("--fix", fix.as_deref())?;
-            let guess = crate::args::assignments("--guess", guess.as_deref())?;
-            let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
-            if let Some(c) = continue_ {
-                use crate::steady::branch::Outputs;
-                let (var, from, to) = crate::args::range("--continue", &c)?;
-                let b = crate::steady::branch::trace(&mut sys, &eqs, &fix, &guess, &var, from, to)
-                    .map_err(|e| format!("{}: error: {e}", spec.display()))?;
-                if let Some(dir) = out {
-                    let mut d = crate::output::OutDir::open(&dir, force)?;
-                    let stem = format!("{}_{var}_branch", sys.name);
-                    d.write(&format!("{stem}.csv"), b.csv().as_bytes())?;
-                    b.figure(&mut d, &stem, &sys.name)?;
-                }
-                if json {
-                    putln!(io.out, "{}", b.json());
-                } else {
-                    put!(io.out, "{}", b.text(&sys.name));
-                }
-                return Ok(());
-            }
-            if out.is_some() {
-                return Err("--out: only with --continue (a single steady motion is printed)".into());
-            }
-            let st = crate::steady::solve(&mut sys, &eqs, &fix, &guess)
-                .map_err(|e| format!("{}: error: {e}", spec.display()))?;
-            if json {
-                putln!(io.out, "{}", crate::steady::json(&sys.name, &st));
-            } else {
-                put!(io.out, "{}", crate::steady::text(&sys.name, &st));
-            }
-            Ok(())
-        }
+        } => steady(&spec, fix, guess, json, continue_, out, force, io),
         Cmd::Fmu {
             spec,
             out,
@@ -737,6 +704,52 @@ fn check_table(outcomes: &[rollgen_derive::check::Outcome]) -> String {
         }
     }
     s
+}
+
+/// `rollgen steady`: one steady motion, or with --continue a branch of them.
+#[allow(clippy::too_many_arguments)]
+fn steady(
+    spec: &Path,
+    fix: Option<String>,
+    guess: Option<String>,
+    json: bool,
+    continue_: Option<String>,
+    out: Option<PathBuf>,
+    force: bool,
+    io: &mut Io,
+) -> Result<(), String> {
+    let fix = crate::args::assignments("--fix", fix.as_deref())?;
+    let guess = crate::args::assignments("--guess", guess.as_deref())?;
+    let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
+    if let Some(c) = continue_ {
+        use crate::steady::branch::Outputs;
+        let (var, from, to) = crate::args::range("--continue", &c)?;
+        let b = crate::steady::branch::trace(&mut sys, &eqs, &fix, &guess, &var, from, to)
+            .map_err(|e| format!("{}: error: {e}", spec.display()))?;
+        if let Some(dir) = out {
+            let mut d = crate::output::OutDir::open(&dir, force)?;
+            let stem = format!("{}_{var}_branch", sys.name);
+            d.write(&format!("{stem}.csv"), b.csv().as_bytes())?;
+            b.figure(&mut d, &stem, &sys.name)?;
+        }
+        if json {
+            putln!(io.out, "{}", b.json());
+        } else {
+            put!(io.out, "{}", b.text(&sys.name));
+        }
+        return Ok(());
+    }
+    if out.is_some() {
+        return Err("--out: only with --continue (a single steady motion is printed)".into());
+    }
+    let st = crate::steady::solve(&mut sys, &eqs, &fix, &guess)
+        .map_err(|e| format!("{}: error: {e}", spec.display()))?;
+    if json {
+        putln!(io.out, "{}", crate::steady::json(&sys.name, &st));
+    } else {
+        put!(io.out, "{}", crate::steady::text(&sys.name, &st));
+    }
+    Ok(())
 }
 
 fn reproduce(out: &Path, specs: &Path, force: bool, io: &mut Io) -> Result<(), String> {

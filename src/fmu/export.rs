@@ -54,20 +54,7 @@ pub fn export(
             "--fmi-version {version}: rollgen writes FMI 3.0 (3) and 2.0 (2)"
         ));
     }
-    let lib_bytes = std::fs::read(lib).map_err(|e| {
-        format!(
-            "the FMU runtime library {}: {e}\n  help: build it once with `cargo build --release -p rollgen-fmu` (it is written beside target/release/rollgen), or set ROLLGEN_FMU_LIBRARY",
-            lib.display()
-        )
-    })?;
-    let mark = LIBRARY_MARK.as_bytes();
-    if !lib_bytes.starts_with(b"\x7fELF") || !lib_bytes.windows(mark.len()).any(|w| w == mark) {
-        return Err(format!(
-            "{}: not the FMU runtime library of this rollgen ({}); rebuild it with `cargo build --release -p rollgen-fmu`",
-            lib.display(),
-            LIBRARY_MARK.trim_end_matches('\0')
-        ));
-    }
+    let lib_bytes = read_library(lib)?;
     let (mut sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
     // The spec and every file it extends, under resources/spec/, as they lie relative to
     // each other.
@@ -85,25 +72,7 @@ pub fn export(
     let base = common_dir(sources.iter().map(|(p, _)| p.as_path()));
     let rel = |p: &Path| format!("spec/{}", p.strip_prefix(&base).unwrap_or(p).display());
     let spec_rel = rel(&std::fs::canonicalize(spec).map_err(|e| format!("{}: {e}", spec.display()))?);
-    let scenario_text = match scenario {
-        Some(path) => {
-            let l = format::load(path).map_err(|d| d.render())?;
-            let named = std::fs::canonicalize(l.spec_path()).ok();
-            if named != std::fs::canonicalize(spec).ok() {
-                return Err(format!(
-                    "{}: the scenario runs `{}`, not {}",
-                    path.display(),
-                    l.spec_path().display(),
-                    spec.display()
-                ));
-            }
-            l.sources.get(l.file).text.clone()
-        }
-        None => {
-            let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
-            own_scenario(&sys, &la, &spec_rel)?
-        }
-    };
+    let scenario_text = scenario_text(spec, scenario, &mut sys, &eqs, &spec_rel)?;
     let scen_path = spec.with_file_name(format!("{}.fmu-scenario.toml", sys.name));
     let mut l =
         format::load_text(scenario.unwrap_or(&scen_path), scenario_text.clone()).map_err(|d| d.render())?;
@@ -167,6 +136,54 @@ pub fn export(
         parameters: core.param_names.len(),
         bytes: bytes.len(),
         token: tok,
+    })
+}
+
+/// The runtime library's bytes, refused unless it carries this rollgen's mark.
+fn read_library(lib: &Path) -> Result<Vec<u8>, String> {
+    let lib_bytes = std::fs::read(lib).map_err(|e| {
+        format!(
+            "the FMU runtime library {}: {e}\n  help: build it once with `cargo build --release -p rollgen-fmu` (it is written beside target/release/rollgen), or set ROLLGEN_FMU_LIBRARY",
+            lib.display()
+        )
+    })?;
+    let mark = LIBRARY_MARK.as_bytes();
+    if !lib_bytes.starts_with(b"\x7fELF") || !lib_bytes.windows(mark.len()).any(|w| w == mark) {
+        return Err(format!(
+            "{}: not the FMU runtime library of this rollgen ({}); rebuild it with `cargo build --release -p rollgen-fmu`",
+            lib.display(),
+            LIBRARY_MARK.trim_end_matches('\0')
+        ));
+    }
+    Ok(lib_bytes)
+}
+
+/// The scenario's text: the user's (which must run `spec`), or the FMU's own.
+fn scenario_text(
+    spec: &Path,
+    scenario: Option<&Path>,
+    sys: &mut rollgen_derive::system::System,
+    eqs: &rollgen_derive::Equations,
+    spec_rel: &str,
+) -> Result<String, String> {
+    Ok(match scenario {
+        Some(path) => {
+            let l = format::load(path).map_err(|d| d.render())?;
+            let named = std::fs::canonicalize(l.spec_path()).ok();
+            if named != std::fs::canonicalize(spec).ok() {
+                return Err(format!(
+                    "{}: the scenario runs `{}`, not {}",
+                    path.display(),
+                    l.spec_path().display(),
+                    spec.display()
+                ));
+            }
+            l.sources.get(l.file).text.clone()
+        }
+        None => {
+            let la = rollgen_derive::analyze(sys, eqs).map_err(|d| d.render())?;
+            own_scenario(sys, &la, spec_rel)?
+        }
     })
 }
 
