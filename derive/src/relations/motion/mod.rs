@@ -636,6 +636,16 @@ pub fn solve(
     let (iterations, residual) = p
         .newton(&rows, &unknown, &mut value)
         .map_err(|r| p.no_steady_motion(r, &unknown, &value))?;
+    // The rows left out as holding at every steady motion (found by sampling) must hold here.
+    let left: Vec<ExprId> = identically.iter().map(|r| p.rows[*r].1).collect();
+    let at = p.eval(&left, &value)?;
+    if let Some(k) = at.iter().position(|x| !(x.abs() <= 1e-9)) {
+        return Err(format!(
+            "{} was left out as holding at every steady motion, but it is {:.3e} at the solution",
+            p.rows[identically[k]].0, at[k]
+        ));
+    }
+    let residual = at.iter().fold(residual, |m, x| m.max(x.abs()));
     let (state, a, eigenvalues, zeros, stable) = p.spectrum(&value)?;
     Ok(Steady {
         values: p
