@@ -488,3 +488,34 @@ fn a_scenario_starts_on_a_steady_operating_point_and_stays_there() {
         "{e}"
     );
 }
+
+#[test]
+fn a_wheel_rolling_steadily_up_the_incline_has_its_contact_forces_in_closed_form() {
+    // wheel_contact_incline names its contact forces. Rolling at a constant rate nothing
+    // accelerates, so the slope carries the weight's components: normal = m g cos φ,
+    // friction = m g sin φ, and the drive torque is friction · r.
+    let st = solve("wheel_contact_incline", &[("gammad", 5.0)], &[]).unwrap();
+    let (m, g, r, phi) = (1.25f64, 9.81f64, 0.17f64, 0.1745329252f64);
+    let force = |n: &str| {
+        st.forces
+            .iter()
+            .find(|f| f.0 == n)
+            .unwrap_or_else(|| panic!("{n}: {:?}", st.forces))
+            .1
+    };
+    for (name, got, want) in [
+        ("normal", force("normal"), m * g * phi.cos()),
+        ("friction", force("friction"), m * g * phi.sin()),
+        ("C", value(&st, "C"), m * g * phi.sin() * r),
+    ] {
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs(),
+            "{name}: {got} vs {want}"
+        );
+    }
+    // A spec that names none reports none.
+    assert!(solve("disk_ground", &[("beta", 1.2), ("gammad", 15.0)], &[])
+        .unwrap()
+        .forces
+        .is_empty());
+}

@@ -48,6 +48,10 @@ pub fn text(model: &str, st: &Steady) -> String {
             st.identically.join("; ")
         );
     }
+    if !st.forces.is_empty() {
+        let f: Vec<String> = st.forces.iter().map(|(n, x)| format!("{n} = {x:.12}")).collect();
+        let _ = writeln!(o, "  constraint forces: {}", f.join(", "));
+    }
     let _ = writeln!(o, "linearisation about it, state ({}):", st.state.join(", "));
     for l in &st.eigenvalues {
         let _ = writeln!(o, "  λ = {:+.9e} {:+.9e}i", l.re, l.im);
@@ -87,6 +91,7 @@ pub fn json(model: &str, st: &Steady) -> String {
         "equations": st.equations,
         "satisfied_by_every_steady_motion": st.identically,
         "cyclic": st.cyclic,
+        "forces": st.forces.iter().map(|(n, x)| (n.clone(), serde_json::json!(x))).collect::<serde_json::Map<_, _>>(),
     })
     .to_string()
 }

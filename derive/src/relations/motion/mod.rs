@@ -65,6 +65,9 @@ pub struct Steady {
     pub stable: bool,
     /// Eigenvalues within [`ZERO`] of 0 (the family's own directions).
     pub zeros: usize,
+    /// The spec's named constraint forces (`forces = [...]`) at the motion, every
+    /// acceleration zero.
+    pub forces: Vec<(String, f64)>,
 }
 
 /// |λ| ≤ ZERO · max(1, max |λ|) counts as 0, |Re λ| within it as on the axis.
@@ -647,6 +650,7 @@ pub fn solve(
     }
     let residual = at.iter().fold(residual, |m, x| m.max(x.abs()));
     let (state, a, eigenvalues, zeros, stable) = p.spectrum(&value)?;
+    let forces = p.named_forces(&value)?;
     Ok(Steady {
         values: p
             .vars
@@ -665,7 +669,35 @@ pub fn solve(
         eigenvalues,
         stable,
         zeros,
+        forces,
     })
+}
+
+impl Problem<'_> {
+    /// The spec's named constraint forces at a steady motion: their multipliers (in q, q̇₂,
+    /// q̈₂, u, u̇) with every acceleration and input rate zero. None when the spec names none.
+    fn named_forces(&mut self, value: &[f64]) -> Result<Vec<(String, f64)>, String> {
+        if self.sys.forces.is_empty() {
+            return Ok(Vec::new());
+        }
+        let all = crate::forces::constraint_forces(self.sys, self.eqs);
+        let mut b = self.bind(value);
+        for c in &self.sys.coords {
+            b.set(self.sys.sym_of(c.qdd), 0.0);
+        }
+        let mut out = Vec::new();
+        for f in all {
+            if let Some(name) = f.name {
+                let v = self
+                    .sys
+                    .pool
+                    .eval(f.value, &b)
+                    .map_err(|e| format!("the force `{name}`: {e}"))?;
+                out.push((name, v));
+            }
+        }
+        Ok(out)
+    }
 }
 
 impl Problem<'_> {
