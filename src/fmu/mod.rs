@@ -424,13 +424,7 @@ impl Core {
         if self.eqs.configuration.is_empty() || !self.set_states.iter().any(|s| *s) {
             return Ok(());
         }
-        let overrides: Vec<(String, f64)> = self
-            .param_names
-            .iter()
-            .cloned()
-            .zip(self.params.iter().copied())
-            .collect();
-        let mut b = rollgen_derive::control::bindings(&self.sys, &overrides)?;
+        let mut b = self.bindings()?;
         for (i, s) in &self.coord_slots {
             b.set(*s, self.x[*i]);
         }
@@ -485,15 +479,20 @@ impl Core {
             .join(", ")
     }
 
-    /// Output `k` at the current state.
-    fn output(&self, k: usize) -> Result<f64, String> {
+    /// The parameters' bindings as set.
+    fn bindings(&self) -> Result<expr::Bindings, String> {
         let overrides: Vec<(String, f64)> = self
             .param_names
             .iter()
             .cloned()
             .zip(self.params.iter().copied())
             .collect();
-        let mut b = rollgen_derive::control::bindings(&self.sys, &overrides)?;
+        rollgen_derive::control::bindings(&self.sys, &overrides)
+    }
+
+    /// Output `k` at the current state.
+    fn output(&self, k: usize) -> Result<f64, String> {
+        let mut b = self.bindings()?;
         for (i, s) in self.coord_slots.iter().chain(&self.rate_slots) {
             b.set(*s, self.x[*i]);
         }

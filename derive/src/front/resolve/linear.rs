@@ -179,6 +179,31 @@ fn operating_point(
         }
         true
     };
+    let values = point_values(r, f, spec, scope, &constant);
+    let rates = point_rates(r, f, spec, scope, &constant);
+    let inputs = point_inputs(r, f, spec, scope, &constant);
+    let unbalanced = point_unbalanced(r, f, spec, scope);
+    let steady = steady_point(r, f, spec, scope, &values, &rates, &inputs, &constant);
+    OperatingPoint {
+        unbalanced,
+        description: spec.description.clone(),
+        values,
+        rates,
+        inputs,
+        at: (f, o.span()),
+        steady,
+        solved: false,
+    }
+}
+
+/// The point's coordinate values (`at`).
+fn point_values(
+    r: &mut Resolver,
+    f: FileId,
+    spec: &spec::OperatingPointSpec,
+    scope: &Scope,
+    constant: &dyn Fn(&mut Resolver, expr::ExprId, &spec::Expr) -> bool,
+) -> Vec<(CoordId, expr::ExprId)> {
     let mut values = Vec::new();
     for (name, e) in &spec.at {
         match scope.coord(name) {
@@ -199,6 +224,17 @@ fn operating_point(
             }
         }
     }
+    values
+}
+
+/// The point's rates of independent coordinates (`rates`).
+fn point_rates(
+    r: &mut Resolver,
+    f: FileId,
+    spec: &spec::OperatingPointSpec,
+    scope: &Scope,
+    constant: &dyn Fn(&mut Resolver, expr::ExprId, &spec::Expr) -> bool,
+) -> Vec<(CoordId, expr::ExprId)> {
     let mut rates = Vec::new();
     for (name, e) in &spec.rates {
         match scope.coord(name) {
@@ -231,6 +267,17 @@ fn operating_point(
             }
         }
     }
+    rates
+}
+
+/// The point's steady inputs (`inputs`).
+fn point_inputs(
+    r: &mut Resolver,
+    f: FileId,
+    spec: &spec::OperatingPointSpec,
+    scope: &Scope,
+    constant: &dyn Fn(&mut Resolver, expr::ExprId, &spec::Expr) -> bool,
+) -> Vec<(expr::ExprId, expr::ExprId)> {
     let mut inputs = Vec::new();
     for (name, e) in &spec.inputs {
         match scope.input(name) {
@@ -252,6 +299,16 @@ fn operating_point(
             }
         }
     }
+    inputs
+}
+
+/// The equations declared unbalanced (`unbalanced`).
+fn point_unbalanced(
+    r: &mut Resolver,
+    f: FileId,
+    spec: &spec::OperatingPointSpec,
+    scope: &Scope,
+) -> Vec<CoordId> {
     let mut unbalanced = Vec::new();
     for u in &spec.unbalanced {
         match scope.coord(u.get_ref()) {
@@ -267,19 +324,8 @@ fn operating_point(
             }
         }
     }
-    let steady = steady_point(r, f, spec, scope, &values, &rates, &inputs, &constant);
-    OperatingPoint {
-        unbalanced,
-        description: spec.description.clone(),
-        values,
-        rates,
-        inputs,
-        at: (f, o.span()),
-        steady,
-        solved: false,
-    }
+    unbalanced
 }
-
 /// `kind = "steady"`: the held values by name (coordinates, rates `NAMEd`, inputs) and the
 /// guesses; `None` for an operating point stated outright.
 #[allow(clippy::too_many_arguments)]

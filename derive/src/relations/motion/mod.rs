@@ -76,6 +76,18 @@ pub const ZERO: f64 = 1e-9;
 pub const TOLERANCE: f64 = 1e-12;
 const MAX_ITERATIONS: usize = 100;
 
+/// A deterministic uniform generator on [lo, hi) from a seed (a 64-bit LCG): the random
+/// states of the classification and of the vanishing test.
+fn uniform_from(seed: u64) -> impl FnMut(f64, f64) -> f64 {
+    let mut lcg = seed;
+    move |lo, hi| {
+        lcg = lcg
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        lo + (hi - lo) * ((lcg >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
 /// The problem of a spec: its variables and equations.
 pub struct Problem<'a> {
     sys: &'a mut System,
@@ -105,13 +117,7 @@ fn invariances(
     inputs: &[ExprId],
     base: &Bindings,
 ) -> Vec<SymId> {
-    let mut lcg = 0x9e37_79b9_7f4a_7c15u64;
-    let mut uniform = |lo: f64, hi: f64| {
-        lcg = lcg
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        lo + (hi - lo) * ((lcg >> 11) as f64 / (1u64 << 53) as f64)
-    };
+    let mut uniform = uniform_from(0x9e37_79b9_7f4a_7c15u64);
     let _ = eqs;
     let coords: Vec<(SymId, SymId)> = sys
         .coords
@@ -451,13 +457,7 @@ impl Problem<'_> {
         free: &[bool],
         solve: Option<(&[usize], &[usize])>,
     ) -> Vec<usize> {
-        let mut lcg = 0x2545_f491_4f6c_dd1du64;
-        let mut uniform = |lo: f64, hi: f64| {
-            lcg = lcg
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            lo + (hi - lo) * ((lcg >> 11) as f64 / (1u64 << 53) as f64)
-        };
+        let mut uniform = uniform_from(0x2545_f491_4f6c_dd1du64);
         let es: Vec<ExprId> = rows.iter().map(|r| self.rows[*r].1).collect();
         let mut vanish = vec![true; rows.len()];
         let mut trials = 0;
