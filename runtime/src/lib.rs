@@ -10,6 +10,8 @@
 #[cfg(feature = "alloc")]
 extern crate alloc;
 
+#[cfg(feature = "control")]
+pub mod control;
 #[cfg(feature = "alloc")]
 pub mod dynamic;
 #[cfg(feature = "std")]

@@ -2,11 +2,14 @@
 //! with the critical parameter values located by bisection, pole placement (one input,
 //! Ackermann) and LQR through a continuous algebraic Riccati solver that reports its residual.
 //!
-//! Everything here is `f64` (nalgebra); the exact results are in `analysis`.
+//! Everything here is `f64` (nalgebra); the exact results are in `analysis`. The designs
+//! themselves (eigenvalues, roots, pole placement, LQR) live in `runtime::control`, so that a
+//! program designing on a generated linear model runs the same code as `rollgen simulate`.
 
 use crate::system::System;
 use expr::{Bindings, ExprId, Matrix, Pool};
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{Complex, DMatrix};
+pub use runtime::control::{eigenvalues, lqr, place, poly_from_roots, poly_roots, Lqr};
 
 /// Parameter values: the spec's defaults with `overrides` applied. An unknown name is an
 /// error that lists the valid ones.
@@ -62,98 +65,6 @@ pub fn numeric_poly(pool: &Pool, c: &[ExprId], b: &Bindings) -> Result<Vec<f64>,
                 .map_err(|err| format!("`{}`: {err}", pool.to_text(*e)))
         })
         .collect()
-}
-
-fn sort_complex(v: &mut [Complex<f64>]) {
-    v.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
-}
-
-/// Eigenvalues sorted by real part, then imaginary part.
-///
-/// nalgebra's Schur iteration has no exceptional shifts and can cycle on matrices with exact
-/// structure (a nilpotent block, a zero row); it runs with an iteration limit here, and on
-/// failure the same eigenvalues are taken from a fixed well-conditioned similarity transform
-/// T A T⁻¹ (deterministic, so the output stays byte-identical).
-pub fn eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
-    let n = a.nrows();
-    if n == 0 {
-        return vec![];
-    }
-    let schur = |m: DMatrix<f64>| nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 200 * n.max(1));
-    let mut found = schur(a.clone());
-    let mut k = 1.0;
-    while found.is_none() && k < 6.0 {
-        // T = I + (k/7) (a fixed pattern): unit lower triangular plus a small upper part.
-        let t = DMatrix::from_fn(n, n, |i, j| {
-            if i == j {
-                1.0
-            } else {
-                k / 7.0 * (((3 * i + 5 * j + 1) % 7) as f64 / 7.0 - 0.5)
-            }
-        });
-        if let Some(ti) = t.clone().try_inverse() {
-            found = schur(&t * a * ti);
-        }
-        k += 1.0;
-    }
-    let Some(s) = found else {
-        // Last resort: the roots of the characteristic polynomial (Faddeev–LeVerrier).
-        return charpoly_roots(a);
-    };
-    let mut v: Vec<Complex<f64>> = s.complex_eigenvalues().iter().copied().collect();
-    // Exact conjugate pairs and real eigenvalues read better than 1e-17 noise.
-    for z in v.iter_mut() {
-        if z.im.abs() <= 1e-12 * (1.0 + z.re.abs()) {
-            z.im = 0.0;
-        }
-    }
-    sort_complex(&mut v);
-    v
-}
-
-fn charpoly_roots(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
-    let n = a.nrows();
-    let mut c = vec![0.0; n + 1];
-    c[n] = 1.0;
-    let mut m = DMatrix::<f64>::zeros(n, n);
-    for k in 1..=n {
-        m = a * &m + DMatrix::identity(n, n) * c[n + 1 - k];
-        c[n - k] = -(a * &m).trace() / k as f64;
-    }
-    let mut comp = DMatrix::zeros(n, n);
-    for i in 1..n {
-        comp[(i, i - 1)] = 1.0;
-    }
-    for i in 0..n {
-        comp[(i, n - 1)] = -c[i];
-    }
-    let mut v: Vec<Complex<f64>> = match nalgebra::linalg::Schur::try_new(comp, f64::EPSILON, 1000 * n) {
-        Some(s) => s.complex_eigenvalues().iter().copied().collect(),
-        None => vec![Complex::new(f64::NAN, 0.0); n],
-    };
-    sort_complex(&mut v);
-    v
-}
-
-/// Roots of `Σ cₖ sᵏ` (low order first) by the companion matrix; leading zeros are dropped.
-pub fn poly_roots(c: &[f64]) -> Vec<Complex<f64>> {
-    let mut c: Vec<f64> = c.to_vec();
-    while c.len() > 1 && *c.last().unwrap() == 0.0 {
-        c.pop();
-    }
-    let n = c.len() - 1;
-    if n == 0 {
-        return vec![];
-    }
-    let lead = c[n];
-    let mut comp = DMatrix::zeros(n, n);
-    for i in 1..n {
-        comp[(i, i - 1)] = 1.0;
-    }
-    for i in 0..n {
-        comp[(i, n - 1)] = -c[i] / lead;
-    }
-    eigenvalues(&comp)
 }
 
 /// The largest real part of the eigenvalues.
@@ -398,66 +309,6 @@ fn coalescences(
     Ok(out)
 }
 
-/// Real coefficients (low order first, monic) of `Π (s − pᵢ)`; the poles must come in
-/// conjugate pairs.
-pub fn poly_from_roots(poles: &[Complex<f64>]) -> Result<Vec<f64>, String> {
-    let mut c = vec![Complex::new(1.0, 0.0)];
-    for p in poles {
-        let mut next = vec![Complex::new(0.0, 0.0); c.len() + 1];
-        for (k, ck) in c.iter().enumerate() {
-            next[k + 1] += ck;
-            next[k] -= ck * p;
-        }
-        c = next;
-    }
-    let scale = c.iter().map(|z| z.norm()).fold(1.0, f64::max);
-    if c.iter().any(|z| z.im.abs() > 1e-9 * scale) {
-        return Err("the poles must be real or come in complex-conjugate pairs".into());
-    }
-    Ok(c.iter().map(|z| z.re).collect())
-}
-
-/// Pole placement for one input (Ackermann): `K` with the eigenvalues of `A − B K` at `poles`.
-pub fn place(a: &DMatrix<f64>, b: &DMatrix<f64>, poles: &[Complex<f64>]) -> Result<DMatrix<f64>, String> {
-    let n = a.nrows();
-    if b.ncols() != 1 {
-        return Err(format!(
-            "pole placement needs one input, the model has {}; use LQR",
-            b.ncols()
-        ));
-    }
-    if poles.len() != n {
-        return Err(format!("{} poles given for a model of order {n}", poles.len()));
-    }
-    let phi = poly_from_roots(poles)?;
-    let mut ctrb = DMatrix::zeros(n, n);
-    let mut col = b.clone();
-    for k in 0..n {
-        ctrb.set_column(k, &col.column(0));
-        col = a * &col;
-    }
-    let svd = ctrb.clone().svd(false, false);
-    let smax = svd.singular_values.max();
-    let smin = svd.singular_values.min();
-    if smin <= 1e-12 * smax {
-        return Err(format!(
-            "the model is not controllable at these parameter values (controllability matrix condition {:.3e})",
-            smax / smin.max(f64::MIN_POSITIVE)
-        ));
-    }
-    // φ(A) by Horner.
-    let mut pa = DMatrix::zeros(n, n);
-    for k in (0..=n).rev() {
-        pa = &pa * a + DMatrix::identity(n, n) * phi[k];
-    }
-    let inv = ctrb
-        .try_inverse()
-        .ok_or("the controllability matrix is singular")?;
-    let mut en = DMatrix::zeros(1, n);
-    en[(0, n - 1)] = 1.0;
-    Ok(en * inv * pa)
-}
-
 /// Backstepping for a chain `ẋ_p = x_v`, `ẋ_v = f(x) + f32 x_w`, `ẋ_w = g(x) + g21 u` (the
 /// thesis's eq. 4.3 with x1 = δβ, x3 = δβ̇, x2 = α̇), designed on the linear model:
 ///
@@ -513,103 +364,4 @@ pub fn backstepping(
     let alpha2_dot = (&n2 * a) / f32;
     let u = (-aw + alpha2_dot - &z3 * f32 - &z2 * k3) / g21;
     Ok(-u)
-}
-
-/// The solution of the continuous algebraic Riccati equation and the LQR gain.
-#[derive(Clone, Debug)]
-pub struct Lqr {
-    pub k: DMatrix<f64>,
-    pub x: DMatrix<f64>,
-    /// `‖AᵀX + XA − XBR⁻¹BᵀX + Q‖_F / max(1, ‖Q‖_F)`.
-    pub residual: f64,
-    pub poles: Vec<Complex<f64>>,
-}
-
-/// Solve `AᵀX + XA − XBR⁻¹BᵀX + Q = 0` for the stabilising X: the matrix sign function of the
-/// Hamiltonian (with determinant scaling), then Newton–Kleinman steps to polish.
-pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<Lqr, String> {
-    let n = a.nrows();
-    let rinv = r.clone().try_inverse().ok_or("R is singular")?;
-    let g = b * &rinv * b.transpose();
-    let mut h = DMatrix::zeros(2 * n, 2 * n);
-    h.view_mut((0, 0), (n, n)).copy_from(a);
-    h.view_mut((0, n), (n, n)).copy_from(&(-&g));
-    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
-    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    let mut z = h;
-    let mut converged = false;
-    for _ in 0..100 {
-        let zi = z.clone().try_inverse().ok_or(
-            "the Hamiltonian has eigenvalues on the imaginary axis: (A, B) not stabilisable or (A, Q) not detectable",
-        )?;
-        let det = z.clone().lu().determinant().abs();
-        let c = if det.is_finite() && det > 0.0 {
-            det.powf(-1.0 / (2.0 * n as f64))
-        } else {
-            1.0
-        };
-        let next = (&z * c + zi / c) * 0.5;
-        let change = (&next - &z).norm() / next.norm();
-        z = next;
-        if change < 1e-13 {
-            converged = true;
-            break;
-        }
-    }
-    if !converged {
-        return Err(
-            "the Riccati solver (matrix sign iteration) did not converge: (A, B) may not be stabilisable"
-                .into(),
-        );
-    }
-    let w11 = z.view((0, 0), (n, n)).clone_owned();
-    let w12 = z.view((0, n), (n, n)).clone_owned();
-    let w21 = z.view((n, 0), (n, n)).clone_owned();
-    let w22 = z.view((n, n), (n, n)).clone_owned();
-    let id = DMatrix::<f64>::identity(n, n);
-    let mut lhs = DMatrix::zeros(2 * n, n);
-    lhs.view_mut((0, 0), (n, n)).copy_from(&w12);
-    lhs.view_mut((n, 0), (n, n)).copy_from(&(w22 + &id));
-    let mut rhs = DMatrix::zeros(2 * n, n);
-    rhs.view_mut((0, 0), (n, n)).copy_from(&(-(w11 + &id)));
-    rhs.view_mut((n, 0), (n, n)).copy_from(&(-w21));
-    let mut x = lhs
-        .svd(true, true)
-        .solve(&rhs, 1e-14)
-        .map_err(|e| e.to_string())?;
-    x = (&x + x.transpose()) * 0.5;
-    // Newton–Kleinman polish.
-    for _ in 0..3 {
-        let k = &rinv * b.transpose() * &x;
-        let ak = a - b * &k;
-        let rhs = -(q + k.transpose() * r * &k);
-        match lyapunov(&ak, &rhs) {
-            Some(xn) => x = (&xn + xn.transpose()) * 0.5,
-            None => break,
-        }
-    }
-    let k = &rinv * b.transpose() * &x;
-    let res = a.transpose() * &x + &x * a - &x * &g * &x + q;
-    let residual = res.norm() / q.norm().max(1.0);
-    let poles = eigenvalues(&(a - b * &k));
-    if poles.iter().any(|p| p.re >= 0.0) {
-        return Err("the Riccati solution does not stabilise the model".into());
-    }
-    Ok(Lqr {
-        k,
-        x,
-        residual,
-        poles,
-    })
-}
-
-/// Solve `Aᵀ X + X A = C` by the Kronecker form (small n).
-fn lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let n = a.nrows();
-    let id = DMatrix::<f64>::identity(n, n);
-    let at = a.transpose();
-    let k = id.kronecker(&at) + at.kronecker(&id);
-    let v = DVector::from_column_slice(c.as_slice());
-    let sol = k.lu().solve(&v)?;
-    Some(DMatrix::from_column_slice(n, n, sol.as_slice()))
 }
