@@ -326,79 +326,118 @@ impl Dims {
             Node::Add { constant, terms } => {
                 // The constant term is a number: it matches any dimension (see Num).
                 let _ = constant;
-                let mut known: Option<(ExprId, Dim)> = None;
-                for (t, _) in terms.iter() {
-                    if let Some(dt) = self.walk(pool, *t, memo)? {
-                        match known {
-                            Some((k, dk)) if !dk.same(dt) => {
-                                let a = if k == e { None } else { Some(k) };
-                                return Err(Mismatch {
-                                    a: *t,
-                                    da: dt,
-                                    b: a,
-                                    db: dk,
-                                    func: None,
-                                });
-                            }
-                            Some(_) => {}
-                            None => known = Some((*t, dt)),
-                        }
-                    }
-                }
-                known.map(|k| k.1)
+                self.walk_sum(pool, e, terms, memo)?
             }
-            Node::Mul { factors, .. } => {
-                let mut d = Some(Dim::ONE);
-                for (f, x) in factors.iter() {
-                    let df = match pool.node(*f) {
-                        Node::Num(_) | Node::Pi => Some(Dim::ONE),
-                        _ => self.walk(pool, *f, memo)?,
-                    };
-                    d = match (d, df) {
-                        (Some(d), Some(df)) => Some(d.mul(df.pow(x.to_f64()))),
-                        _ => None,
-                    };
-                }
-                d
-            }
-            Node::Func(func, arg) => {
-                let da = self.walk(pool, *arg, memo)?;
-                match func {
-                    Func::Abs => da,
-                    _ => {
-                        if let Some(da) = da {
-                            if !da.same(Dim::ONE) {
-                                return Err(Mismatch {
-                                    a: *arg,
-                                    da,
-                                    b: None,
-                                    db: Dim::ONE,
-                                    func: Some(func.name()),
-                                });
-                            }
-                        }
-                        Some(Dim::ONE)
-                    }
-                }
-            }
-            Node::Atan2(y, x) => {
-                let (dy, dx) = (self.walk(pool, *y, memo)?, self.walk(pool, *x, memo)?);
-                if let (Some(dy), Some(dx)) = (dy, dx) {
-                    if !dy.same(dx) {
+            Node::Mul { factors, .. } => self.walk_product(pool, factors, memo)?,
+            Node::Func(func, arg) => self.walk_func(pool, func, *arg, memo)?,
+            Node::Atan2(y, x) => self.walk_atan2(pool, *y, *x, memo)?,
+        };
+        memo.insert(e, d);
+        Ok(d)
+    }
+
+    /// The dimension of the sum `e` of `terms`: that of its terms of known dimension, which
+    /// must all agree.
+    fn walk_sum(
+        &self,
+        pool: &Pool,
+        e: ExprId,
+        terms: &[(ExprId, expr::Q)],
+        memo: &mut HashMap<ExprId, Option<Dim>>,
+    ) -> Result<Option<Dim>, Mismatch> {
+        let mut known: Option<(ExprId, Dim)> = None;
+        for (t, _) in terms.iter() {
+            if let Some(dt) = self.walk(pool, *t, memo)? {
+                match known {
+                    Some((k, dk)) if !dk.same(dt) => {
+                        let a = if k == e { None } else { Some(k) };
                         return Err(Mismatch {
-                            a: *y,
-                            da: dy,
-                            b: Some(*x),
-                            db: dx,
+                            a: *t,
+                            da: dt,
+                            b: a,
+                            db: dk,
                             func: None,
+                        });
+                    }
+                    Some(_) => {}
+                    None => known = Some((*t, dt)),
+                }
+            }
+        }
+        Ok(known.map(|k| k.1))
+    }
+
+    /// The dimension of a product of powers of `factors` (numbers are pure factors).
+    fn walk_product(
+        &self,
+        pool: &Pool,
+        factors: &[(ExprId, expr::Q)],
+        memo: &mut HashMap<ExprId, Option<Dim>>,
+    ) -> Result<Option<Dim>, Mismatch> {
+        let mut d = Some(Dim::ONE);
+        for (f, x) in factors.iter() {
+            let df = match pool.node(*f) {
+                Node::Num(_) | Node::Pi => Some(Dim::ONE),
+                _ => self.walk(pool, *f, memo)?,
+            };
+            d = match (d, df) {
+                (Some(d), Some(df)) => Some(d.mul(df.pow(x.to_f64()))),
+                _ => None,
+            };
+        }
+        Ok(d)
+    }
+
+    /// The dimension of `func(arg)`: that of `arg` for `abs`, else none, with an argument
+    /// that must be dimensionless.
+    fn walk_func(
+        &self,
+        pool: &Pool,
+        func: &Func,
+        arg: ExprId,
+        memo: &mut HashMap<ExprId, Option<Dim>>,
+    ) -> Result<Option<Dim>, Mismatch> {
+        let da = self.walk(pool, arg, memo)?;
+        Ok(match func {
+            Func::Abs => da,
+            _ => {
+                if let Some(da) = da {
+                    if !da.same(Dim::ONE) {
+                        return Err(Mismatch {
+                            a: arg,
+                            da,
+                            b: None,
+                            db: Dim::ONE,
+                            func: Some(func.name()),
                         });
                     }
                 }
                 Some(Dim::ONE)
             }
-        };
-        memo.insert(e, d);
-        Ok(d)
+        })
+    }
+
+    /// The dimension of `atan2(y, x)` (none), whose arguments must agree.
+    fn walk_atan2(
+        &self,
+        pool: &Pool,
+        y: ExprId,
+        x: ExprId,
+        memo: &mut HashMap<ExprId, Option<Dim>>,
+    ) -> Result<Option<Dim>, Mismatch> {
+        let (dy, dx) = (self.walk(pool, y, memo)?, self.walk(pool, x, memo)?);
+        if let (Some(dy), Some(dx)) = (dy, dx) {
+            if !dy.same(dx) {
+                return Err(Mismatch {
+                    a: y,
+                    da: dy,
+                    b: Some(x),
+                    db: dx,
+                    func: None,
+                });
+            }
+        }
+        Ok(Some(Dim::ONE))
     }
 }
 

@@ -19,17 +19,7 @@ impl StringMap {
     /// Map the literal that starts at `start` in `file` and decodes to `decoded`.
     pub fn new(file: &str, start: usize, decoded: &str) -> Option<StringMap> {
         let text = file.get(start..)?;
-        let (open, multi, literal) = if text.starts_with("\"\"\"") {
-            (3, true, false)
-        } else if text.starts_with("'''") {
-            (3, true, true)
-        } else if text.starts_with('"') {
-            (1, false, false)
-        } else if text.starts_with('\'') {
-            (1, false, true)
-        } else {
-            return None;
-        };
+        let (open, multi, literal) = delimiter(text)?;
         let bytes = text.as_bytes();
         let mut i = open;
         // A newline right after the opening delimiter of a multi-line string is not part of it.
@@ -40,103 +30,34 @@ impl StringMap {
                 i += 2;
             }
         }
-        let mut out = String::with_capacity(decoded.len());
-        let mut raw = Vec::with_capacity(decoded.len() + 1);
-        let push = |out: &mut String, raw: &mut Vec<usize>, ch: char, at: usize| {
-            let n = ch.len_utf8();
-            out.push(ch);
-            raw.extend(std::iter::repeat(start + at).take(n));
+        let mut lx = Relex {
+            text,
+            bytes,
+            start,
+            multi,
+            literal,
+            i,
+            out: String::with_capacity(decoded.len()),
+            raw: Vec::with_capacity(decoded.len() + 1),
         };
         loop {
-            if out.len() > decoded.len() {
+            if lx.out.len() > decoded.len() {
                 return None;
             }
-            let rest = text.get(i..)?;
-            // The closing delimiter (a multi-line string may end with up to two extra quotes
-            // that belong to the content: `""""a"""""` is `"a""`).
-            let close = if multi {
-                if literal {
-                    "'''"
-                } else {
-                    "\"\"\""
-                }
-            } else if literal {
-                "'"
-            } else {
-                "\""
-            };
-            if rest.starts_with(close) {
-                let q = close.as_bytes()[0];
-                let extra = if multi {
-                    rest.bytes().skip(3).take_while(|b| *b == q).count().min(2)
-                } else {
-                    0
-                };
-                for k in 0..extra {
-                    push(&mut out, &mut raw, q as char, i + k);
-                }
-                raw.push(start + i + extra);
+            let rest = text.get(lx.i..)?;
+            if lx.close(rest) {
                 break;
             }
             let ch = rest.chars().next()?;
             if literal || ch != '\\' {
-                push(&mut out, &mut raw, ch, i);
-                i += ch.len_utf8();
+                lx.push(ch, lx.i);
+                lx.i += ch.len_utf8();
                 continue;
             }
-            // An escape in a basic string.
-            let esc_at = i;
-            let e = *bytes.get(i + 1)?;
-            i += 2;
-            let simple = match e {
-                b'b' => Some('\u{8}'),
-                b't' => Some('\t'),
-                b'n' => Some('\n'),
-                b'f' => Some('\u{c}'),
-                b'r' => Some('\r'),
-                b'e' => Some('\u{1b}'),
-                b'"' => Some('"'),
-                b'\\' => Some('\\'),
-                _ => None,
-            };
-            if let Some(c) = simple {
-                push(&mut out, &mut raw, c, esc_at);
-                continue;
-            }
-            let hex = match e {
-                b'x' => 2,
-                b'u' => 4,
-                b'U' => 8,
-                _ => 0,
-            };
-            if hex > 0 {
-                let digits = text.get(i..i + hex)?;
-                let v = u32::from_str_radix(digits, 16).ok()?;
-                push(&mut out, &mut raw, char::from_u32(v)?, esc_at);
-                i += hex;
-                continue;
-            }
-            // A line-ending backslash in a multi-line basic string trims the whitespace and
-            // newlines that follow it.
-            if multi && matches!(e, b' ' | b'\t' | b'\n' | b'\r') {
-                i -= 1;
-                let mut j = i;
-                while matches!(bytes.get(j), Some(b' ' | b'\t')) {
-                    j += 1;
-                }
-                if !matches!(bytes.get(j), Some(b'\n' | b'\r')) {
-                    return None;
-                }
-                while matches!(bytes.get(j), Some(b' ' | b'\t' | b'\n' | b'\r')) {
-                    j += 1;
-                }
-                i = j;
-                continue;
-            }
-            return None;
+            lx.escape()?;
         }
         // Line endings: TOML normalises none of them except that `\r\n` stays as written.
-        (out == decoded).then_some(StringMap { raw })
+        (lx.out == decoded).then_some(StringMap { raw: lx.raw })
     }
 
     /// The file range of the decoded range `r`.
@@ -150,6 +71,138 @@ impl StringMap {
             a
         };
         a..b.max(a)
+    }
+}
+
+/// The opening delimiter of the literal `text` starts with: (its length, multi-line,
+/// literal); `None` when it starts with none.
+fn delimiter(text: &str) -> Option<(usize, bool, bool)> {
+    Some(if text.starts_with("\"\"\"") {
+        (3, true, false)
+    } else if text.starts_with("'''") {
+        (3, true, true)
+    } else if text.starts_with('"') {
+        (1, false, false)
+    } else if text.starts_with('\'') {
+        (1, false, true)
+    } else {
+        return None;
+    })
+}
+
+/// A string literal being re-lexed: its text from the opening delimiter, its kind, the
+/// position `i` in `text`, and the decoded string and file offsets so far.
+struct Relex<'a> {
+    text: &'a str,
+    bytes: &'a [u8],
+    start: usize,
+    multi: bool,
+    literal: bool,
+    i: usize,
+    out: String,
+    raw: Vec<usize>,
+}
+
+impl Relex<'_> {
+    /// Decode `ch`, written at `at` in `text`.
+    fn push(&mut self, ch: char, at: usize) {
+        let n = ch.len_utf8();
+        self.out.push(ch);
+        self.raw.extend(std::iter::repeat(self.start + at).take(n));
+    }
+
+    /// Whether `rest` (the text at `i`) starts with the closing delimiter; if so, the extra
+    /// quotes it ends with are decoded and the delimiter's offset recorded.
+    fn close(&mut self, rest: &str) -> bool {
+        let (multi, literal, i) = (self.multi, self.literal, self.i);
+        // The closing delimiter (a multi-line string may end with up to two extra quotes
+        // that belong to the content: `""""a"""""` is `"a""`).
+        let close = if multi {
+            if literal {
+                "'''"
+            } else {
+                "\"\"\""
+            }
+        } else if literal {
+            "'"
+        } else {
+            "\""
+        };
+        if rest.starts_with(close) {
+            let q = close.as_bytes()[0];
+            let extra = if multi {
+                rest.bytes().skip(3).take_while(|b| *b == q).count().min(2)
+            } else {
+                0
+            };
+            for k in 0..extra {
+                self.push(q as char, i + k);
+            }
+            self.raw.push(self.start + i + extra);
+            return true;
+        }
+        false
+    }
+
+    /// An escape in a basic string, at `i`; `None` when it is not one TOML knows.
+    fn escape(&mut self) -> Option<()> {
+        let (text, bytes) = (self.text, self.bytes);
+        let esc_at = self.i;
+        let e = *bytes.get(self.i + 1)?;
+        self.i += 2;
+        let simple = match e {
+            b'b' => Some('\u{8}'),
+            b't' => Some('\t'),
+            b'n' => Some('\n'),
+            b'f' => Some('\u{c}'),
+            b'r' => Some('\r'),
+            b'e' => Some('\u{1b}'),
+            b'"' => Some('"'),
+            b'\\' => Some('\\'),
+            _ => None,
+        };
+        if let Some(c) = simple {
+            self.push(c, esc_at);
+            return Some(());
+        }
+        let hex = match e {
+            b'x' => 2,
+            b'u' => 4,
+            b'U' => 8,
+            _ => 0,
+        };
+        if hex > 0 {
+            let digits = text.get(self.i..self.i + hex)?;
+            let v = u32::from_str_radix(digits, 16).ok()?;
+            self.push(char::from_u32(v)?, esc_at);
+            self.i += hex;
+            return Some(());
+        }
+        // A line-ending backslash in a multi-line basic string trims the whitespace and
+        // newlines that follow it.
+        if self.multi && matches!(e, b' ' | b'\t' | b'\n' | b'\r') {
+            return self.line_ending();
+        }
+        None
+    }
+
+    /// Skip the whitespace and newlines after a line-ending backslash (`i` just past the
+    /// backslash and the byte after it); `None` when no newline follows.
+    fn line_ending(&mut self) -> Option<()> {
+        let bytes = self.bytes;
+        self.i -= 1;
+        let mut j = self.i;
+        while matches!(bytes.get(j), Some(b' ' | b'\t')) {
+            j += 1;
+        }
+        if !matches!(bytes.get(j), Some(b'\n' | b'\r')) {
+            return None;
+        }
+        while matches!(bytes.get(j), Some(b' ' | b'\t' | b'\n' | b'\r')) {
+            j += 1;
+        }
+        self.i = j;
+        Some(())
     }
 }
 

@@ -376,92 +376,10 @@ fn linear_request(
 ) -> Option<LinearRequest> {
     let spec = l.get_ref();
     let mut ok = true;
-    let mut state = Vec::new();
-    for s in spec.state.get_ref() {
-        let n = s.get_ref();
-        let var = if let Some(i) = scope.coord(n) {
-            match scope.coords[i].role {
-                Role::Independent | Role::KinematicInput(_) => Some(StateVar::Position(CoordId(i as u32))),
-                _ => {
-                    let d = r.err(
-                        f,
-                        s.span(),
-                        format!("`{n}` cannot be a state: it is neither independent nor driven by a kinematic input"),
-                    );
-                    r.errors.push(d.help(
-                        "the path (X, Y) and prescribed angles are integrated alongside, not linearised",
-                    ));
-                    None
-                }
-            }
-        } else if let Some(i) = scope.rate_of(r, n) {
-            if scope.coords[i].role == Role::Independent {
-                Some(StateVar::Rate(CoordId(i as u32)))
-            } else {
-                let d = r.err(
-                    f,
-                    s.span(),
-                    format!("`{n}` is not the rate of an independent coordinate"),
-                );
-                r.errors.push(d.label("not a state"));
-                None
-            }
-        } else {
-            let mut d = r.err(f, s.span(), format!("unknown state `{n}`"));
-            d = match r.nearest(n) {
-                Some(m) => d.help(format!(
-                    "did you mean `{m}`? states are coordinates and their rates (`beta`, `betad`)"
-                )),
-                None => d.help("states are coordinates and their rates (`beta`, `betad`)"),
-            };
-            r.errors.push(d);
-            None
-        };
-        match var {
-            Some(v) if state.iter().any(|(w, _)| *w == v) => {
-                let d = r.err(f, s.span(), format!("state `{n}` is listed twice"));
-                r.errors.push(d);
-                ok = false;
-            }
-            Some(v) => state.push((v, (f, s.span()))),
-            None => ok = false,
-        }
-    }
-    if state.is_empty() && ok {
-        let d = r.err(f, spec.state.span(), "a linear model needs at least one state");
-        r.errors.push(d);
-        ok = false;
-    }
-    let mut inputs = Vec::new();
-    for u in spec.inputs.get_ref() {
-        match scope.input(u.get_ref()) {
-            Some(x) => inputs.push((u.get_ref().clone(), x)),
-            None => {
-                let d = r.err(f, u.span(), format!("unknown input `{}`", u.get_ref()));
-                r.errors
-                    .push(d.help(format!("the inputs are {}", scope.input_names())));
-                ok = false;
-            }
-        }
-    }
-    let mut outputs = Vec::new();
-    for e in &spec.outputs {
-        let (src, _) = e.get_ref().source();
-        match r.expr(f, e) {
-            Some(x) => outputs.push((src, x, (f, e.span()))),
-            None => ok = false,
-        }
-    }
-    let input_rate = match spec.input_rate.as_ref().map(|s| (s.get_ref().as_str(), s.span())) {
-        None | Some(("keep", _)) => InputRate::Keep,
-        Some(("neglect", _)) => InputRate::Neglect,
-        Some((other, span)) => {
-            let d = r.err(f, span, format!("unknown input_rate `{other}`"));
-            r.errors.push(d.help("use \"keep\" or \"neglect\""));
-            ok = false;
-            InputRate::Keep
-        }
-    };
+    let state = linear_state(r, f, spec, scope, &mut ok);
+    let inputs = linear_inputs(r, f, spec, scope, &mut ok);
+    let outputs = linear_outputs(r, f, spec, &mut ok);
+    let input_rate = input_rate(r, f, spec, &mut ok);
     ok.then(|| LinearRequest {
         name: name.to_string(),
         title: spec.title.clone(),
@@ -472,6 +390,137 @@ fn linear_request(
         input_rate,
         at: (f, l.span()),
     })
+}
+
+/// The linear model's states, each listed once; `ok` turns false on any error.
+fn linear_state(
+    r: &mut Resolver,
+    f: FileId,
+    spec: &spec::LinearSpec,
+    scope: &Scope,
+    ok: &mut bool,
+) -> Vec<(StateVar, Loc)> {
+    let mut state = Vec::new();
+    for s in spec.state.get_ref() {
+        let n = s.get_ref();
+        let var = state_var(r, f, s, scope);
+        match var {
+            Some(v) if state.iter().any(|(w, _)| *w == v) => {
+                let d = r.err(f, s.span(), format!("state `{n}` is listed twice"));
+                r.errors.push(d);
+                *ok = false;
+            }
+            Some(v) => state.push((v, (f, s.span()))),
+            None => *ok = false,
+        }
+    }
+    if state.is_empty() && *ok {
+        let d = r.err(f, spec.state.span(), "a linear model needs at least one state");
+        r.errors.push(d);
+        *ok = false;
+    }
+    state
+}
+
+/// The state `s` names: an independent (or kinematically driven) coordinate, or the rate of
+/// an independent one.
+fn state_var(r: &mut Resolver, f: FileId, s: &Spanned<String>, scope: &Scope) -> Option<StateVar> {
+    let n = s.get_ref();
+    if let Some(i) = scope.coord(n) {
+        match scope.coords[i].role {
+            Role::Independent | Role::KinematicInput(_) => Some(StateVar::Position(CoordId(i as u32))),
+            _ => {
+                let d = r.err(
+                    f,
+                    s.span(),
+                    format!(
+                        "`{n}` cannot be a state: it is neither independent nor driven by a kinematic input"
+                    ),
+                );
+                r.errors.push(
+                    d.help("the path (X, Y) and prescribed angles are integrated alongside, not linearised"),
+                );
+                None
+            }
+        }
+    } else if let Some(i) = scope.rate_of(r, n) {
+        if scope.coords[i].role == Role::Independent {
+            Some(StateVar::Rate(CoordId(i as u32)))
+        } else {
+            let d = r.err(
+                f,
+                s.span(),
+                format!("`{n}` is not the rate of an independent coordinate"),
+            );
+            r.errors.push(d.label("not a state"));
+            None
+        }
+    } else {
+        let mut d = r.err(f, s.span(), format!("unknown state `{n}`"));
+        d = match r.nearest(n) {
+            Some(m) => d.help(format!(
+                "did you mean `{m}`? states are coordinates and their rates (`beta`, `betad`)"
+            )),
+            None => d.help("states are coordinates and their rates (`beta`, `betad`)"),
+        };
+        r.errors.push(d);
+        None
+    }
+}
+
+/// The linear model's inputs by name; `ok` turns false on an unknown one.
+fn linear_inputs(
+    r: &mut Resolver,
+    f: FileId,
+    spec: &spec::LinearSpec,
+    scope: &Scope,
+    ok: &mut bool,
+) -> Vec<(String, ExprId)> {
+    let mut inputs = Vec::new();
+    for u in spec.inputs.get_ref() {
+        match scope.input(u.get_ref()) {
+            Some(x) => inputs.push((u.get_ref().clone(), x)),
+            None => {
+                let d = r.err(f, u.span(), format!("unknown input `{}`", u.get_ref()));
+                r.errors
+                    .push(d.help(format!("the inputs are {}", scope.input_names())));
+                *ok = false;
+            }
+        }
+    }
+    inputs
+}
+
+/// The linear model's outputs, parsed; `ok` turns false on one that does not parse.
+fn linear_outputs(
+    r: &mut Resolver,
+    f: FileId,
+    spec: &spec::LinearSpec,
+    ok: &mut bool,
+) -> Vec<(String, ExprId, Loc)> {
+    let mut outputs = Vec::new();
+    for e in &spec.outputs {
+        let (src, _) = e.get_ref().source();
+        match r.expr(f, e) {
+            Some(x) => outputs.push((src, x, (f, e.span()))),
+            None => *ok = false,
+        }
+    }
+    outputs
+}
+
+/// How the input's rate is treated (`keep` unless `neglect`); `ok` turns false on another.
+fn input_rate(r: &mut Resolver, f: FileId, spec: &spec::LinearSpec, ok: &mut bool) -> InputRate {
+    match spec.input_rate.as_ref().map(|s| (s.get_ref().as_str(), s.span())) {
+        None | Some(("keep", _)) => InputRate::Keep,
+        Some(("neglect", _)) => InputRate::Neglect,
+        Some((other, span)) => {
+            let d = r.err(f, span, format!("unknown input_rate `{other}`"));
+            r.errors.push(d.help("use \"keep\" or \"neglect\""));
+            *ok = false;
+            InputRate::Keep
+        }
+    }
 }
 
 fn steady_request(
