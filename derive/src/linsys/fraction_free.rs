@@ -492,7 +492,80 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
     let pool = &mut sys.pool;
     let (a, b, c, d) = model.realization(pool);
     let n = a.rows;
+    let (cx, s_var) = variables(pool, [&a, &b, &c, &d], s, &gains)?;
 
+    let am = cx.pmat(pool, &a);
+    let bm = cx.pmat(pool, &b);
+    let cm = cx.pmat(pool, &c);
+    let charpoly = cx.charpoly(&am);
+    stages.done("  characteristic polynomial (fraction-free)", pool);
+
+    let m = b.cols;
+    let (ctrb_fr, ctrb_det, ctrb_rank) = controllability(&cx, &am, &bm, n, m);
+    stages.done("  controllability (fraction-free)", pool);
+
+    let (obsv, obsv_fr, obsv_det, obsv_rank) = observability(&cx, &am, &cm, n, c.rows);
+    stages.done("  observability (fraction-free)", pool);
+
+    let tin = TransferIn {
+        cx: &cx,
+        am: &am,
+        bm: &bm,
+        cm: &cm,
+        d: &d,
+        charpoly: &charpoly,
+        s,
+        s_var,
+        n,
+    };
+    let transfer = tin.all(pool, model);
+    stages.done("  transfer functions (fraction-free)", pool);
+
+    let closed_loop = if b.cols == 1 {
+        let k: Vec<Poly> = gains.iter().map(|g| cx.var(pool.sym_expr(*g))).collect();
+        let u: Vec<Poly> = (0..n).map(|r| bm.get(r, 0).clone()).collect();
+        let acl = minus_outer(&am, &u, &bm.den, &k, &cx.one());
+        Some(cx.charpoly(&acl))
+    } else {
+        None
+    };
+    stages.done("  closed loop (fraction-free)", pool);
+
+    let exact = Exact {
+        charpoly,
+        ctrb_fr,
+        ctrb_det,
+        ctrb_rank,
+        obsv,
+        obsv_fr,
+        obsv_det,
+        obsv_rank,
+        transfer,
+        closed_loop,
+    };
+    let head = Head {
+        model: model.name.clone(),
+        s,
+        a,
+        b,
+        c,
+        d,
+        gains,
+    };
+    let analysis = display(pool, &cx, head, exact);
+    stages.done("  display over known factors (fraction-free)", pool);
+    Some(analysis)
+}
+
+/// The variables of the analysis (every atom of the entries of `[a, b, c, d]`, `s` and the
+/// gains, in structural order) and the index of `s`; `None` when an atom carries relations.
+fn variables(
+    pool: &mut Pool,
+    mats: [&Matrix; 4],
+    s: expr::SymId,
+    gains: &[expr::SymId],
+) -> Option<(Ctx, usize)> {
+    let [a, b, c, d] = mats;
     // The variables: every atom of the entries, s and the gains, in structural order.
     let mut vars: Vec<ExprId> = Vec::new();
     for e in a.data.iter().chain(&b.data).chain(&c.data).chain(&d.data) {
@@ -528,16 +601,14 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
         vars,
         pairs,
     };
+    Some((cx, s_var))
+}
+
+/// The controllability matrix `[B, A B, …]` (`n × n m`, row-major) as fractions, its
+/// determinant for one input, and its rank.
+fn controllability(cx: &Ctx, am: &PMat, bm: &PMat, n: usize, m: usize) -> (Vec<Frac>, Option<Frac>, usize) {
     let nv = cx.nv;
-
-    let am = cx.pmat(pool, &a);
-    let bm = cx.pmat(pool, &b);
-    let cm = cx.pmat(pool, &c);
-    let charpoly = cx.charpoly(&am);
-    stages.done("  characteristic polynomial (fraction-free)", pool);
-
     // Controllability: the blocks A^j B = N_A^j N_B / (d_A^j d_B).
-    let m = b.cols;
     let mut ctrb_fr: Vec<Option<Frac>> = vec![None; n * n * m];
     let mut cur: Vec<Poly> = bm.data.clone();
     let mut kblocks: Vec<Vec<Poly>> = Vec::new();
@@ -546,7 +617,7 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
             let mut next = vec![cx.zero(); n * m];
             for col in 0..m {
                 let v: Vec<Poly> = (0..n).map(|i| cur[i * m + col].clone()).collect();
-                for (i, x) in mat_vec(&am, &v, nv).into_iter().enumerate() {
+                for (i, x) in mat_vec(am, &v, nv).into_iter().enumerate() {
                     next[i * m + col] = x;
                 }
             }
@@ -578,11 +649,21 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
     } else {
         (None, cx.rank(&k, n, n * m, None))
     };
-    stages.done("  controllability (fraction-free)", pool);
+    (ctrb_fr, ctrb_det, ctrb_rank)
+}
 
+/// The observability matrix `[C; C A; …]` of `p` outputs: its shape, its entries as
+/// fractions (row-major), its determinant for one output, and its rank.
+fn observability(
+    cx: &Ctx,
+    am: &PMat,
+    cm: &PMat,
+    n: usize,
+    p: usize,
+) -> ((usize, usize), Vec<Frac>, Option<Frac>, usize) {
+    let nv = cx.nv;
     // Observability: the blocks C A^j = N_C N_A^j / (d_C d_A^j).
-    let p = c.rows;
-    let (obsv, obsv_fr, obsv_det, obsv_rank) = if p == 0 {
+    if p == 0 {
         ((0, n), vec![], None, 0)
     } else {
         let mut rows: Vec<Vec<Poly>> = (0..p)
@@ -593,7 +674,7 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
         for j in 0..n {
             if j > 0 {
                 // r ← r N_A
-                rows = rows.iter().map(|r| vec_mat(r, &am, nv)).collect();
+                rows = rows.iter().map(|r| vec_mat(r, am, nv)).collect();
             }
             let mut factors = vec![&cm.den];
             factors.extend(std::iter::repeat(&am.den).take(j));
@@ -611,103 +692,167 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
             let r = cx.rank(&polys, n * p, n, None);
             (obsv, fr, None, r)
         }
-    };
-    stages.done("  observability (fraction-free)", pool);
-
-    // Transfer functions by the determinant lemma, then in lowest terms in s and the
-    // parameters, the denominator monic.
-    struct TransferFr {
-        output: String,
-        input: String,
-        num: Vec<Frac>,
-        den: Vec<Frac>,
-        h: ExprId,
-        zeros: Option<Vec<ExprId>>,
-        cancelled: usize,
     }
-    let mut transfer: Vec<TransferFr> = Vec::new();
-    for (o, oname) in model.outputs.iter().enumerate() {
-        for (i, iname) in model.inputs.iter().enumerate() {
-            let u: Vec<Poly> = (0..n).map(|r| bm.get(r, i).clone()).collect();
-            let v: Vec<Poly> = (0..n).map(|col| cm.get(o, col).clone()).collect();
-            let shifted = minus_outer(&am, &u, &bm.den, &v, &cm.den);
-            let cp2 = cx.charpoly(&shifted);
-            let (dn, dd) = pool.ratfun_over(d.get(o, i), &cx.vars).expect("atoms collected");
-            let dk = cx.frac(dn, dd);
-            let num: Vec<Frac> = (0..=n)
-                .map(|k| {
-                    let diff = cx.sub(&cp2[k], &charpoly[k]);
-                    let dd = cx.mul(&dk, &charpoly[k]);
-                    cx.add(&diff, &dd)
-                })
-                .collect();
-            // Σ num_k s^k and Σ charpoly_k s^k over their common denominators.
-            let over = |fs: &[Frac]| -> (Poly, Poly) {
-                let mut l = cx.one();
-                for f in fs {
-                    if !f.den.is_one() && f.den != l {
-                        l = if l.is_one() { f.den.clone() } else { l.lcm(&f.den) };
-                    }
-                }
-                let mut acc = cx.zero();
-                for (k, f) in fs.iter().enumerate() {
-                    if f.num.is_zero() {
-                        continue;
-                    }
-                    let scale = l.div_exact(&f.den).expect("lcm");
-                    let mut sk = vec![0u32; nv];
-                    sk[s_var] = k as u32;
-                    acc = acc.add(&f.num.mul(&scale).mul_term(&sk, &expr::Q::one()));
-                }
-                (acc, l)
-            };
-            let (nn, ln) = over(&num);
-            let (dd, ld) = over(&charpoly);
-            let (hn, hd) = lowest_terms(nn.mul(&ld), dd.mul(&ln));
-            let coeffs = |p: &Poly| -> Vec<Poly> {
-                let mut v = p.coeffs_in(s_var);
-                while v.len() > 1 && v.last().is_some_and(|x| x.is_zero()) {
-                    v.pop();
-                }
-                v
-            };
-            let numc = coeffs(&hn);
-            let denc = coeffs(&hd);
-            let lead = denc.last().expect("non-empty").clone();
-            let mut numc: Vec<Frac> = numc.into_iter().map(|x| cx.frac(x, lead.clone())).collect();
-            let denc: Vec<Frac> = denc.into_iter().map(|x| cx.frac(x, lead.clone())).collect();
-            if numc.iter().all(|x| x.num.is_zero()) {
-                numc = vec![Frac {
-                    num: cx.zero(),
-                    den: cx.one(),
-                }];
+}
+
+/// A transfer function over the fractions, before its display form.
+struct TransferFr {
+    output: String,
+    input: String,
+    num: Vec<Frac>,
+    den: Vec<Frac>,
+    h: ExprId,
+    zeros: Option<Vec<ExprId>>,
+    cancelled: usize,
+}
+
+/// What the transfer functions are computed from: the realization over its denominators
+/// and its characteristic polynomial.
+struct TransferIn<'a> {
+    cx: &'a Ctx,
+    am: &'a PMat,
+    bm: &'a PMat,
+    cm: &'a PMat,
+    d: &'a Matrix,
+    charpoly: &'a [Frac],
+    s: expr::SymId,
+    s_var: usize,
+    n: usize,
+}
+
+impl TransferIn<'_> {
+    /// Every transfer function, output by output and input by input.
+    fn all(&self, pool: &mut Pool, model: &LinearModel) -> Vec<TransferFr> {
+        // Transfer functions by the determinant lemma, then in lowest terms in s and the
+        // parameters, the denominator monic.
+        let mut transfer: Vec<TransferFr> = Vec::new();
+        for (o, oname) in model.outputs.iter().enumerate() {
+            for (i, iname) in model.inputs.iter().enumerate() {
+                transfer.push(self.one(pool, o, i, oname, iname));
             }
-            let numc_e: Vec<ExprId> = numc.iter().map(|f| cx.expr(pool, f)).collect();
-            let denc_e: Vec<ExprId> = denc.iter().map(|f| cx.expr(pool, f)).collect();
-            let (zeros, h, cancelled) = transfer_parts(pool, s, n, &numc_e, &denc_e);
-            transfer.push(TransferFr {
-                output: oname.clone(),
-                input: iname.clone(),
-                num: numc,
-                den: denc,
-                h,
-                zeros,
-                cancelled,
-            });
+        }
+        transfer
+    }
+
+    /// The transfer function from input `i` to output `o`.
+    fn one(&self, pool: &mut Pool, o: usize, i: usize, oname: &str, iname: &str) -> TransferFr {
+        let (cx, n) = (self.cx, self.n);
+        let u: Vec<Poly> = (0..n).map(|r| self.bm.get(r, i).clone()).collect();
+        let v: Vec<Poly> = (0..n).map(|col| self.cm.get(o, col).clone()).collect();
+        let shifted = minus_outer(self.am, &u, &self.bm.den, &v, &self.cm.den);
+        let cp2 = cx.charpoly(&shifted);
+        let (dn, dd) = pool
+            .ratfun_over(self.d.get(o, i), &cx.vars)
+            .expect("atoms collected");
+        let dk = cx.frac(dn, dd);
+        let num: Vec<Frac> = (0..=n)
+            .map(|k| {
+                let diff = cx.sub(&cp2[k], &self.charpoly[k]);
+                let dd = cx.mul(&dk, &self.charpoly[k]);
+                cx.add(&diff, &dd)
+            })
+            .collect();
+        let (numc, denc) = self.lowest(&num);
+        let numc_e: Vec<ExprId> = numc.iter().map(|f| cx.expr(pool, f)).collect();
+        let denc_e: Vec<ExprId> = denc.iter().map(|f| cx.expr(pool, f)).collect();
+        let (zeros, h, cancelled) = transfer_parts(pool, self.s, n, &numc_e, &denc_e);
+        TransferFr {
+            output: oname.to_string(),
+            input: iname.to_string(),
+            num: numc,
+            den: denc,
+            h,
+            zeros,
+            cancelled,
         }
     }
-    stages.done("  transfer functions (fraction-free)", pool);
 
-    let closed_loop = if b.cols == 1 {
-        let k: Vec<Poly> = gains.iter().map(|g| cx.var(pool.sym_expr(*g))).collect();
-        let u: Vec<Poly> = (0..n).map(|r| bm.get(r, 0).clone()).collect();
-        let acl = minus_outer(&am, &u, &bm.den, &k, &cx.one());
-        Some(cx.charpoly(&acl))
-    } else {
-        None
-    };
-    stages.done("  closed loop (fraction-free)", pool);
+    /// `Σ num_k s^k / Σ charpoly_k s^k` in lowest terms in `s` and the parameters: the
+    /// coefficients in `s` of the numerator and of the (monic) denominator.
+    fn lowest(&self, num: &[Frac]) -> (Vec<Frac>, Vec<Frac>) {
+        let (cx, nv, s_var) = (self.cx, self.cx.nv, self.s_var);
+        // Σ num_k s^k and Σ charpoly_k s^k over their common denominators.
+        let over = |fs: &[Frac]| -> (Poly, Poly) {
+            let mut l = cx.one();
+            for f in fs {
+                if !f.den.is_one() && f.den != l {
+                    l = if l.is_one() { f.den.clone() } else { l.lcm(&f.den) };
+                }
+            }
+            let mut acc = cx.zero();
+            for (k, f) in fs.iter().enumerate() {
+                if f.num.is_zero() {
+                    continue;
+                }
+                let scale = l.div_exact(&f.den).expect("lcm");
+                let mut sk = vec![0u32; nv];
+                sk[s_var] = k as u32;
+                acc = acc.add(&f.num.mul(&scale).mul_term(&sk, &expr::Q::one()));
+            }
+            (acc, l)
+        };
+        let (nn, ln) = over(num);
+        let (dd, ld) = over(self.charpoly);
+        let (hn, hd) = lowest_terms(nn.mul(&ld), dd.mul(&ln));
+        let coeffs = |p: &Poly| -> Vec<Poly> {
+            let mut v = p.coeffs_in(s_var);
+            while v.len() > 1 && v.last().is_some_and(|x| x.is_zero()) {
+                v.pop();
+            }
+            v
+        };
+        let numc = coeffs(&hn);
+        let denc = coeffs(&hd);
+        let lead = denc.last().expect("non-empty").clone();
+        let mut numc: Vec<Frac> = numc.into_iter().map(|x| cx.frac(x, lead.clone())).collect();
+        let denc: Vec<Frac> = denc.into_iter().map(|x| cx.frac(x, lead.clone())).collect();
+        if numc.iter().all(|x| x.num.is_zero()) {
+            numc = vec![Frac {
+                num: cx.zero(),
+                den: cx.one(),
+            }];
+        }
+        (numc, denc)
+    }
+}
 
+/// The exact results over the fractions, before their display forms.
+struct Exact {
+    charpoly: Vec<Frac>,
+    ctrb_fr: Vec<Frac>,
+    ctrb_det: Option<Frac>,
+    ctrb_rank: usize,
+    obsv: (usize, usize),
+    obsv_fr: Vec<Frac>,
+    obsv_det: Option<Frac>,
+    obsv_rank: usize,
+    transfer: Vec<TransferFr>,
+    closed_loop: Option<Vec<Frac>>,
+}
+
+/// The model's name, symbols and realization, carried into the analysis unchanged.
+struct Head {
+    model: String,
+    s: expr::SymId,
+    a: Matrix,
+    b: Matrix,
+    c: Matrix,
+    d: Matrix,
+    gains: Vec<expr::SymId>,
+}
+
+/// The analysis with every result in its display form over the model's own factors.
+fn display(pool: &mut Pool, cx: &Ctx, head: Head, ex: Exact) -> Analysis {
+    let Head {
+        model,
+        s,
+        a,
+        b,
+        c,
+        d,
+        gains,
+    } = head;
+    let (n, m) = (a.rows, b.cols);
     // Display forms over the model's own factors (values unchanged), as the expression path.
     let kf = KnownFactors::of_realization(pool, &a, &b, &c);
     let basis: Vec<(ExprId, Poly)> = kf
@@ -715,13 +860,18 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
         .iter()
         .map(|&f| (f, pool.ratfun_over(f, &cx.vars).expect("atoms of the entries").0))
         .collect();
-    let tidy = |pool: &mut Pool, f: &Frac| tidy_frac(pool, &cx, &basis, f);
-    let charpoly_e: Vec<ExprId> = charpoly.iter().map(|f| tidy(pool, f)).collect();
-    let ctrb = Matrix::new(n, n * m, ctrb_fr.iter().map(|f| tidy(pool, f)).collect());
-    let obsv = Matrix::new(obsv.0, obsv.1, obsv_fr.iter().map(|f| tidy(pool, f)).collect());
-    let ctrb_det = ctrb_det.map(|f| tidy(pool, &f));
-    let obsv_det = obsv_det.map(|f| tidy(pool, &f));
-    let transfer: Vec<Transfer> = transfer
+    let tidy = |pool: &mut Pool, f: &Frac| tidy_frac(pool, cx, &basis, f);
+    let charpoly_e: Vec<ExprId> = ex.charpoly.iter().map(|f| tidy(pool, f)).collect();
+    let ctrb = Matrix::new(n, n * m, ex.ctrb_fr.iter().map(|f| tidy(pool, f)).collect());
+    let obsv = Matrix::new(
+        ex.obsv.0,
+        ex.obsv.1,
+        ex.obsv_fr.iter().map(|f| tidy(pool, f)).collect(),
+    );
+    let ctrb_det = ex.ctrb_det.map(|f| tidy(pool, &f));
+    let obsv_det = ex.obsv_det.map(|f| tidy(pool, &f));
+    let transfer: Vec<Transfer> = ex
+        .transfer
         .into_iter()
         .map(|t| Transfer {
             num: t.num.iter().map(|f| tidy(pool, f)).collect(),
@@ -733,10 +883,11 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
             cancelled: t.cancelled,
         })
         .collect();
-    let closed_loop = closed_loop.map(|c| c.iter().map(|f| tidy(pool, f)).collect::<Vec<_>>());
-    stages.done("  display over known factors (fraction-free)", pool);
-    Some(Analysis {
-        model: model.name.clone(),
+    let closed_loop = ex
+        .closed_loop
+        .map(|c| c.iter().map(|f| tidy(pool, f)).collect::<Vec<_>>());
+    Analysis {
+        model,
         s,
         a,
         b,
@@ -745,15 +896,15 @@ pub(crate) fn analyze(sys: &mut System, model: &LinearModel) -> Option<Analysis>
         charpoly: charpoly_e,
         ctrb,
         ctrb_det,
-        ctrb_rank,
+        ctrb_rank: ex.ctrb_rank,
         obsv,
         obsv_det,
-        obsv_rank,
+        obsv_rank: ex.obsv_rank,
         transfer,
         gains,
         closed_loop,
         at_values: None,
-    })
+    }
 }
 
 /// `KnownFactors::tidy` of the expression of `f`, with the divisions by the known factors

@@ -222,7 +222,6 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
     if sys.linear.is_empty() {
         return Ok(Linearization::default());
     }
-    let fail = |sys: &System, d: Diagnostic| Diagnostics::new(sys.sources.clone(), vec![d]);
     let input_syms = input_symbols(sys, eqs);
     let force = generalized_force(sys, eqs, &input_syms);
     let mut stages = crate::trace::Stages::new(sys);
@@ -230,6 +229,76 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
     solve_dependent_values(sys, eqs, &op, &mut map);
     stages.done("  dependent values at the point", &sys.pool);
 
+    let implicit = implicit_coords(sys, eqs, &op, &force)?;
+    check_configuration(sys, eqs, &op, &map)?;
+    let dag = sys.form == crate::form::Form::Dag;
+    stages.done("  configuration check", &sys.pool);
+    let m0 = sys.pool.mat_map(&eqs.mass, |p, x| {
+        let y = p.subs(x, &map);
+        lowest(dag, p, y)
+    });
+    stages.done("  M̄ at the point", &sys.pool);
+    let Some(minv) = sys.pool.inverse(&m0) else {
+        let d = Diagnostic::at(op.at.0, op.at.1.clone(), "M̄ is singular at the operating point").help(
+            "the configuration is singular (a frame axis aligned with another); choose a regular point",
+        );
+        return Err(fail(sys, d));
+    };
+
+    let residuals = residuals(sys, eqs, &op, &force, &map, dag)?;
+    let full = full_state(sys, eqs);
+    let nq = eqs.independent.len();
+    let mut point = Point {
+        force: &force,
+        map: &map,
+        dag,
+        at: std::collections::HashMap::new(),
+    };
+    let (mut jx, ju, jud) = point.jacobians(sys, nq, &full, &input_syms, &implicit);
+    stages.done("  Jacobians at the point", &sys.pool);
+    if !implicit.is_empty() {
+        point.add_implicit(sys, eqs, &implicit, &full, op.at.clone(), &mut jx)?;
+    }
+    let solve = |p: &mut Pool, j: &Matrix| -> Matrix {
+        let x = p.mat_mul(&minv, j);
+        p.mat_map(&x, |p, e| p.cancel(e))
+    };
+    stages.done("  implicit coordinates", &sys.pool);
+    let ar = solve(&mut sys.pool, &jx);
+    let br = solve(&mut sys.pool, &ju);
+    let er = solve(&mut sys.pool, &jud);
+    stages.done("  M̄⁻¹ J", &sys.pool);
+    let (a, b, e) = first_order(sys, eqs, &full, &input_syms, [&ar, &br, &er]);
+
+    let mut models = Vec::new();
+    for req in sys.linear.clone() {
+        models.push(select(sys, &req, &full, &a, &b, &e, &input_syms, &map)?);
+    }
+    let mut point = Vec::new();
+    for (from, to) in &map {
+        point.push((sys.pool.to_text(*from), *to));
+    }
+    Ok(Linearization {
+        point,
+        description: op.description.clone(),
+        residuals,
+        models,
+    })
+}
+
+/// The error of a linearisation: one diagnostic over the spec's sources.
+fn fail(sys: &System, d: Diagnostic) -> Diagnostics {
+    Diagnostics::new(sys.sources.clone(), vec![d])
+}
+
+/// The dependent coordinates that appear in the reduced equations and are fixed by
+/// holonomic rows; an error for any other dependent or prescribed coordinate that appears.
+fn implicit_coords(
+    sys: &mut System,
+    eqs: &Equations,
+    op: &crate::system::OperatingPoint,
+    force: &[ExprId],
+) -> Result<Vec<CoordId>, Diagnostics> {
     // Coordinates that may not appear: dependent and prescribed ones (their values drift),
     // except dependent ones fixed by holonomic rows (implicit functions of the state).
     let mut implicit: Vec<CoordId> = Vec::new();
@@ -254,7 +323,17 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
             }
         }
     }
+    Ok(implicit)
+}
 
+/// An error when the point violates a configuration constraint at the spec's parameter
+/// values.
+fn check_configuration(
+    sys: &mut System,
+    eqs: &Equations,
+    op: &crate::system::OperatingPoint,
+    map: &[(ExprId, ExprId)],
+) -> Result<(), Diagnostics> {
     // The point must satisfy the configuration constraints (a wheel on the ground): checked
     // at the spec's parameter values.
     if let Ok(mut b) = crate::control::bindings(sys, &[]) {
@@ -279,25 +358,24 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
             }
         }
     }
-    let dag = sys.form == crate::form::Form::Dag;
-    stages.done("  configuration check", &sys.pool);
-    let m0 = sys.pool.mat_map(&eqs.mass, |p, x| {
-        let y = p.subs(x, &map);
-        lowest(dag, p, y)
-    });
-    stages.done("  M̄ at the point", &sys.pool);
-    let Some(minv) = sys.pool.inverse(&m0) else {
-        let d = Diagnostic::at(op.at.0, op.at.1.clone(), "M̄ is singular at the operating point").help(
-            "the configuration is singular (a frame axis aligned with another); choose a regular point",
-        );
-        return Err(fail(sys, d));
-    };
+    Ok(())
+}
 
+/// The residuals of the equations declared unbalanced at the point; an error when another
+/// equation does not balance there (or a declared one does).
+fn residuals(
+    sys: &mut System,
+    eqs: &Equations,
+    op: &crate::system::OperatingPoint,
+    force: &[ExprId],
+    map: &[(ExprId, ExprId)],
+    dag: bool,
+) -> Result<Vec<(String, ExprId)>, Diagnostics> {
     // The operating point must be a steady motion: F = 0 there, except in the equations the
     // spec declares unbalanced (their residuals are reported).
     let mut residuals = Vec::new();
     for (i, &f) in force.iter().enumerate() {
-        let r = sys.pool.subs(f, &map);
+        let r = sys.pool.subs(f, map);
         let r = lowest(dag, &mut sys.pool, r);
         let zero = sys.pool.is_zero_exact(r);
         if op.unbalanced.contains(&eqs.independent[i]) {
@@ -333,8 +411,12 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
             return Err(fail(sys, d));
         }
     }
-    // The full deviation vector: positions (independent, then kinematic-input coordinates in
-    // spec order), then independent rates.
+    Ok(residuals)
+}
+
+/// The full deviation vector: positions (independent, then kinematic-input coordinates in
+/// spec order), then independent rates.
+fn full_state(sys: &System, eqs: &Equations) -> Vec<StateVar> {
     let mut full: Vec<StateVar> = Vec::new();
     for (i, c) in sys.coords.iter().enumerate() {
         if matches!(c.role, Role::Independent | Role::KinematicInput(_)) {
@@ -342,69 +424,120 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
         }
     }
     full.extend(eqs.independent.iter().map(|c| StateVar::Rate(*c)));
-    let n = full.len();
-    let nu = input_syms.len();
-    let nq = eqs.independent.len();
-    // ∂F/∂x, ∂F/∂u, ∂F/∂u̇ at the point.
-    let mut jx = Matrix::zeros(&mut sys.pool, nq, n);
-    let mut ju = Matrix::zeros(&mut sys.pool, nq, nu);
-    let mut jud = Matrix::zeros(&mut sys.pool, nq, nu);
-    // In the DAG form, every derivative at the point in one forward pass over the DAG.
-    let mut at: std::collections::HashMap<(usize, SymId), ExprId> = std::collections::HashMap::new();
-    if dag {
+    full
+}
+
+/// The derivatives of the generalized force `F` at the operating point; in the DAG form
+/// those of `F` come from one forward pass (`at`, by row and symbol).
+struct Point<'a> {
+    force: &'a [ExprId],
+    map: &'a [(ExprId, ExprId)],
+    dag: bool,
+    at: std::collections::HashMap<(usize, SymId), ExprId>,
+}
+
+impl Point<'_> {
+    /// ∂e/∂s at the point: from the forward pass when `e` is an entry of `F` in the DAG form.
+    fn at_point(&self, p: &mut Pool, e: ExprId, s: SymId) -> ExprId {
+        let (dag, map) = (self.dag, self.map);
+        match self
+            .force
+            .iter()
+            .position(|f| *f == e)
+            .and_then(|i| self.at.get(&(i, s)))
+        {
+            Some(x) if dag => *x,
+            _ => at_point(dag, p, e, s, map),
+        }
+    }
+
+    /// ∂F/∂x, ∂F/∂u, ∂F/∂u̇ at the point (`nq` rows; `x` is `full`, `u` the inputs).
+    fn jacobians(
+        &mut self,
+        sys: &mut System,
+        nq: usize,
+        full: &[StateVar],
+        input_syms: &[ExprId],
+        implicit: &[CoordId],
+    ) -> (Matrix, Matrix, Matrix) {
+        let n = full.len();
+        let nu = input_syms.len();
+        // ∂F/∂x, ∂F/∂u, ∂F/∂u̇ at the point.
+        let mut jx = Matrix::zeros(&mut sys.pool, nq, n);
+        let mut ju = Matrix::zeros(&mut sys.pool, nq, nu);
+        let mut jud = Matrix::zeros(&mut sys.pool, nq, nu);
+        if self.dag {
+            self.forward_pass(sys, full, input_syms, implicit);
+        }
+        for i in 0..nq {
+            for (j, &v) in full.iter().enumerate() {
+                let s = state_sym(sys, v);
+                let x = self.at_point(&mut sys.pool, self.force[i], s);
+                jx.set(i, j, x);
+            }
+            for (j, &u) in input_syms.iter().enumerate() {
+                let s = sys.sym_of(u);
+                let x = self.at_point(&mut sys.pool, self.force[i], s);
+                ju.set(i, j, x);
+                if let Some(ud) = sys.pool.existing_dt(s) {
+                    let x = self.at_point(&mut sys.pool, self.force[i], ud);
+                    jud.set(i, j, x);
+                }
+            }
+        }
+        (jx, ju, jud)
+    }
+
+    /// Every derivative of `F` at the point in one forward pass over the DAG, into `at`.
+    fn forward_pass(
+        &mut self,
+        sys: &mut System,
+        full: &[StateVar],
+        input_syms: &[ExprId],
+        implicit: &[CoordId],
+    ) {
+        // In the DAG form, every derivative at the point in one forward pass over the DAG.
         let mut syms: Vec<SymId> = full.iter().map(|v| state_sym(sys, *v)).collect();
-        for &u in &input_syms {
+        for &u in input_syms {
             let s = sys.sym_of(u);
             syms.push(s);
             if let Some(ud) = sys.pool.existing_dt(s) {
                 syms.push(ud);
             }
         }
-        for &c in &implicit {
+        for &c in implicit {
             syms.push(sys.sym_of(sys.coord(c).q));
         }
-        let (_, jac) = sys.pool.jacobian_at(&force, &syms, &map);
+        let (_, jac) = sys.pool.jacobian_at(self.force, &syms, self.map);
         for (i, row) in jac.iter().enumerate() {
             for (s, d) in syms.iter().zip(row) {
                 let x = lowest(true, &mut sys.pool, *d);
-                at.insert((i, *s), x);
+                self.at.insert((i, *s), x);
             }
         }
     }
-    let at_point = |dag: bool, p: &mut Pool, e: ExprId, s: SymId, map: &[(ExprId, ExprId)]| -> ExprId {
-        match force.iter().position(|f| *f == e).and_then(|i| at.get(&(i, s))) {
-            Some(x) if dag => *x,
-            _ => at_point(dag, p, e, s, map),
-        }
-    };
-    for i in 0..nq {
-        for (j, &v) in full.iter().enumerate() {
-            let s = state_sym(sys, v);
-            let x = at_point(dag, &mut sys.pool, force[i], s, &map);
-            jx.set(i, j, x);
-        }
-        for (j, &u) in input_syms.iter().enumerate() {
-            let s = sys.sym_of(u);
-            let x = at_point(dag, &mut sys.pool, force[i], s, &map);
-            ju.set(i, j, x);
-            if let Some(ud) = sys.pool.existing_dt(s) {
-                let x = at_point(dag, &mut sys.pool, force[i], ud, &map);
-                jud.set(i, j, x);
-            }
-        }
-    }
-    stages.done("  Jacobians at the point", &sys.pool);
-    // Dependent coordinates fixed by configuration constraints: by the implicit function
-    // theorem, δq_D = G δq with G = −(∂f/∂q_D)⁻¹ ∂f/∂q at the point, so each column of an
-    // independent position gains ∂F/∂q_D G.
-    if !implicit.is_empty() {
-        let g = implicit_gradient(sys, eqs, &implicit, &full, &map, op.at.clone(), dag)?;
+
+    /// Adds to `jx` the dependence through the implicitly fixed dependent coordinates.
+    fn add_implicit(
+        &self,
+        sys: &mut System,
+        eqs: &Equations,
+        implicit: &[CoordId],
+        full: &[StateVar],
+        at: crate::system::Loc,
+        jx: &mut Matrix,
+    ) -> Result<(), Diagnostics> {
+        let (dag, nq) = (self.dag, eqs.independent.len());
+        // Dependent coordinates fixed by configuration constraints: by the implicit function
+        // theorem, δq_D = G δq with G = −(∂f/∂q_D)⁻¹ ∂f/∂q at the point, so each column of an
+        // independent position gains ∂F/∂q_D G.
+        let g = implicit_gradient(sys, eqs, implicit, full, self.map, at, dag)?;
         for i in 0..nq {
             let dfd: Vec<ExprId> = implicit
                 .iter()
                 .map(|&c| {
                     let s = sys.sym_of(sys.coord(c).q);
-                    at_point(dag, &mut sys.pool, force[i], s, &map)
+                    self.at_point(&mut sys.pool, self.force[i], s)
                 })
                 .collect();
             for (j, _) in full.iter().enumerate() {
@@ -417,16 +550,22 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
                 jx.set(i, j, x);
             }
         }
+        Ok(())
     }
-    let solve = |p: &mut Pool, j: &Matrix| -> Matrix {
-        let x = p.mat_mul(&minv, j);
-        p.mat_map(&x, |p, e| p.cancel(e))
-    };
-    stages.done("  implicit coordinates", &sys.pool);
-    let ar = solve(&mut sys.pool, &jx);
-    let br = solve(&mut sys.pool, &ju);
-    let er = solve(&mut sys.pool, &jud);
-    stages.done("  M̄⁻¹ J", &sys.pool);
+}
+
+/// The first-order system `ẋ = A x + B u + E u̇` over the full deviation vector, from the
+/// solved second-order rows `[M̄⁻¹ ∂F/∂x, M̄⁻¹ ∂F/∂u, M̄⁻¹ ∂F/∂u̇]`.
+fn first_order(
+    sys: &mut System,
+    eqs: &Equations,
+    full: &[StateVar],
+    input_syms: &[ExprId],
+    solved: [&Matrix; 3],
+) -> (Matrix, Matrix, Matrix) {
+    let [ar, br, er] = solved;
+    let n = full.len();
+    let nu = input_syms.len();
     let mut a = Matrix::zeros(&mut sys.pool, n, n);
     let mut b = Matrix::zeros(&mut sys.pool, n, nu);
     let mut e = Matrix::zeros(&mut sys.pool, n, nu);
@@ -458,21 +597,7 @@ pub fn linearize(sys: &mut System, eqs: &Equations) -> Result<Linearization, Dia
             }
         }
     }
-
-    let mut models = Vec::new();
-    for req in sys.linear.clone() {
-        models.push(select(sys, &req, &full, &a, &b, &e, &input_syms, &map)?);
-    }
-    let mut point = Vec::new();
-    for (from, to) in &map {
-        point.push((sys.pool.to_text(*from), *to));
-    }
-    Ok(Linearization {
-        point,
-        description: op.description.clone(),
-        residuals,
-        models,
-    })
+    (a, b, e)
 }
 
 /// Keep the requested state and inputs; check that the kept rows do not depend on the rest.
@@ -487,10 +612,6 @@ fn select(
     input_syms: &[ExprId],
     map: &[(ExprId, ExprId)],
 ) -> Result<LinearModel, Diagnostics> {
-    let name_of = |sys: &System, v: StateVar| match v {
-        StateVar::Position(c) => sys.coord(c).name.clone(),
-        StateVar::Rate(c) => sys.pool.to_text(sys.coord(c).qd),
-    };
     let keep: Vec<usize> = req
         .state
         .iter()
@@ -501,34 +622,107 @@ fn select(
         .iter()
         .map(|(_, u)| input_syms.iter().position(|x| x == u).expect("resolved input"))
         .collect();
-    for (k, &i) in keep.iter().enumerate() {
-        for j in 0..full.len() {
-            if keep.contains(&j) || sys.pool.is_zero(a.get(i, j)) {
-                continue;
-            }
-            let at = &req.state[k].1;
-            let d = Diagnostic::at(at.0, at.1.clone(), format!(
-                "the state of `{}` is not closed: d/dt {} depends on {}, which is not in the state (coefficient {})",
-                req.name,
-                name_of(sys, full[i]),
-                name_of(sys, full[j]),
-                sys.pool.to_text(a.get(i, j))
-            ))
-            .help(format!("add `{}` to the state", name_of(sys, full[j])));
-            return Err(Diagnostics::new(sys.sources.clone(), vec![d]));
-        }
-    }
+    let sel = Selection {
+        req,
+        full,
+        keep: &keep,
+        cols: &cols,
+        input_syms,
+        map,
+    };
+    sel.check_closed(sys, a)?;
     let a_k = a.select(&keep, &keep);
     let b_k = b.select(&keep, &cols);
     let e_k = e.select(&keep, &cols);
-    // Outputs: gradients at the point.
-    let nk = keep.len();
-    let mut c = Matrix::zeros(&mut sys.pool, req.outputs.len(), nk);
-    let mut d = Matrix::zeros(&mut sys.pool, req.outputs.len(), cols.len());
-    for (o, (src, y, at)) in req.outputs.iter().enumerate() {
+    let (c, d) = sel.outputs(sys)?;
+    sel.check_defined(sys, [&a_k, &b_k, &e_k])?;
+    Ok(LinearModel {
+        name: req.name.clone(),
+        title: req.title.clone(),
+        source: req.source.clone(),
+        state: keep.iter().map(|&i| name_of(sys, full[i])).collect(),
+        state_vars: keep.iter().map(|&i| full[i]).collect(),
+        inputs: req.inputs.iter().map(|(n, _)| n.clone()).collect(),
+        outputs: req.outputs.iter().map(|(s, _, _)| s.clone()).collect(),
+        a: a_k,
+        b: b_k,
+        e: e_k,
+        c,
+        d,
+        input_rate: req.input_rate,
+    })
+}
+
+/// The name of a state component in messages.
+fn name_of(sys: &System, v: StateVar) -> String {
+    match v {
+        StateVar::Position(c) => sys.coord(c).name.clone(),
+        StateVar::Rate(c) => sys.pool.to_text(sys.coord(c).qd),
+    }
+}
+
+/// A `[linear.NAME]` request resolved against the full linearisation: the kept rows of the
+/// deviation vector (`keep`) and the kept input columns (`cols`).
+struct Selection<'a> {
+    req: &'a LinearRequest,
+    full: &'a [StateVar],
+    keep: &'a [usize],
+    cols: &'a [usize],
+    input_syms: &'a [ExprId],
+    map: &'a [(ExprId, ExprId)],
+}
+
+impl Selection<'_> {
+    /// An error when a kept row of `a` depends on a component that is not kept.
+    fn check_closed(&self, sys: &mut System, a: &Matrix) -> Result<(), Diagnostics> {
+        let (req, full, keep) = (self.req, self.full, self.keep);
+        for (k, &i) in keep.iter().enumerate() {
+            for j in 0..full.len() {
+                if keep.contains(&j) || sys.pool.is_zero(a.get(i, j)) {
+                    continue;
+                }
+                let at = &req.state[k].1;
+                let d = Diagnostic::at(at.0, at.1.clone(), format!(
+                    "the state of `{}` is not closed: d/dt {} depends on {}, which is not in the state (coefficient {})",
+                    req.name,
+                    name_of(sys, full[i]),
+                    name_of(sys, full[j]),
+                    sys.pool.to_text(a.get(i, j))
+                ))
+                .help(format!("add `{}` to the state", name_of(sys, full[j])));
+                return Err(Diagnostics::new(sys.sources.clone(), vec![d]));
+            }
+        }
+        Ok(())
+    }
+
+    /// The output matrices `C` and `D`: the outputs' gradients at the point.
+    fn outputs(&self, sys: &mut System) -> Result<(Matrix, Matrix), Diagnostics> {
+        let (req, keep, cols) = (self.req, self.keep, self.cols);
+        // Outputs: gradients at the point.
+        let nk = keep.len();
+        let mut c = Matrix::zeros(&mut sys.pool, req.outputs.len(), nk);
+        let mut d = Matrix::zeros(&mut sys.pool, req.outputs.len(), cols.len());
+        for (o, (src, y, at)) in req.outputs.iter().enumerate() {
+            self.state_gradient(sys, o, (src, *y, at), &mut c)?;
+            self.input_gradient(sys, o, (src, *y, at), &mut d)?;
+        }
+        Ok((c, d))
+    }
+
+    /// Row `o` of `C`: the gradient of the output `(src, y, at)` by the state; an error when
+    /// it is undefined or depends on a component that is not kept.
+    fn state_gradient(
+        &self,
+        sys: &mut System,
+        o: usize,
+        (src, y, at): (&str, ExprId, &crate::system::Loc),
+        c: &mut Matrix,
+    ) -> Result<(), Diagnostics> {
+        let (req, full, keep, map) = (self.req, self.full, self.keep, self.map);
         for (j, &v) in full.iter().enumerate() {
             let sv = state_sym(sys, v);
-            let g = at_point(false, &mut sys.pool, *y, sv, map);
+            let g = at_point(false, &mut sys.pool, y, sv, map);
             if let Some((_, why)) = sys.pool.undefined(g) {
                 let dg = Diagnostic::at(
                     at.0,
@@ -558,9 +752,22 @@ fn select(
                 None => {}
             }
         }
+        Ok(())
+    }
+
+    /// Row `o` of `D`: the gradient of the output `(src, y, at)` by the kept inputs; an error
+    /// when it is undefined.
+    fn input_gradient(
+        &self,
+        sys: &mut System,
+        o: usize,
+        (src, y, at): (&str, ExprId, &crate::system::Loc),
+        d: &mut Matrix,
+    ) -> Result<(), Diagnostics> {
+        let (req, cols, input_syms, map) = (self.req, self.cols, self.input_syms, self.map);
         for (col, &j) in cols.iter().enumerate() {
             let su = sys.sym_of(input_syms[j]);
-            let g = at_point(false, &mut sys.pool, *y, su, map);
+            let g = at_point(false, &mut sys.pool, y, su, map);
             if let Some((_, why)) = sys.pool.undefined(g) {
                 let dg = Diagnostic::at(
                     at.0,
@@ -575,59 +782,52 @@ fn select(
             }
             d.set(o, col, g);
         }
+        Ok(())
     }
-    for (mname, m, rows, cols_names) in [
-        (
-            "A",
-            &a_k,
-            &keep,
-            keep.iter().map(|&i| name_of(sys, full[i])).collect::<Vec<_>>(),
-        ),
-        (
-            "B",
-            &b_k,
-            &keep,
-            req.inputs.iter().map(|(n, _)| n.clone()).collect(),
-        ),
-        (
-            "E",
-            &e_k,
-            &keep,
-            req.inputs.iter().map(|(n, _)| n.clone()).collect(),
-        ),
-    ] {
-        for (r, &i) in rows.iter().enumerate() {
-            for (cidx, cname) in cols_names.iter().enumerate() {
-                if let Some((_, why)) = sys.pool.undefined(m.get(r, cidx)) {
-                    let dg = Diagnostic::at(
-                        req.at.0,
-                        req.at.1.clone(),
-                        format!(
-                            "`{}`: {mname}[d/dt {}, {cname}] is undefined at the operating point: it contains {why}",
-                            req.name,
-                            name_of(sys, full[i])
-                        ),
-                    );
-                    return Err(Diagnostics::new(sys.sources.clone(), vec![dg]));
+
+    /// An error when an entry of the kept `[A, B, E]` is undefined at the point.
+    fn check_defined(&self, sys: &mut System, kept: [&Matrix; 3]) -> Result<(), Diagnostics> {
+        let (req, full, keep) = (self.req, self.full, self.keep);
+        let [a_k, b_k, e_k] = kept;
+        for (mname, m, rows, cols_names) in [
+            (
+                "A",
+                a_k,
+                &keep,
+                keep.iter().map(|&i| name_of(sys, full[i])).collect::<Vec<_>>(),
+            ),
+            (
+                "B",
+                b_k,
+                &keep,
+                req.inputs.iter().map(|(n, _)| n.clone()).collect(),
+            ),
+            (
+                "E",
+                e_k,
+                &keep,
+                req.inputs.iter().map(|(n, _)| n.clone()).collect(),
+            ),
+        ] {
+            for (r, &i) in rows.iter().enumerate() {
+                for (cidx, cname) in cols_names.iter().enumerate() {
+                    if let Some((_, why)) = sys.pool.undefined(m.get(r, cidx)) {
+                        let dg = Diagnostic::at(
+                            req.at.0,
+                            req.at.1.clone(),
+                            format!(
+                                "`{}`: {mname}[d/dt {}, {cname}] is undefined at the operating point: it contains {why}",
+                                req.name,
+                                name_of(sys, full[i])
+                            ),
+                        );
+                        return Err(Diagnostics::new(sys.sources.clone(), vec![dg]));
+                    }
                 }
             }
         }
+        Ok(())
     }
-    Ok(LinearModel {
-        name: req.name.clone(),
-        title: req.title.clone(),
-        source: req.source.clone(),
-        state: keep.iter().map(|&i| name_of(sys, full[i])).collect(),
-        state_vars: keep.iter().map(|&i| full[i]).collect(),
-        inputs: req.inputs.iter().map(|(n, _)| n.clone()).collect(),
-        outputs: req.outputs.iter().map(|(s, _, _)| s.clone()).collect(),
-        a: a_k,
-        b: b_k,
-        e: e_k,
-        c,
-        d,
-        input_rate: req.input_rate,
-    })
 }
 
 /// G = ∂q_D/∂x at the operating point for the implicitly fixed dependent coordinates
