@@ -36,7 +36,6 @@ pub fn analyze_by_expressions(sys: &mut System, model: &LinearModel) -> Analysis
     let mut stages = crate::trace::Stages::new(sys);
     let pool = &mut sys.pool;
     let (a, b, c, d) = model.realization(pool);
-    let n = a.rows;
     let charpoly = charpoly_low_first(pool, &a);
     stages.done("  characteristic polynomial", pool);
     let ctrb = krylov(pool, &a, &b);
@@ -51,62 +50,9 @@ pub fn analyze_by_expressions(sys: &mut System, model: &LinearModel) -> Analysis
     };
     stages.done("  observability", pool);
 
-    let mut transfer: Vec<Transfer> = Vec::new();
-    for (o, oname) in model.outputs.iter().enumerate() {
-        for (i, iname) in model.inputs.iter().enumerate() {
-            let bcol = b.select(&(0..n).collect::<Vec<_>>(), &[i]);
-            let crow = c.select(&[o], &(0..n).collect::<Vec<_>>());
-            let bc = pool.mat_mul(&bcol, &crow);
-            let shifted = pool.mat_sub(&a, &bc);
-            let cp2 = charpoly_low_first(pool, &shifted);
-            let dk = d.get(o, i);
-            let num: Vec<ExprId> = (0..=n)
-                .map(|k| {
-                    let diff = pool.sub(cp2[k], charpoly[k]);
-                    let dd = pool.mul2(dk, charpoly[k]);
-                    let t = pool.add2(diff, dd);
-                    pool.cancel(t)
-                })
-                .collect();
-            let ne = poly_in(pool, &num, s);
-            let de = poly_in(pool, &charpoly, s);
-            let h = pool.div(ne, de);
-            let h = pool.cancel(h);
-            let (hn, hd) = pool.num_den(h);
-            let mut numc = coeffs_in(pool, hn, s);
-            let mut denc = coeffs_in(pool, hd, s);
-            // Monic denominator.
-            let lead = *denc.last().unwrap();
-            for x in numc.iter_mut().chain(denc.iter_mut()) {
-                let q = pool.div(*x, lead);
-                *x = pool.cancel(q);
-            }
-            if numc.iter().all(|x| pool.is_zero(*x)) {
-                numc = vec![pool.zero()];
-            }
-            let (zeros, h, cancelled) = transfer_parts(pool, s, n, &numc, &denc);
-            transfer.push(Transfer {
-                output: oname.clone(),
-                input: iname.clone(),
-                num: numc,
-                den: denc,
-                h,
-                zeros,
-                cancelled,
-            });
-        }
-    }
-
+    let mut transfer = transfer_functions(pool, model, [&a, &b, &c, &d], &charpoly, s);
     stages.done("  transfer functions", pool);
-    let closed_loop = if b.cols == 1 {
-        let krow: Vec<ExprId> = gains.iter().map(|g| pool.sym_expr(*g)).collect();
-        let k = Matrix::new(1, n, krow);
-        let bk = pool.mat_mul(&b, &k);
-        let acl = pool.mat_sub(&a, &bk);
-        Some(charpoly_low_first(pool, &acl))
-    } else {
-        None
-    };
+    let closed_loop = closed_loop(pool, &a, &b, &gains);
     stages.done("  closed loop", pool);
     // Display forms over the model's own factors (values unchanged).
     let kf = KnownFactors::of_realization(pool, &a, &b, &c);
@@ -142,6 +88,94 @@ pub fn analyze_by_expressions(sys: &mut System, model: &LinearModel) -> Analysis
         gains,
         closed_loop,
         at_values: None,
+    }
+}
+
+/// Every transfer function of the model, output by output and input by input (`mats`:
+/// the realization `[A, B, C, D]`, `charpoly` its `det(sI − A)`).
+fn transfer_functions(
+    pool: &mut expr::Pool,
+    model: &LinearModel,
+    mats: [&Matrix; 4],
+    charpoly: &[ExprId],
+    s: SymId,
+) -> Vec<Transfer> {
+    let n = mats[0].rows;
+    let mut transfer: Vec<Transfer> = Vec::new();
+    for (o, oname) in model.outputs.iter().enumerate() {
+        for (i, iname) in model.inputs.iter().enumerate() {
+            let (numc, denc) = transfer_coeffs(pool, mats, charpoly, s, (o, i));
+            let (zeros, h, cancelled) = transfer_parts(pool, s, n, &numc, &denc);
+            transfer.push(Transfer {
+                output: oname.clone(),
+                input: iname.clone(),
+                num: numc,
+                den: denc,
+                h,
+                zeros,
+                cancelled,
+            });
+        }
+    }
+    transfer
+}
+
+/// The coefficients in `s` of the numerator and the monic denominator of the transfer
+/// function from input `i` to output `o`, in lowest terms (the determinant lemma).
+fn transfer_coeffs(
+    pool: &mut expr::Pool,
+    mats: [&Matrix; 4],
+    charpoly: &[ExprId],
+    s: SymId,
+    (o, i): (usize, usize),
+) -> (Vec<ExprId>, Vec<ExprId>) {
+    let [a, b, c, d] = mats;
+    let n = a.rows;
+    let bcol = b.select(&(0..n).collect::<Vec<_>>(), &[i]);
+    let crow = c.select(&[o], &(0..n).collect::<Vec<_>>());
+    let bc = pool.mat_mul(&bcol, &crow);
+    let shifted = pool.mat_sub(a, &bc);
+    let cp2 = charpoly_low_first(pool, &shifted);
+    let dk = d.get(o, i);
+    let num: Vec<ExprId> = (0..=n)
+        .map(|k| {
+            let diff = pool.sub(cp2[k], charpoly[k]);
+            let dd = pool.mul2(dk, charpoly[k]);
+            let t = pool.add2(diff, dd);
+            pool.cancel(t)
+        })
+        .collect();
+    let ne = poly_in(pool, &num, s);
+    let de = poly_in(pool, charpoly, s);
+    let h = pool.div(ne, de);
+    let h = pool.cancel(h);
+    let (hn, hd) = pool.num_den(h);
+    let mut numc = coeffs_in(pool, hn, s);
+    let mut denc = coeffs_in(pool, hd, s);
+    // Monic denominator.
+    let lead = *denc.last().unwrap();
+    for x in numc.iter_mut().chain(denc.iter_mut()) {
+        let q = pool.div(*x, lead);
+        *x = pool.cancel(q);
+    }
+    if numc.iter().all(|x| pool.is_zero(*x)) {
+        numc = vec![pool.zero()];
+    }
+    (numc, denc)
+}
+
+/// `det(sI − A + B K)` for the gain row `K = [k1 … kn]` of a single input, low order first;
+/// `None` for any other number of inputs.
+fn closed_loop(pool: &mut expr::Pool, a: &Matrix, b: &Matrix, gains: &[SymId]) -> Option<Vec<ExprId>> {
+    let n = a.rows;
+    if b.cols == 1 {
+        let krow: Vec<ExprId> = gains.iter().map(|g| pool.sym_expr(*g)).collect();
+        let k = Matrix::new(1, n, krow);
+        let bk = pool.mat_mul(b, &k);
+        let acl = pool.mat_sub(a, &bk);
+        Some(charpoly_low_first(pool, &acl))
+    } else {
+        None
     }
 }
 

@@ -338,187 +338,218 @@ pub fn analyze_text(sys: &mut System, la: &crate::LinearAnalysis, b: &Bindings) 
     let mut out = String::new();
     let _ = writeln!(out, "analysis of {} ({})", sys.name, sys.title);
     for (m, an) in lin.models.iter().zip(analyses) {
-        let xs = state_labels(m);
-        let s = sys.pool.symbol_name(an.s).to_string();
-        let _ = writeln!(out, "\n== {}: {}", m.name, m.title);
-        let _ = writeln!(
-            out,
-            "x = [{}], u = [{}], y = [{}]",
-            xs.join(", "),
-            m.inputs.join(", "),
-            m.outputs.join(", ")
-        );
-        if m.has_input_rate(&sys.pool) && m.input_rate == InputRate::Keep {
-            let _ = writeln!(
-                out,
-                "realisation with state x − E u (the u̇ term kept): B' = B + A E, D' = D + C E"
-            );
-        }
-        if let Some(note) = &an.at_values {
-            let _ = writeln!(out, "note: {note}");
-            numeric_only_text(sys, an, b, &mut out);
-            continue;
-        }
-        let _ = writeln!(
-            out,
-            "characteristic polynomial det({s}I − A) = {}",
-            poly_text(sys, &an.charpoly, &s)
-        );
-        let n = an.a.rows;
-        let kcols: Vec<String> = (0..an.ctrb.cols).map(|j| format!("{}", j + 1)).collect();
-        if an.b.cols == 0 {
-            let _ = writeln!(out, "no inputs: nothing to control");
-        } else {
-            let _ = writeln!(out, "controllability matrix [B AB … A^{}B]:", n - 1);
-            entries(sys, &mut out, "Ctrb", &an.ctrb, &xs, &kcols);
-            if let Some(d) = an.ctrb_det {
-                let _ = writeln!(out, "  det = {}", sys.pool.to_text(d));
-            }
-            let _ = writeln!(
-                out,
-                "  generic rank {} of {n}{}",
-                an.ctrb_rank,
-                if an.ctrb_rank == n {
-                    ": controllable"
-                } else {
-                    ": NOT controllable"
-                }
-            );
-        }
-        if an.c.rows > 0 {
-            let krows: Vec<String> = (0..an.obsv.rows).map(|j| format!("{}", j + 1)).collect();
-            let _ = writeln!(out, "observability matrix [C; CA; …; CA^{}]:", n - 1);
-            entries(sys, &mut out, "Obsv", &an.obsv, &krows, &xs);
-            if let Some(d) = an.obsv_det {
-                let _ = writeln!(out, "  det = {}", sys.pool.to_text(d));
-            }
-            let _ = writeln!(
-                out,
-                "  generic rank {} of {n}{}",
-                an.obsv_rank,
-                if an.obsv_rank == n {
-                    ": observable"
-                } else {
-                    ": NOT observable"
-                }
-            );
-        }
-        for t in &an.transfer {
-            let _ = writeln!(out, "transfer function {} / {}:", t.output, t.input);
-            let _ = writeln!(out, "  numerator   {}", poly_text(sys, &t.num, &s));
-            let _ = writeln!(out, "  denominator {}", poly_text(sys, &t.den, &s));
-            if t.cancelled > 0 {
-                let _ = writeln!(
-                    out,
-                    "  ({} pole(s) cancelled by zeros: not controllable or not observable)",
-                    t.cancelled
-                );
-            }
-            match &t.zeros {
-                Some(z) if z.is_empty() => {
-                    let _ = writeln!(out, "  no finite zeros");
-                }
-                Some(z) => {
-                    let zs: Vec<String> = z.iter().map(|x| sys.pool.to_text(*x)).collect();
-                    let _ = writeln!(out, "  zeros: {}", zs.join(", "));
-                }
-                None => {
-                    let _ = writeln!(
-                        out,
-                        "  zeros: numerator of degree {} (numeric values below)",
-                        t.num.len() - 1
-                    );
-                }
-            }
-        }
-        if let Some(cl) = &an.closed_loop {
-            let ks: Vec<String> = an
-                .gains
-                .iter()
-                .map(|g| sys.pool.symbol_name(*g).to_string())
-                .collect();
-            let _ = writeln!(out, "closed loop u = −K x, K = [{}]:", ks.join(", "));
-            let _ = writeln!(out, "  det({s}I − A + B K) = {}", poly_text(sys, cl, &s));
-        }
-        let _ = writeln!(out, "at the spec's parameter values:");
-        match numeric_analysis(sys, an, b) {
-            Ok(na) => {
-                let ev: Vec<String> = na.eigenvalues.iter().map(fmt_complex).collect();
-                let _ = writeln!(out, "  eigenvalues: {}", ev.join(", "));
-                let _ = writeln!(out, "  {}", na.stability.name());
-                if let Some(d) = na.ctrb_det {
-                    let _ = writeln!(out, "  det Ctrb = {}", fmt_num(d));
-                }
-                if let Some(d) = na.obsv_det {
-                    let _ = writeln!(out, "  det Obsv = {}", fmt_num(d));
-                }
-                for (o, i, z, rhp) in &na.zeros {
-                    let zs: Vec<String> = z.iter().map(fmt_complex).collect();
-                    let _ = writeln!(
-                        out,
-                        "  zeros of {o} / {i}: [{}]{}",
-                        zs.join(", "),
-                        if *rhp {
-                            "  RIGHT-HALF-PLANE ZERO: non-minimum phase"
-                        } else {
-                            ""
-                        }
-                    );
-                }
-            }
-            Err(e) => {
-                let _ = writeln!(out, "  cannot evaluate: {e}");
-            }
-        }
+        model_text(sys, m, an, b, &mut out);
     }
     for st in steady {
-        let _ = writeln!(out, "\n== steady {} ({})", st.name, st.source);
-        let _ = writeln!(
-            out,
-            "the `{}` equation with every acceleration and the listed rates zero, solved for {}{}:",
-            st.equation,
-            st.unknown,
-            if st.order == 1 {
-                ", terms above the first degree dropped"
-            } else {
-                ""
-            }
-        );
-        for (k, c) in st.coefficients.iter().enumerate() {
-            let _ = writeln!(out, "  [{}^{k}] {}", st.unknown, sys.pool.to_text(*c));
-        }
-        for s in &st.solutions {
-            let _ = writeln!(out, "  {} = {}", st.unknown, sys.pool.to_text(*s));
-        }
+        steady_text(sys, st, &mut out);
     }
     for rel in &la.relations {
-        let _ = writeln!(out, "\n== relation {} ({})", rel.name, rel.source);
-        if !rel.description.is_empty() {
-            let _ = writeln!(out, "{}", rel.description);
+        relation_text(sys, rel, b, &mut out);
+    }
+    out
+}
+
+/// One linear model's section of `rollgen analyze`.
+fn model_text(sys: &System, m: &LinearModel, an: &Analysis, b: &Bindings, out: &mut String) {
+    let xs = state_labels(m);
+    let s = sys.pool.symbol_name(an.s).to_string();
+    let _ = writeln!(out, "\n== {}: {}", m.name, m.title);
+    let _ = writeln!(
+        out,
+        "x = [{}], u = [{}], y = [{}]",
+        xs.join(", "),
+        m.inputs.join(", "),
+        m.outputs.join(", ")
+    );
+    if m.has_input_rate(&sys.pool) && m.input_rate == InputRate::Keep {
+        let _ = writeln!(
+            out,
+            "realisation with state x − E u (the u̇ term kept): B' = B + A E, D' = D + C E"
+        );
+    }
+    if let Some(note) = &an.at_values {
+        let _ = writeln!(out, "note: {note}");
+        numeric_only_text(sys, an, b, out);
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "characteristic polynomial det({s}I − A) = {}",
+        poly_text(sys, &an.charpoly, &s)
+    );
+    ctrb_obsv_text(sys, an, &xs, out);
+    for t in &an.transfer {
+        transfer_text(sys, t, &s, out);
+    }
+    if let Some(cl) = &an.closed_loop {
+        let ks: Vec<String> = an
+            .gains
+            .iter()
+            .map(|g| sys.pool.symbol_name(*g).to_string())
+            .collect();
+        let _ = writeln!(out, "closed loop u = −K x, K = [{}]:", ks.join(", "));
+        let _ = writeln!(out, "  det({s}I − A + B K) = {}", poly_text(sys, cl, &s));
+    }
+    let _ = writeln!(out, "at the spec's parameter values:");
+    numeric_text(sys, an, b, out);
+}
+
+/// The controllability and observability matrices, determinants and ranks as text (`xs`:
+/// the state labels).
+fn ctrb_obsv_text(sys: &System, an: &Analysis, xs: &[String], out: &mut String) {
+    let n = an.a.rows;
+    let kcols: Vec<String> = (0..an.ctrb.cols).map(|j| format!("{}", j + 1)).collect();
+    if an.b.cols == 0 {
+        let _ = writeln!(out, "no inputs: nothing to control");
+    } else {
+        let _ = writeln!(out, "controllability matrix [B AB … A^{}B]:", n - 1);
+        entries(sys, out, "Ctrb", &an.ctrb, xs, &kcols);
+        if let Some(d) = an.ctrb_det {
+            let _ = writeln!(out, "  det = {}", sys.pool.to_text(d));
         }
         let _ = writeln!(
             out,
-            "the expression with the accelerations from the equations of motion, = 0, solved for {}:",
-            rel.unknown
-        );
-        for s in &rel.solutions {
-            let inputs = inputs_in(sys, *s);
-            let value = if !inputs.is_empty() {
-                format!(
-                    "  (a function of the input{} {})",
-                    if inputs.len() > 1 { "s" } else { "" },
-                    inputs.join(", ")
-                )
+            "  generic rank {} of {n}{}",
+            an.ctrb_rank,
+            if an.ctrb_rank == n {
+                ": controllable"
             } else {
-                match sys.pool.eval(*s, b) {
-                    Ok(v) => format!("  (= {v:.6e} at the spec's values)"),
-                    Err(e) => format!("  (cannot evaluate: {e})"),
-                }
-            };
-            let _ = writeln!(out, "  {} = {}{value}", rel.unknown, sys.pool.to_text(*s));
+                ": NOT controllable"
+            }
+        );
+    }
+    if an.c.rows > 0 {
+        let krows: Vec<String> = (0..an.obsv.rows).map(|j| format!("{}", j + 1)).collect();
+        let _ = writeln!(out, "observability matrix [C; CA; …; CA^{}]:", n - 1);
+        entries(sys, out, "Obsv", &an.obsv, &krows, xs);
+        if let Some(d) = an.obsv_det {
+            let _ = writeln!(out, "  det = {}", sys.pool.to_text(d));
+        }
+        let _ = writeln!(
+            out,
+            "  generic rank {} of {n}{}",
+            an.obsv_rank,
+            if an.obsv_rank == n {
+                ": observable"
+            } else {
+                ": NOT observable"
+            }
+        );
+    }
+}
+
+/// One transfer function (in the Laplace variable named `s`) as text.
+fn transfer_text(sys: &System, t: &crate::analysis::Transfer, s: &str, out: &mut String) {
+    let _ = writeln!(out, "transfer function {} / {}:", t.output, t.input);
+    let _ = writeln!(out, "  numerator   {}", poly_text(sys, &t.num, s));
+    let _ = writeln!(out, "  denominator {}", poly_text(sys, &t.den, s));
+    if t.cancelled > 0 {
+        let _ = writeln!(
+            out,
+            "  ({} pole(s) cancelled by zeros: not controllable or not observable)",
+            t.cancelled
+        );
+    }
+    match &t.zeros {
+        Some(z) if z.is_empty() => {
+            let _ = writeln!(out, "  no finite zeros");
+        }
+        Some(z) => {
+            let zs: Vec<String> = z.iter().map(|x| sys.pool.to_text(*x)).collect();
+            let _ = writeln!(out, "  zeros: {}", zs.join(", "));
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "  zeros: numerator of degree {} (numeric values below)",
+                t.num.len() - 1
+            );
         }
     }
-    out
+}
+
+/// The numeric analysis at the spec's parameter values as text.
+fn numeric_text(sys: &System, an: &Analysis, b: &Bindings, out: &mut String) {
+    match numeric_analysis(sys, an, b) {
+        Ok(na) => {
+            let ev: Vec<String> = na.eigenvalues.iter().map(fmt_complex).collect();
+            let _ = writeln!(out, "  eigenvalues: {}", ev.join(", "));
+            let _ = writeln!(out, "  {}", na.stability.name());
+            if let Some(d) = na.ctrb_det {
+                let _ = writeln!(out, "  det Ctrb = {}", fmt_num(d));
+            }
+            if let Some(d) = na.obsv_det {
+                let _ = writeln!(out, "  det Obsv = {}", fmt_num(d));
+            }
+            for (o, i, z, rhp) in &na.zeros {
+                let zs: Vec<String> = z.iter().map(fmt_complex).collect();
+                let _ = writeln!(
+                    out,
+                    "  zeros of {o} / {i}: [{}]{}",
+                    zs.join(", "),
+                    if *rhp {
+                        "  RIGHT-HALF-PLANE ZERO: non-minimum phase"
+                    } else {
+                        ""
+                    }
+                );
+            }
+        }
+        Err(e) => {
+            let _ = writeln!(out, "  cannot evaluate: {e}");
+        }
+    }
+}
+
+/// One `[steady.NAME]` section of `rollgen analyze`.
+fn steady_text(sys: &System, st: &crate::steady::SteadyRelation, out: &mut String) {
+    let _ = writeln!(out, "\n== steady {} ({})", st.name, st.source);
+    let _ = writeln!(
+        out,
+        "the `{}` equation with every acceleration and the listed rates zero, solved for {}{}:",
+        st.equation,
+        st.unknown,
+        if st.order == 1 {
+            ", terms above the first degree dropped"
+        } else {
+            ""
+        }
+    );
+    for (k, c) in st.coefficients.iter().enumerate() {
+        let _ = writeln!(out, "  [{}^{k}] {}", st.unknown, sys.pool.to_text(*c));
+    }
+    for s in &st.solutions {
+        let _ = writeln!(out, "  {} = {}", st.unknown, sys.pool.to_text(*s));
+    }
+}
+
+/// One `[relation.NAME]` section of `rollgen analyze`.
+fn relation_text(sys: &System, rel: &crate::forces::Relation, b: &Bindings, out: &mut String) {
+    let _ = writeln!(out, "\n== relation {} ({})", rel.name, rel.source);
+    if !rel.description.is_empty() {
+        let _ = writeln!(out, "{}", rel.description);
+    }
+    let _ = writeln!(
+        out,
+        "the expression with the accelerations from the equations of motion, = 0, solved for {}:",
+        rel.unknown
+    );
+    for s in &rel.solutions {
+        let inputs = inputs_in(sys, *s);
+        let value = if !inputs.is_empty() {
+            format!(
+                "  (a function of the input{} {})",
+                if inputs.len() > 1 { "s" } else { "" },
+                inputs.join(", ")
+            )
+        } else {
+            match sys.pool.eval(*s, b) {
+                Ok(v) => format!("  (= {v:.6e} at the spec's values)"),
+                Err(e) => format!("  (cannot evaluate: {e})"),
+            }
+        };
+        let _ = writeln!(out, "  {} = {}{value}", rel.unknown, sys.pool.to_text(*s));
+    }
 }
 
 /// `rollgen analyze --json`.
@@ -526,61 +557,7 @@ pub fn analyze_json(sys: &mut System, la: &crate::LinearAnalysis, b: &Bindings) 
     let (lin, analyses, steady) = (&la.linearization, &la.analyses[..], &la.steady[..]);
     let mut models = Vec::new();
     for (m, an) in lin.models.iter().zip(analyses) {
-        let tf: Vec<Value> = an
-            .transfer
-            .iter()
-            .map(|t| {
-                let h = sys.pool.to_text(t.h);
-                json!({
-                    "output": t.output, "input": t.input, "H": h,
-                    "num": t.num.iter().map(|c| sys.pool.to_text(*c)).collect::<Vec<_>>(),
-                    "den": t.den.iter().map(|c| sys.pool.to_text(*c)).collect::<Vec<_>>(),
-                    "zeros": t.zeros.as_ref().map(|z| z.iter().map(|c| sys.pool.to_text(*c)).collect::<Vec<_>>()),
-                })
-            })
-            .collect();
-        let mut o = json!({
-            "name": m.name,
-            "state": m.state,
-            "charpoly": an.charpoly.iter().map(|c| sys.pool.to_text(*c)).collect::<Vec<_>>(),
-            "ctrb": sym_matrix(sys, &an.ctrb),
-            "ctrb_det": an.ctrb_det.map(|d| sys.pool.to_text(d)),
-            "ctrb_rank": an.ctrb_rank,
-            "obsv": sym_matrix(sys, &an.obsv),
-            "obsv_det": an.obsv_det.map(|d| sys.pool.to_text(d)),
-            "obsv_rank": an.obsv_rank,
-            "transfer": tf,
-            "gains": an.gains.iter().map(|g| sys.pool.symbol_name(*g).to_string()).collect::<Vec<_>>(),
-            "closed_loop": an.closed_loop.as_ref().map(|c| c.iter().map(|x| sys.pool.to_text(*x)).collect::<Vec<_>>()),
-            "at_values": an.at_values,
-        });
-        if an.at_values.is_some() {
-            // No exact analysis: the symbolic fields are absent (null), not empty or zero.
-            for k in [
-                "charpoly",
-                "ctrb",
-                "ctrb_det",
-                "ctrb_rank",
-                "obsv",
-                "obsv_det",
-                "obsv_rank",
-            ] {
-                o[k] = Value::Null;
-            }
-            o["numeric"] = numeric_only_json(sys, an, b);
-        } else {
-            o["numeric"] = match numeric_analysis(sys, an, b) {
-                Ok(na) => json!({
-                "eigenvalues": complex_json(&na.eigenvalues),
-                "stability": na.stability.name(),
-                "ctrb_det": na.ctrb_det,
-                "obsv_det": na.obsv_det,
-                "zeros": na.zeros.iter().map(|(o, i, z, rhp)| json!({"output": o, "input": i, "zeros": complex_json(z), "rhp": rhp})).collect::<Vec<_>>(),
-                }),
-                Err(e) => json!({ "error": e }),
-            };
-        }
-        models.push(o);
+        models.push(model_json(sys, m, an, b));
     }
     let steady: Vec<Value> = steady
         .iter()
@@ -605,6 +582,65 @@ pub fn analyze_json(sys: &mut System, la: &crate::LinearAnalysis, b: &Bindings) 
         })
         .collect();
     json!({ "model": sys.name, "models": models, "steady": steady, "relations": relations })
+}
+
+/// One linear model's entry of `rollgen analyze --json`.
+fn model_json(sys: &System, m: &LinearModel, an: &Analysis, b: &Bindings) -> Value {
+    let tf: Vec<Value> = an
+        .transfer
+        .iter()
+        .map(|t| {
+            let h = sys.pool.to_text(t.h);
+            json!({
+                "output": t.output, "input": t.input, "H": h,
+                "num": t.num.iter().map(|c| sys.pool.to_text(*c)).collect::<Vec<_>>(),
+                "den": t.den.iter().map(|c| sys.pool.to_text(*c)).collect::<Vec<_>>(),
+                "zeros": t.zeros.as_ref().map(|z| z.iter().map(|c| sys.pool.to_text(*c)).collect::<Vec<_>>()),
+            })
+        })
+        .collect();
+    let mut o = json!({
+        "name": m.name,
+        "state": m.state,
+        "charpoly": an.charpoly.iter().map(|c| sys.pool.to_text(*c)).collect::<Vec<_>>(),
+        "ctrb": sym_matrix(sys, &an.ctrb),
+        "ctrb_det": an.ctrb_det.map(|d| sys.pool.to_text(d)),
+        "ctrb_rank": an.ctrb_rank,
+        "obsv": sym_matrix(sys, &an.obsv),
+        "obsv_det": an.obsv_det.map(|d| sys.pool.to_text(d)),
+        "obsv_rank": an.obsv_rank,
+        "transfer": tf,
+        "gains": an.gains.iter().map(|g| sys.pool.symbol_name(*g).to_string()).collect::<Vec<_>>(),
+        "closed_loop": an.closed_loop.as_ref().map(|c| c.iter().map(|x| sys.pool.to_text(*x)).collect::<Vec<_>>()),
+        "at_values": an.at_values,
+    });
+    if an.at_values.is_some() {
+        // No exact analysis: the symbolic fields are absent (null), not empty or zero.
+        for k in [
+            "charpoly",
+            "ctrb",
+            "ctrb_det",
+            "ctrb_rank",
+            "obsv",
+            "obsv_det",
+            "obsv_rank",
+        ] {
+            o[k] = Value::Null;
+        }
+        o["numeric"] = numeric_only_json(sys, an, b);
+    } else {
+        o["numeric"] = match numeric_analysis(sys, an, b) {
+            Ok(na) => json!({
+            "eigenvalues": complex_json(&na.eigenvalues),
+            "stability": na.stability.name(),
+            "ctrb_det": na.ctrb_det,
+            "obsv_det": na.obsv_det,
+            "zeros": na.zeros.iter().map(|(o, i, z, rhp)| json!({"output": o, "input": i, "zeros": complex_json(z), "rhp": rhp})).collect::<Vec<_>>(),
+            }),
+            Err(e) => json!({ "error": e }),
+        };
+    }
+    o
 }
 
 /// The numeric analyses of a model without exact ones (the DAG form): eigenvalues,
