@@ -263,7 +263,6 @@ fn forcing(sys: &System, eqs: &Equations) -> Check {
         };
     }
     let mut sys = sys.clone();
-    let nq = sys.coords.len();
     let l = sys.pool.sub(eqs.kinetic, eqs.potential);
     let mut rng = Lcg(0xf0);
     let mut worst: f64 = 0.0;
@@ -273,51 +272,7 @@ fn forcing(sys: &System, eqs: &Equations) -> Check {
         for i in &sys.inputs {
             b.set(i.sym, 0.0);
         }
-        let qs: Vec<SymId> = sys.coords.iter().map(|c| sym(&sys, c.q)).collect();
-        let vs: Vec<f64> = sys
-            .coords
-            .iter()
-            .map(|c| b.get(sym(&sys, c.qd)).unwrap_or(0.0))
-            .collect();
-        // M = ∂²L/∂q̇², N = (∂²L/∂q̇∂q) q̇ − ∂L/∂q (at q̈ = 0).
-        let mut mm = DMatrix::zeros(nq, nq);
-        for j in 0..nq {
-            let s = sym(&sys, sys.coords[j].qd);
-            let (mut bp, mut bm) = (b.clone(), b.clone());
-            bp.set(s, vs[j] + h);
-            bm.set(s, vs[j] - h);
-            let col = (momenta(&sys, l, &bp, k) - momenta(&sys, l, &bm, k)) / (2.0 * h);
-            mm.set_column(j, &col);
-        }
-        let along = |sign: f64| {
-            let mut bs = b.clone();
-            for (c, q) in qs.iter().enumerate() {
-                bs.set(*q, b.get(*q).unwrap() + sign * h * vs[c]);
-            }
-            bs
-        };
-        let dp_dt = (momenta(&sys, l, &along(1.0), k) - momenta(&sys, l, &along(-1.0), k)) / (2.0 * h);
-        let dl_dq = DVector::from_iterator(
-            nq,
-            qs.iter().map(|q| {
-                let x = b.get(*q).unwrap();
-                let (mut bp, mut bm) = (b.clone(), b.clone());
-                bp.set(*q, x + h);
-                bm.set(*q, x - h);
-                (ev(&sys, l, &bp) - ev(&sys, l, &bm)) / (2.0 * h)
-            }),
-        );
-        let nfull = dp_dt - dl_dq;
-        // a₀ = d/dt of the velocity map along the motion at q̈₂ = 0.
-        let vmap =
-            |bs: &Bindings| DVector::from_iterator(nq, eqs.velocity_map.iter().map(|v| ev(&sys, *v, bs)));
-        let a0 = (vmap(&along(1.0)) - vmap(&along(-1.0))) / (2.0 * h);
-        let c = num(&sys, &eqs.null_space, &b);
-        let inner = &nfull + &mm * a0;
-        let want = c.transpose() * &inner;
-        let got = DVector::from_iterator(eqs.forcing.len(), eqs.forcing.iter().map(|e| ev(&sys, *e, &b)));
-        let scale = (c.amax() * inner.amax()).max(want.amax()).max(1e-300);
-        let e = (got - want).amax() / scale;
+        let e = forcing_error(&sys, eqs, l, &b, h, k);
         worst = worst.max(if e.is_nan() { f64::INFINITY } else { e });
     }
     Check {
@@ -327,6 +282,56 @@ fn forcing(sys: &System, eqs: &Equations) -> Check {
         tol: 1e-5,
         note: String::new(),
     }
+}
+
+/// The relative error of the derived N̄ against its finite-difference value at the state `b`
+/// (`h` the step in q and q̇, `k` the step of the momenta).
+fn forcing_error(sys: &System, eqs: &Equations, l: ExprId, b: &Bindings, h: f64, k: f64) -> f64 {
+    let nq = sys.coords.len();
+    let qs: Vec<SymId> = sys.coords.iter().map(|c| sym(sys, c.q)).collect();
+    let vs: Vec<f64> = sys
+        .coords
+        .iter()
+        .map(|c| b.get(sym(sys, c.qd)).unwrap_or(0.0))
+        .collect();
+    // M = ∂²L/∂q̇², N = (∂²L/∂q̇∂q) q̇ − ∂L/∂q (at q̈ = 0).
+    let mut mm = DMatrix::zeros(nq, nq);
+    for j in 0..nq {
+        let s = sym(sys, sys.coords[j].qd);
+        let (mut bp, mut bm) = (b.clone(), b.clone());
+        bp.set(s, vs[j] + h);
+        bm.set(s, vs[j] - h);
+        let col = (momenta(sys, l, &bp, k) - momenta(sys, l, &bm, k)) / (2.0 * h);
+        mm.set_column(j, &col);
+    }
+    let along = |sign: f64| {
+        let mut bs = b.clone();
+        for (c, q) in qs.iter().enumerate() {
+            bs.set(*q, b.get(*q).unwrap() + sign * h * vs[c]);
+        }
+        bs
+    };
+    let dp_dt = (momenta(sys, l, &along(1.0), k) - momenta(sys, l, &along(-1.0), k)) / (2.0 * h);
+    let dl_dq = DVector::from_iterator(
+        nq,
+        qs.iter().map(|q| {
+            let x = b.get(*q).unwrap();
+            let (mut bp, mut bm) = (b.clone(), b.clone());
+            bp.set(*q, x + h);
+            bm.set(*q, x - h);
+            (ev(sys, l, &bp) - ev(sys, l, &bm)) / (2.0 * h)
+        }),
+    );
+    let nfull = dp_dt - dl_dq;
+    // a₀ = d/dt of the velocity map along the motion at q̈₂ = 0.
+    let vmap = |bs: &Bindings| DVector::from_iterator(nq, eqs.velocity_map.iter().map(|v| ev(sys, *v, bs)));
+    let a0 = (vmap(&along(1.0)) - vmap(&along(-1.0))) / (2.0 * h);
+    let c = num(sys, &eqs.null_space, b);
+    let inner = &nfull + &mm * a0;
+    let want = c.transpose() * &inner;
+    let got = DVector::from_iterator(eqs.forcing.len(), eqs.forcing.iter().map(|e| ev(sys, *e, b)));
+    let scale = (c.amax() * inner.amax()).max(want.amax()).max(1e-300);
+    (got - want).amax() / scale
 }
 
 fn energy(sys: &System, eqs: &Equations) -> Check {

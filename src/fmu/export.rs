@@ -58,26 +58,12 @@ pub fn export(
     let (mut sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
     // The spec and every file it extends, under resources/spec/, as they lie relative to
     // each other.
-    let sources: Vec<(PathBuf, String)> = sys
-        .sources
-        .files
-        .iter()
-        .map(|f| {
-            Ok((
-                std::fs::canonicalize(&f.path).map_err(|e| format!("{}: {e}", f.path.display()))?,
-                f.text.clone(),
-            ))
-        })
-        .collect::<Result<_, String>>()?;
+    let sources = spec_sources(&sys)?;
     let base = common_dir(sources.iter().map(|(p, _)| p.as_path()));
     let rel = |p: &Path| format!("spec/{}", p.strip_prefix(&base).unwrap_or(p).display());
     let spec_rel = rel(&std::fs::canonicalize(spec).map_err(|e| format!("{}: {e}", spec.display()))?);
     let scenario_text = scenario_text(spec, scenario, &mut sys, &eqs, &spec_rel)?;
-    let scen_path = spec.with_file_name(format!("{}.fmu-scenario.toml", sys.name));
-    let mut l =
-        format::load_text(scenario.unwrap_or(&scen_path), scenario_text.clone()).map_err(|d| d.render())?;
-    l.spec_override = Some(spec.to_path_buf());
-    let core = Core::from_loaded(l)?;
+    let core = load_core(spec, scenario, &sys.name, scenario_text.clone())?;
     let mut files: Vec<(String, Vec<u8>)> = sources
         .iter()
         .map(|(p, t)| (rel(p), t.clone().into_bytes()))
@@ -91,13 +77,66 @@ pub fn export(
     };
     let tok = token(&files);
     let id = identifier(&sys.name);
+    let entries = entries(&core, &id, &tok, version, lib_bytes, &manifest, files)?;
+    let bytes = zip::write(&entries)?;
+    crate::output::within_cap(bytes.len() as u64, "the FMU")?;
+    let path = out.write(&format!("{}.fmu", sys.name), &bytes)?;
+    Ok(Exported {
+        path,
+        model: sys.name.clone(),
+        variables: core.vars.len(),
+        states: core.n_states(),
+        parameters: core.param_names.len(),
+        bytes: bytes.len(),
+        token: tok,
+    })
+}
+
+/// The spec and every file it extends, by canonical path, with their text.
+fn spec_sources(sys: &rollgen_derive::System) -> Result<Vec<(PathBuf, String)>, String> {
+    sys.sources
+        .files
+        .iter()
+        .map(|f| {
+            Ok((
+                std::fs::canonicalize(&f.path).map_err(|e| format!("{}: {e}", f.path.display()))?,
+                f.text.clone(),
+            ))
+        })
+        .collect::<Result<_, String>>()
+}
+
+/// The FMU's model: the scenario's text (as the FMU carries it) loaded on the spec.
+fn load_core(
+    spec: &Path,
+    scenario: Option<&Path>,
+    name: &str,
+    scenario_text: String,
+) -> Result<Core, String> {
+    let scen_path = spec.with_file_name(format!("{}.fmu-scenario.toml", name));
+    let mut l = format::load_text(scenario.unwrap_or(&scen_path), scenario_text).map_err(|d| d.render())?;
+    l.spec_override = Some(spec.to_path_buf());
+    Core::from_loaded(l)
+}
+
+/// The FMU archive's entries: the model description, the library, the manifest and the
+/// packaged `files`.
+fn entries(
+    core: &Core,
+    id: &str,
+    tok: &str,
+    version: u8,
+    lib_bytes: Vec<u8>,
+    manifest: &Manifest,
+    files: Vec<(String, Vec<u8>)>,
+) -> Result<Vec<zip::Entry>, String> {
     let mut entries = vec![
         zip::Entry {
             path: "modelDescription.xml".into(),
             bytes: if version == 3 {
-                xml::model_description(&core, &id, &tok)
+                xml::model_description(core, id, tok)
             } else {
-                xml::model_description_2(&core, &id, &tok)
+                xml::model_description_2(core, id, tok)
             }
             .into_bytes(),
             mode: 0o644,
@@ -112,9 +151,7 @@ pub fn export(
         },
         zip::Entry {
             path: format!("resources/{MANIFEST}"),
-            bytes: toml::to_string(&manifest)
-                .map_err(|e| e.to_string())?
-                .into_bytes(),
+            bytes: toml::to_string(manifest).map_err(|e| e.to_string())?.into_bytes(),
             mode: 0o644,
         },
     ];
@@ -125,18 +162,7 @@ pub fn export(
             mode: 0o644,
         });
     }
-    let bytes = zip::write(&entries)?;
-    crate::output::within_cap(bytes.len() as u64, "the FMU")?;
-    let path = out.write(&format!("{}.fmu", sys.name), &bytes)?;
-    Ok(Exported {
-        path,
-        model: sys.name.clone(),
-        variables: core.vars.len(),
-        states: core.n_states(),
-        parameters: core.param_names.len(),
-        bytes: bytes.len(),
-        token: tok,
-    })
+    Ok(entries)
 }
 
 /// The runtime library's bytes, refused unless it carries this rollgen's mark.

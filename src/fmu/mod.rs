@@ -209,40 +209,33 @@ impl Core {
     /// derivatives, inputs, applied inputs, outputs.
     fn layout(&mut self) {
         let mut vars = Vec::new();
-        fn add(
-            vars: &mut Vec<Variable>,
-            name: String,
-            role: Role,
-            unit: String,
-            description: String,
-            start: Option<f64>,
-        ) {
-            let vr = vars.len() as u32;
-            vars.push(Variable {
-                name,
-                vr,
-                role,
-                unit,
-                description,
-                start,
-            });
-        }
-        macro_rules! push {
-            ($($a:expr),*) => { add(&mut vars, $($a),*) };
-        }
-        push!(
+        add_var(
+            &mut vars,
             "time".into(),
             Role::Time,
             "s".into(),
             "simulation time".into(),
-            None
+            None,
         );
+        self.layout_parameters(&mut vars);
+        self.layout_states(&mut vars);
+        self.layout_inputs(&mut vars);
+        self.layout_outputs(&mut vars);
+        self.vars = vars;
+    }
+
+    /// The parameter variables, at their prepared values.
+    fn layout_parameters(&self, vars: &mut Vec<Variable>) {
         for (i, n) in self.param_names.iter().enumerate() {
             let (unit, d) = self.sys.param(n).map_or((String::new(), String::new()), |p| {
                 (p.unit.clone(), p.description.clone())
             });
-            push!(n.clone(), Role::Parameter(i), unit, d, Some(self.params[i]));
+            add_var(vars, n.clone(), Role::Parameter(i), unit, d, Some(self.params[i]));
         }
+    }
+
+    /// The state variables, then their derivatives.
+    fn layout_states(&self, vars: &mut Vec<Variable>) {
         let (names, units) = (self.prep.state_names(), self.prep.state_units());
         let np = self.prep.n_plant();
         for (i, n) in names.iter().enumerate() {
@@ -251,24 +244,30 @@ impl Core {
             } else {
                 "state of the scenario's actuator, controller or filter"
             };
-            push!(
+            add_var(
+                vars,
                 n.clone(),
                 Role::State(i),
                 units[i].clone(),
                 d.into(),
-                Some(self.x[i])
+                Some(self.x[i]),
             );
         }
         for (i, n) in names.iter().enumerate() {
             let unit = per_second(&units[i]);
-            push!(
+            add_var(
+                vars,
                 format!("der({n})"),
                 Role::Derivative(i),
                 unit,
                 format!("the rate of {n}"),
-                None
+                None,
             );
         }
+    }
+
+    /// The input variables, then the inputs applied to the model.
+    fn layout_inputs(&self, vars: &mut Vec<Variable>) {
         let inputs = self.prep.inputs();
         let controlled = !self.loaded.sc.control.is_empty();
         for (j, (n, unit)) in inputs.iter().enumerate() {
@@ -283,23 +282,30 @@ impl Core {
             } else {
                 d
             };
-            push!(
+            add_var(
+                vars,
                 n.clone(),
                 Role::Input(j),
                 unit.clone(),
                 d.trim().to_string(),
-                Some(0.0)
+                Some(0.0),
             );
         }
         for (j, (n, unit)) in inputs.iter().enumerate() {
-            push!(
+            add_var(
+                vars,
                 format!("{n}_applied"),
                 Role::Applied(j),
                 unit.clone(),
                 format!("the {n} applied to the model"),
-                None
+                None,
             );
         }
+    }
+
+    /// The output variables: every linear model's outputs, once each, that evaluate at the
+    /// start.
+    fn layout_outputs(&mut self, vars: &mut Vec<Variable>) {
         let mut seen: Vec<String> = vars.iter().map(|v| v.name.clone()).collect();
         for lr in &self.sys.linear {
             for (src, e, _) in &lr.outputs {
@@ -311,17 +317,17 @@ impl Core {
                 let k = self.outputs.len();
                 self.outputs.push(Output { expr: *e });
                 if self.output(k).is_ok() {
-                    push!(
+                    add_var(
+                        vars,
                         name,
                         Role::Output(k),
                         rollgen_derive::units::unit_text(&self.sys, src),
                         format!("`{src}` of [linear.{}]", lr.name),
-                        None
+                        None,
                     );
                 }
             }
         }
-        self.vars = vars;
     }
 
     /// Variable `vr`'s current value.
@@ -526,6 +532,26 @@ impl Core {
     pub fn n_states(&self) -> usize {
         self.x.len()
     }
+}
+
+/// Append a variable, its value reference the next in order.
+fn add_var(
+    vars: &mut Vec<Variable>,
+    name: String,
+    role: Role,
+    unit: String,
+    description: String,
+    start: Option<f64>,
+) {
+    let vr = vars.len() as u32;
+    vars.push(Variable {
+        name,
+        vr,
+        role,
+        unit,
+        description,
+        start,
+    });
 }
 
 /// A unit divided by seconds (`rad` → `rad/s`, `m/s` → `m/s^2`), `""` for none.

@@ -480,10 +480,31 @@ pub fn check_number(
 }
 
 fn check(l: &Loaded) -> Vec<Diagnostic> {
-    use expr::limits::{MAX_DURATION, MAX_PLOTS, MAX_SAMPLES};
+    let mut e: Vec<Option<Diagnostic>> = Vec::new();
+    check_header(l, &mut e);
+    check_values(l, &mut e);
+    check_plots(l, &mut e);
+    check_noise(l, &mut e);
+    for c in &l.sc.control {
+        let cs = c.get_ref();
+        check_control_numbers(l, cs, &mut e);
+        check_control_vectors(l, cs, &mut e);
+        check_control_bounds(l, cs, &mut e);
+        check_control_gains(l, cs, &mut e);
+    }
+    e.into_iter().flatten().collect()
+}
+
+/// A located error unless `x` is a finite number.
+fn finite(f: FileId, x: &Number, what: &str) -> Option<Diagnostic> {
+    check_number(f, x, what, "a finite number", |_| true)
+}
+
+/// The `[scenario]` header: its name, duration and samples.
+fn check_header(l: &Loaded, e: &mut Vec<Option<Diagnostic>>) {
+    use expr::limits::{MAX_DURATION, MAX_SAMPLES};
     let f = l.file;
     let sc = &l.sc;
-    let mut e: Vec<Option<Diagnostic>> = Vec::new();
     let h = &sc.scenario;
     e.push(check_plain_name(f, &h.name, "the scenario name"));
     e.push(check_number(
@@ -505,11 +526,16 @@ fn check(l: &Loaded) -> Vec<Diagnostic> {
             ));
         }
     }
-    let finite = |x: &Number, what: &str| check_number(f, x, what, "a finite number", |_| true);
+}
+
+/// The parameters, initial values, actuator, integrator and stop thresholds.
+fn check_values(l: &Loaded, e: &mut Vec<Option<Diagnostic>>) {
+    let f = l.file;
+    let sc = &l.sc;
     for (k, v) in sc.params.iter().chain(&sc.initial) {
         let what = format!("`{}`", k.get_ref());
         e.push(match v.get_ref().parts() {
-            Ok((x, _)) => finite(&Spanned::new(v.span(), x), &what),
+            Ok((x, _)) => finite(f, &Spanned::new(v.span(), x), &what),
             Err(m) => Some(Diagnostic::at(f, v.span(), format!("{what}: {m}")).label("not a quantity")),
         });
     }
@@ -542,9 +568,16 @@ fn check(l: &Loaded) -> Vec<Diagnostic> {
     for st in &sc.stop {
         let st = st.get_ref();
         for x in st.below.iter().chain(&st.above) {
-            e.push(finite(x, "a stop threshold"));
+            e.push(finite(f, x, "a stop threshold"));
         }
     }
+}
+
+/// The `[[plot]]`s: how many, their file names and series.
+fn check_plots(l: &Loaded, e: &mut Vec<Option<Diagnostic>>) {
+    use expr::limits::MAX_PLOTS;
+    let f = l.file;
+    let sc = &l.sc;
     if sc.plot.len() > MAX_PLOTS {
         e.push(Some(l.at(
             sc.plot[MAX_PLOTS].span(),
@@ -578,6 +611,12 @@ fn check(l: &Loaded) -> Vec<Diagnostic> {
             ));
         }
     }
+}
+
+/// The `[noise]` and the `[[filter]]`s.
+fn check_noise(l: &Loaded, e: &mut Vec<Option<Diagnostic>>) {
+    let f = l.file;
+    let sc = &l.sc;
     if let Some(nz) = &sc.noise {
         e.push(check_number(
             f,
@@ -605,87 +644,101 @@ fn check(l: &Loaded) -> Vec<Diagnostic> {
             |v| v > 0.0,
         ));
     }
-    for c in &sc.control {
-        let cs = c.get_ref();
-        for (what, x) in [("rho", &cs.rho), ("boundary", &cs.boundary), ("reach", &cs.reach)] {
-            if let Some(x) = x {
-                e.push(check_number(f, x, what, "≥ 0", |v| v >= 0.0));
-            }
+}
+
+/// A `[[control]]`'s numbers: rho, boundary, reach, offset and references.
+fn check_control_numbers(l: &Loaded, cs: &ControlSpec, e: &mut Vec<Option<Diagnostic>>) {
+    let f = l.file;
+    for (what, x) in [("rho", &cs.rho), ("boundary", &cs.boundary), ("reach", &cs.reach)] {
+        if let Some(x) = x {
+            e.push(check_number(f, x, what, "≥ 0", |v| v >= 0.0));
         }
-        if let Some(o) = &cs.offset {
-            e.push(finite(o, "the offset"));
-        }
-        for (k, v) in &cs.reference {
-            e.push(finite(v, &format!("the reference of `{}`", k.get_ref())));
-        }
-        let vecs = [
-            ("q", cs.q.as_ref().map(|v| (v.span(), v.get_ref().clone()))),
-            ("r", cs.r.as_ref().map(|v| (v.span(), v.get_ref().clone()))),
-            (
-                "surface",
-                cs.surface.as_ref().map(|v| (v.span(), v.get_ref().clone())),
-            ),
-            (
-                "poles",
-                cs.poles
-                    .as_ref()
-                    .map(|v| (v.span(), v.get_ref().iter().flatten().copied().collect())),
-            ),
-            (
-                "gains",
-                cs.gains
-                    .as_ref()
-                    .map(|v| (v.span(), v.get_ref().iter().flatten().copied().collect())),
-            ),
-            ("k", cs.k.as_ref().map(|v| (v.span(), v.get_ref().to_vec()))),
-        ];
-        for (what, v) in vecs {
-            if let Some((span, xs)) = v {
-                if xs.iter().any(|x| !x.is_finite()) {
-                    e.push(Some(l.at(
-                        span,
-                        format!("`{what}` has a value that is not a finite number"),
-                    )));
-                }
-            }
-        }
-        for w in &cs.schedule {
-            let v = w.get_ref();
-            if !(v.iter().all(|x| x.is_finite()) && v[1] > v[0]) {
+    }
+    if let Some(o) = &cs.offset {
+        e.push(finite(f, o, "the offset"));
+    }
+    for (k, v) in &cs.reference {
+        e.push(finite(f, v, &format!("the reference of `{}`", k.get_ref())));
+    }
+}
+
+/// A `[[control]]`'s vectors (q, r, surface, poles, gains, k): finite values.
+fn check_control_vectors(l: &Loaded, cs: &ControlSpec, e: &mut Vec<Option<Diagnostic>>) {
+    let vecs = [
+        ("q", cs.q.as_ref().map(|v| (v.span(), v.get_ref().clone()))),
+        ("r", cs.r.as_ref().map(|v| (v.span(), v.get_ref().clone()))),
+        (
+            "surface",
+            cs.surface.as_ref().map(|v| (v.span(), v.get_ref().clone())),
+        ),
+        (
+            "poles",
+            cs.poles
+                .as_ref()
+                .map(|v| (v.span(), v.get_ref().iter().flatten().copied().collect())),
+        ),
+        (
+            "gains",
+            cs.gains
+                .as_ref()
+                .map(|v| (v.span(), v.get_ref().iter().flatten().copied().collect())),
+        ),
+        ("k", cs.k.as_ref().map(|v| (v.span(), v.get_ref().to_vec()))),
+    ];
+    for (what, v) in vecs {
+        if let Some((span, xs)) = v {
+            if xs.iter().any(|x| !x.is_finite()) {
                 e.push(Some(l.at(
-                    w.span(),
-                    format!("schedule window {v:?} needs finite values and t_from < t_to"),
+                    span,
+                    format!("`{what}` has a value that is not a finite number"),
                 )));
-            }
-        }
-        if let Some(lim) = &cs.limit {
-            let [lo, hi] = *lim.get_ref();
-            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-                e.push(Some(l.at(
-                    lim.span(),
-                    format!("limit [{lo}, {hi}] needs finite values with lo ≤ hi"),
-                )));
-            }
-        }
-        if let Some(sw) = &cs.switching {
-            if let Some(b) = &sw.get_ref().boundary {
-                e.push(check_number(f, b, "switching.boundary", "≥ 0", |v| v >= 0.0));
-            }
-        }
-        let gains = cs.feedback.values().chain(cs.integral.values()).chain(
-            cs.switching
-                .iter()
-                .flat_map(|s| s.get_ref().surface.values().chain([&s.get_ref().gain])),
-        );
-        for g in gains {
-            if let Gain::Number(v) = g.get_ref() {
-                if !v.is_finite() {
-                    e.push(Some(
-                        l.at(g.span(), format!("the gain {v} is not a finite number")),
-                    ));
-                }
             }
         }
     }
-    e.into_iter().flatten().collect()
+}
+
+/// A `[[control]]`'s schedule windows, limit and switching boundary.
+fn check_control_bounds(l: &Loaded, cs: &ControlSpec, e: &mut Vec<Option<Diagnostic>>) {
+    let f = l.file;
+    for w in &cs.schedule {
+        let v = w.get_ref();
+        if !(v.iter().all(|x| x.is_finite()) && v[1] > v[0]) {
+            e.push(Some(l.at(
+                w.span(),
+                format!("schedule window {v:?} needs finite values and t_from < t_to"),
+            )));
+        }
+    }
+    if let Some(lim) = &cs.limit {
+        let [lo, hi] = *lim.get_ref();
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            e.push(Some(l.at(
+                lim.span(),
+                format!("limit [{lo}, {hi}] needs finite values with lo ≤ hi"),
+            )));
+        }
+    }
+    if let Some(sw) = &cs.switching {
+        if let Some(b) = &sw.get_ref().boundary {
+            e.push(check_number(f, b, "switching.boundary", "≥ 0", |v| v >= 0.0));
+        }
+    }
+}
+
+/// A `[[control]]`'s numeric gains (feedback, integral, switching): finite values.
+fn check_control_gains(l: &Loaded, cs: &ControlSpec, e: &mut Vec<Option<Diagnostic>>) {
+    let gains = cs.feedback.values().chain(cs.integral.values()).chain(
+        cs.switching
+            .iter()
+            .flat_map(|s| s.get_ref().surface.values().chain([&s.get_ref().gain])),
+    );
+    for g in gains {
+        if let Gain::Number(v) = g.get_ref() {
+            if !v.is_finite() {
+                e.push(Some(
+                    l.at(g.span(), format!("the gain {v} is not a finite number")),
+                ));
+            }
+        }
+    }
 }

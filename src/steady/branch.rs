@@ -166,25 +166,11 @@ where
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
     // The branch with its events in place (a fold is where the curve turns).
-    let mut pts: Vec<&Point> = Vec::new();
-    for (i, p) in b.points.iter().enumerate() {
-        pts.push(p);
-        pts.extend(b.events.iter().filter(|e| e.after == i).map(|e| &e.point));
-    }
+    let pts = branch_points(b);
     let xs: Vec<f64> = pts.iter().map(|p| p.lambda).collect();
     let y_of = |p: &Point| k.map_or_else(|| b.abscissa(p), |k| p.values[k]);
     let ys: Vec<f64> = pts.iter().map(|p| y_of(p)).collect();
-    let span = |v: &[f64]| {
-        let (lo, hi) = v
-            .iter()
-            .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
-        let pad = if hi > lo {
-            0.05 * (hi - lo)
-        } else {
-            0.5 * lo.abs().max(1.0)
-        };
-        (lo - pad)..(hi + pad)
-    };
+    let span = axis_span;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 20))
         .margin(12)
@@ -233,4 +219,27 @@ where
     }
     root.present().map_err(e)?;
     Ok(())
+}
+
+/// The branch's points with its events in place.
+fn branch_points(b: &Branch) -> Vec<&Point> {
+    let mut pts: Vec<&Point> = Vec::new();
+    for (i, p) in b.points.iter().enumerate() {
+        pts.push(p);
+        pts.extend(b.events.iter().filter(|e| e.after == i).map(|e| &e.point));
+    }
+    pts
+}
+
+/// An axis range over the values `v`, padded by 5 % (or around a single value).
+fn axis_span(v: &[f64]) -> std::ops::Range<f64> {
+    let (lo, hi) = v
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        0.5 * lo.abs().max(1.0)
+    };
+    (lo - pad)..(hi + pad)
 }

@@ -77,6 +77,14 @@ fn values(
     Ok(out)
 }
 
+/// A law's gains at the run's parameters, by state name.
+struct Gains {
+    feedback: BTreeMap<String, f64>,
+    integral: BTreeMap<String, f64>,
+    surface: BTreeMap<String, f64>,
+    switch_gain: f64,
+}
+
 pub fn design(ctx: &mut Context, c: &Spanned<ControlSpec>, uname: &Name) -> Result<Designed, Diagnostic> {
     let cs = c.get_ref();
     let u = uname.get_ref();
@@ -85,6 +93,35 @@ pub fn design(ctx: &mut Context, c: &Spanned<ControlSpec>, uname: &Name) -> Resu
             .label("unknown input")
             .help(format!("the inputs are {}", ctx.inputs.join(", ")))
     })?;
+    let gains = law_gains(ctx, cs, u)?;
+    let terms = feedback_terms(ctx, cs, &gains.feedback)?;
+    check_references(ctx, cs)?;
+    let u_ref = cs
+        .offset
+        .as_ref()
+        .map(|o| *o.get_ref())
+        .or(ctx.point.get(u).copied())
+        .unwrap_or(0.0);
+    let integral = integral_terms(ctx, cs, &gains.integral)?;
+    let switching = switching(ctx, cs, &gains, &integral)?;
+    let schedule: Vec<[f64; 3]> = cs.schedule.iter().map(|w| *w.get_ref()).collect();
+    let text = describe(cs, u, u_ref, &gains, &schedule);
+    Ok(Designed {
+        laws: vec![Law {
+            input,
+            terms,
+            integral,
+            switching,
+            u_ref,
+            schedule,
+            limit: cs.limit.as_ref().map(|l| *l.get_ref()),
+        }],
+        text: vec![text],
+    })
+}
+
+/// The feedback, integral and switching gains of the law on input `u`.
+fn law_gains(ctx: &mut Context, cs: &ControlSpec, u: &str) -> Result<Gains, Diagnostic> {
     let feedback = values(ctx, &cs.feedback, u, "feedback")?;
     let integral_gains = values(ctx, &cs.integral, u, "integral")?;
     let (surface, switch_gain) = match &cs.switching {
@@ -98,11 +135,27 @@ pub fn design(ctx: &mut Context, c: &Spanned<ControlSpec>, uname: &Name) -> Resu
         ),
         None => (BTreeMap::new(), 0.0),
     };
-    let state_error = |ctx: &Context, n: &Name, what: &str| {
-        ctx.at(n.span(), format!("{what} on unknown state `{}`", n.get_ref()))
-            .label("not a state of the plant")
-            .help(format!("the states are {}", ctx.names.join(", ")))
-    };
+    Ok(Gains {
+        feedback,
+        integral: integral_gains,
+        surface,
+        switch_gain,
+    })
+}
+
+/// The error for a `what` term on a name that is not a state of the plant.
+fn state_error(ctx: &Context, n: &Name, what: &str) -> Diagnostic {
+    ctx.at(n.span(), format!("{what} on unknown state `{}`", n.get_ref()))
+        .label("not a state of the plant")
+        .help(format!("the states are {}", ctx.names.join(", ")))
+}
+
+/// The (state, gain, reference) feedback terms.
+fn feedback_terms(
+    ctx: &Context,
+    cs: &ControlSpec,
+    feedback: &BTreeMap<String, f64>,
+) -> Result<Vec<(usize, f64, f64)>, Diagnostic> {
     let mut terms = Vec::new();
     for n in cs.feedback.keys() {
         let idx = ctx
@@ -111,6 +164,11 @@ pub fn design(ctx: &mut Context, c: &Spanned<ControlSpec>, uname: &Name) -> Resu
         let r = ctx.reference(cs, n.get_ref());
         terms.push((idx, feedback[n.get_ref()], r));
     }
+    Ok(terms)
+}
+
+/// Every reference must be of a state with a feedback, integral or surface gain.
+fn check_references(ctx: &Context, cs: &ControlSpec) -> Result<(), Diagnostic> {
     for r in cs.reference.keys() {
         let in_surface = cs
             .switching
@@ -123,12 +181,15 @@ pub fn design(ctx: &mut Context, c: &Spanned<ControlSpec>, uname: &Name) -> Resu
             ));
         }
     }
-    let u_ref = cs
-        .offset
-        .as_ref()
-        .map(|o| *o.get_ref())
-        .or(ctx.point.get(u).copied())
-        .unwrap_or(0.0);
+    Ok(())
+}
+
+/// The (state, gain, reference, controller state) integral terms, one new state `int_X` each.
+fn integral_terms(
+    ctx: &mut Context,
+    cs: &ControlSpec,
+    integral_gains: &BTreeMap<String, f64>,
+) -> Result<Vec<(usize, f64, f64, usize)>, Diagnostic> {
     let mut integral = Vec::new();
     for n in cs.integral.keys() {
         let idx = ctx
@@ -138,6 +199,17 @@ pub fn design(ctx: &mut Context, c: &Spanned<ControlSpec>, uname: &Name) -> Resu
         let z = ctx.new_state(format!("int_{}", n.get_ref()));
         integral.push((idx, integral_gains[n.get_ref()], r, z));
     }
+    Ok(integral)
+}
+
+/// The switching term, its surface on plant states and on this law's integrals.
+fn switching(
+    ctx: &Context,
+    cs: &ControlSpec,
+    gains: &Gains,
+    integral: &[(usize, f64, f64, usize)],
+) -> Result<Option<Switch>, Diagnostic> {
+    let surface = &gains.surface;
     let switching = match &cs.switching {
         None => None,
         Some(sw) => {
@@ -164,37 +236,32 @@ pub fn design(ctx: &mut Context, c: &Spanned<ControlSpec>, uname: &Name) -> Resu
             Some(Switch {
                 terms,
                 int_terms,
-                gain: switch_gain,
+                gain: gains.switch_gain,
                 boundary: sw.get_ref().boundary.as_ref().map_or(0.0, |b| *b.get_ref()),
             })
         }
     };
-    let schedule: Vec<[f64; 3]> = cs.schedule.iter().map(|w| *w.get_ref()).collect();
-    let mut text = format!("{u} = {u_ref:.6} − Σ k (y − y*), k = {}", show_gains(&feedback));
+    Ok(switching)
+}
+
+/// The law as text, for the run's report.
+fn describe(cs: &ControlSpec, u: &str, u_ref: f64, gains: &Gains, schedule: &[[f64; 3]]) -> String {
+    let (feedback, integral_gains, surface) = (&gains.feedback, &gains.integral, &gains.surface);
+    let switch_gain = gains.switch_gain;
+    let mut text = format!("{u} = {u_ref:.6} − Σ k (y − y*), k = {}", show_gains(feedback));
     if !integral_gains.is_empty() {
-        text += &format!(", − Σ kᵢ ∫ (y − y*), kᵢ = {}", show_gains(&integral_gains));
+        text += &format!(", − Σ kᵢ ∫ (y − y*), kᵢ = {}", show_gains(integral_gains));
     }
     if let Some(sw) = &cs.switching {
         text += &format!(
             ", − {} sat(σ/{}), σ = Σ c (y − y*), c = {}",
             show_number(switch_gain),
             sw.get_ref().boundary.as_ref().map_or(0.0, |b| *b.get_ref()),
-            show_gains(&surface)
+            show_gains(surface)
         );
     }
     if !schedule.is_empty() {
         text += &format!(", plus the schedule {schedule:?}");
     }
-    Ok(Designed {
-        laws: vec![Law {
-            input,
-            terms,
-            integral,
-            switching,
-            u_ref,
-            schedule,
-            limit: cs.limit.as_ref().map(|l| *l.get_ref()),
-        }],
-        text: vec![text],
-    })
+    text
 }
