@@ -335,12 +335,13 @@ impl<'a> Scenario<'a> {
         let noise = self.noise(&built)?;
         let (filters, filter_names) = self.filters(&built, ctrl_off + n_ctrl)?;
         let units = self.units(&built, &ctrl_names, &filter_names);
+        let n_extra = n_ctrl + filter_names.len();
+        let names = columns(&built, ctrl_names, filter_names);
         let Built {
             plant,
-            names,
-            inputs,
             label: plant_label,
             note,
+            ..
         } = built;
         let mut prep = Prepared {
             plant,
@@ -352,7 +353,7 @@ impl<'a> Scenario<'a> {
             noise_hold: noise.hold,
             filters,
             ctrl_off,
-            n_extra: n_ctrl + filter_names.len(),
+            n_extra,
             linear_eigenvalues,
             relations,
             label: self.label(),
@@ -363,13 +364,7 @@ impl<'a> Scenario<'a> {
             nx,
             nu,
             units,
-            names: names
-                .iter()
-                .map(|s| s.to_string())
-                .chain(inputs.iter().map(|s| s.to_string()))
-                .chain(ctrl_names)
-                .chain(filter_names)
-                .collect(),
+            names,
             gains: gains_text,
             stops,
             solver,
@@ -603,6 +598,18 @@ fn actuator_slots(plant: &Plant, nx: usize, nu: usize) -> (Vec<Option<usize>>, u
     };
     let nk = kinematic.iter().filter(|k| **k).count();
     (kin_slots(&kinematic, nx), nk)
+}
+
+/// The run's columns: plant states, inputs, controller states, filters.
+fn columns(built: &Built, ctrl_names: Vec<String>, filter_names: Vec<String>) -> Vec<String> {
+    let (names, inputs) = (&built.names, &built.inputs);
+    names
+        .iter()
+        .map(|s| s.to_string())
+        .chain(inputs.iter().map(|s| s.to_string()))
+        .chain(ctrl_names)
+        .chain(filter_names)
+        .collect()
 }
 
 /// Augmented state: model state, then one actuator state per kinematic input.
