@@ -431,52 +431,18 @@ fn bar(io: &Io, len: u64) -> indicatif::ProgressBar {
     }
 }
 
+/// Run the parsed command: every subcommand's body is a function of its own.
 fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
     match cli.cmd {
-        Cmd::Derive { spec, format, stats } => {
-            let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
-            let fmt = match format {
-                OutFormat::Text => Format::Text,
-                OutFormat::Latex => Format::Latex,
-                OutFormat::Json => Format::Json,
-                OutFormat::Sympy => {
-                    put!(io.out, "{}", rollgen_derive::script::sympy(&sys, &eqs));
-                    return Ok(());
-                }
-                OutFormat::Matlab => {
-                    put!(io.out, "{}", rollgen_derive::script::matlab(&sys, &eqs));
-                    return Ok(());
-                }
-            };
-            put!(io.out, "{}", report::report(&mut sys, &eqs, fmt));
-            if stats {
-                put!(io.out, "{}", report::stats(&sys, &eqs));
-            }
-            Ok(())
-        }
+        Cmd::Derive { spec, format, stats } => derive(&spec, format, stats, io),
         Cmd::Reproduce {
             out,
             specs,
             force,
             allow_large,
             allow_long,
-        } => {
-            crate::output::allow_large(allow_large);
-            crate::cost::allow_long(allow_long);
-            reproduce(&out, &specs, force, io)
-        }
-        Cmd::Verify { spec } => {
-            let checks = crate::verify::verify(&spec, None)?;
-            put!(
-                io.out,
-                "{}",
-                crate::verify::table(&spec.display().to_string(), &checks)
-            );
-            if checks.iter().any(|c| !c.passed()) {
-                return Err(format!("{}: some checks failed", spec.display()));
-            }
-            Ok(())
-        }
+        } => reproduce(&out, &specs, force, allow_large, allow_long, io),
+        Cmd::Verify { spec } => verify(&spec, io),
         Cmd::Steady {
             spec,
             fix,
@@ -492,143 +458,34 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             scenario,
             fmi_version,
             force,
-        } => {
-            let lib = crate::fmu::export::library()?;
-            let mut dir = crate::output::OutDir::open(&out, force)?;
-            let e = crate::fmu::export(&spec, scenario.as_deref(), &mut dir, &lib, fmi_version)?;
-            putln!(
-                io.out,
-                "{}: FMI {fmi_version}.0 (Model Exchange, Co-Simulation), {} variables ({} parameters, {} continuous states), {} bytes, token {}",
-                e.path.display(),
-                e.variables,
-                e.parameters,
-                e.states,
-                e.bytes,
-                e.token
-            );
-            Ok(())
-        }
-        Cmd::Completions { shell } => {
-            use clap::CommandFactory;
-            clap_complete::generate(shell, &mut Cli::command(), "rollgen", io.out);
-            Ok(())
-        }
+        } => fmu(&spec, &out, scenario.as_deref(), fmi_version, force, io),
+        Cmd::Completions { shell } => completions(shell, io),
         Cmd::Study {
-            study,
+            study: path,
             out,
             force,
             allow_large,
             allow_long,
-        } => {
-            crate::output::allow_large(allow_large);
-            crate::cost::allow_long(allow_long);
-            let mut dir = crate::output::OutDir::open(&out, force)?;
-            let bar = bar(io, 1);
-            bar.set_message(study.display().to_string());
-            let r = crate::study::run(&study, &|k, n| {
-                bar.set_length(n as u64);
-                bar.set_position(k as u64);
-            })?;
-            bar.finish_and_clear();
-            put!(io.out, "{}", crate::study::markdown(&r));
-            for f in crate::study::write_outputs(&r, &mut dir, "")? {
-                putln!(io.out, "wrote {}", f.display());
-            }
-            Ok(())
-        }
+        } => study(&path, &out, force, allow_large, allow_long, io),
         Cmd::Simulate {
             scenario,
             out,
             force,
             allow_large,
             allow_long,
-        } => {
-            crate::output::allow_large(allow_large);
-            crate::cost::allow_long(allow_long);
-            let mut dir = crate::output::OutDir::open(&out, force)?;
-            let bar = bar(io, 1000);
-            bar.set_style(
-                indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({elapsed})")
-                    .expect("a valid template")
-                    .progress_chars("=> "),
-            );
-            bar.set_message(scenario.display().to_string());
-            let (sc, run) = crate::simulate::run(&scenario, &mut |f| bar.set_position((f * 1000.0) as u64))?;
-            bar.finish_and_clear();
-            if let Some(n) = &run.note {
-                putln!(io.err, "{n}");
-            }
-            let files = crate::simulate::write_outputs(&sc, &run, &mut dir, "")?;
-            putln!(
-                io.out,
-                "{}: {} to t = {:.3} s in {} steps ({} evaluations)",
-                sc.scenario.name.get_ref(),
-                run.plant,
-                run.t_end,
-                run.steps,
-                run.evaluations
-            );
-            if let Some((d, what)) = &run.drift {
-                putln!(
-                    io.out,
-                    "  configuration drift: max |f| = {d:.1e} over the samples ({what})"
-                );
-            }
-            for g in &run.gains {
-                putln!(io.out, "  control: {g}");
-            }
-            for (n, t) in &run.events {
-                putln!(io.out, "  event: {n} at t = {t:.6} s");
-            }
-            for f in files {
-                putln!(io.out, "  wrote {}", f.display());
-            }
-            Ok(())
-        }
+        } => simulate(&scenario, &out, force, allow_large, allow_long, io),
         Cmd::Eval {
             spec,
             params,
             state,
             json,
-        } => {
-            let p = crate::args::assignments("--params", params.as_deref())?;
-            let st = crate::args::assignments("--state", state.as_deref())?;
-            put!(io.out, "{}", crate::eval_model(&spec, &p, &st, json)?);
-            Ok(())
-        }
+        } => eval(&spec, params, state, json, io),
         Cmd::Linearize {
             spec,
             json,
             format,
             params,
-        } => {
-            let (mut sys, eqs) = rollgen_derive::derive_file(&spec).map_err(|d| d.render())?;
-            let la = rollgen_derive::linearize(&mut sys, &eqs).map_err(|d| d.render())?;
-            let given = crate::args::assignments("--params", params.as_deref())?;
-            let b = rollgen_derive::control::bindings(&sys, &given).map_err(|e| format!("--params: {e}"))?;
-            let problems = rollgen_derive::linear_report::numeric_problems(&sys, &la, &b);
-            if !problems.is_empty() {
-                return Err(crate::non_finite_linear(&sys, &spec, &given, &problems));
-            }
-            let lin = la.linearization;
-            if format == LinearFormat::Matlab {
-                put!(
-                    io.out,
-                    "{}",
-                    rollgen_derive::script::matlab_linear(&mut sys, &lin, &b)?
-                );
-            } else if json || format == LinearFormat::Json {
-                let v = rollgen_derive::linear_report::linearize_json(&sys, &lin, &b);
-                putln!(io.out, "{}", serde_json::to_string_pretty(&v).unwrap());
-            } else {
-                put!(
-                    io.out,
-                    "{}",
-                    rollgen_derive::linear_report::linearize_text(&mut sys, &lin, &b)
-                );
-            }
-            Ok(())
-        }
+        } => linearize(&spec, json, format, params, io),
         Cmd::Analyze {
             spec,
             json,
@@ -640,47 +497,288 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             lqr,
             q_diag,
             r_diag,
-        } => {
-            crate::cost::allow_long(allow_long);
-            let opts = crate::AnalyzeOptions {
-                json,
-                params: crate::args::assignments("--params", params.as_deref())?,
-                sweep: sweep.as_deref().map(crate::args::sweep).transpose()?,
-                points,
-                poles: poles
-                    .as_deref()
-                    .map(|s| crate::args::complex_numbers("--poles", s))
-                    .transpose()?,
-                lqr: lqr || q_diag.is_some() || r_diag.is_some(),
-                q_diag: q_diag
-                    .as_deref()
-                    .map(|s| crate::args::numbers("--q-diag", s))
-                    .transpose()?,
-                r_diag: r_diag
-                    .as_deref()
-                    .map(|s| crate::args::numbers("--r-diag", s))
-                    .transpose()?,
-            };
-            put!(io.out, "{}", crate::analyze(&spec, &opts)?);
-            Ok(())
+        } => AnalyzeArgs {
+            json,
+            params,
+            sweep,
+            points,
+            poles,
+            lqr,
+            q_diag,
+            r_diag,
         }
-        Cmd::Check { specs, errata } => {
-            let outcomes = crate::check_all(&specs)?;
-            put!(io.out, "{}", check_table(&outcomes));
-            let line = rollgen_derive::check::summary(&outcomes);
-            putln!(io.out, "{line}");
-            if let Some(path) = errata {
-                let findings = crate::scenario_findings(&specs)?;
-                std::fs::write(&path, crate::errata_markdown(&outcomes, &findings))
-                    .map_err(|e| e.to_string())?;
-                putln!(io.err, "wrote {}", path.display());
-            }
-            if outcomes.iter().any(|o| o.failure.is_some()) {
-                return Err(failed_items(&outcomes));
-            }
-            Ok(())
-        }
+        .run(&spec, allow_long, io),
+        Cmd::Check { specs, errata } => check(&specs, errata, io),
     }
+}
+
+/// `rollgen derive`: the report of one spec, or a SymPy or MATLAB script.
+fn derive(spec: &Path, format: OutFormat, stats: bool, io: &mut Io) -> Result<(), String> {
+    let (mut sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
+    let fmt = match format {
+        OutFormat::Text => Format::Text,
+        OutFormat::Latex => Format::Latex,
+        OutFormat::Json => Format::Json,
+        OutFormat::Sympy => {
+            put!(io.out, "{}", rollgen_derive::script::sympy(&sys, &eqs));
+            return Ok(());
+        }
+        OutFormat::Matlab => {
+            put!(io.out, "{}", rollgen_derive::script::matlab(&sys, &eqs));
+            return Ok(());
+        }
+    };
+    put!(io.out, "{}", report::report(&mut sys, &eqs, fmt));
+    if stats {
+        put!(io.out, "{}", report::stats(&sys, &eqs));
+    }
+    Ok(())
+}
+
+/// `rollgen verify`: the numeric checks of one spec, an error when one fails.
+fn verify(spec: &Path, io: &mut Io) -> Result<(), String> {
+    let checks = crate::verify::verify(spec, None)?;
+    put!(
+        io.out,
+        "{}",
+        crate::verify::table(&spec.display().to_string(), &checks)
+    );
+    if checks.iter().any(|c| !c.passed()) {
+        return Err(format!("{}: some checks failed", spec.display()));
+    }
+    Ok(())
+}
+
+/// `rollgen fmu`: export one spec as an FMU and print what it holds.
+fn fmu(
+    spec: &Path,
+    out: &Path,
+    scenario: Option<&Path>,
+    fmi_version: u8,
+    force: bool,
+    io: &mut Io,
+) -> Result<(), String> {
+    let lib = crate::fmu::export::library()?;
+    let mut dir = crate::output::OutDir::open(out, force)?;
+    let e = crate::fmu::export(spec, scenario, &mut dir, &lib, fmi_version)?;
+    putln!(
+        io.out,
+        "{}: FMI {fmi_version}.0 (Model Exchange, Co-Simulation), {} variables ({} parameters, {} continuous states), {} bytes, token {}",
+        e.path.display(),
+        e.variables,
+        e.parameters,
+        e.states,
+        e.bytes,
+        e.token
+    );
+    Ok(())
+}
+
+/// `rollgen completions`: the shell's completion script.
+fn completions(shell: clap_complete::Shell, io: &mut Io) -> Result<(), String> {
+    use clap::CommandFactory;
+    clap_complete::generate(shell, &mut Cli::command(), "rollgen", io.out);
+    Ok(())
+}
+
+/// `rollgen study`: run one parameter study, print its table and write its outputs.
+fn study(
+    study: &Path,
+    out: &Path,
+    force: bool,
+    allow_large: bool,
+    allow_long: bool,
+    io: &mut Io,
+) -> Result<(), String> {
+    crate::output::allow_large(allow_large);
+    crate::cost::allow_long(allow_long);
+    let mut dir = crate::output::OutDir::open(out, force)?;
+    let bar = bar(io, 1);
+    bar.set_message(study.display().to_string());
+    let r = crate::study::run(study, &|k, n| {
+        bar.set_length(n as u64);
+        bar.set_position(k as u64);
+    })?;
+    bar.finish_and_clear();
+    put!(io.out, "{}", crate::study::markdown(&r));
+    for f in crate::study::write_outputs(&r, &mut dir, "")? {
+        putln!(io.out, "wrote {}", f.display());
+    }
+    Ok(())
+}
+
+/// `rollgen simulate`: run one scenario, write its outputs and print a summary of the run.
+fn simulate(
+    scenario: &Path,
+    out: &Path,
+    force: bool,
+    allow_large: bool,
+    allow_long: bool,
+    io: &mut Io,
+) -> Result<(), String> {
+    crate::output::allow_large(allow_large);
+    crate::cost::allow_long(allow_long);
+    let mut dir = crate::output::OutDir::open(out, force)?;
+    let bar = bar(io, 1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({elapsed})")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(scenario.display().to_string());
+    let (sc, run) = crate::simulate::run(scenario, &mut |f| bar.set_position((f * 1000.0) as u64))?;
+    bar.finish_and_clear();
+    if let Some(n) = &run.note {
+        putln!(io.err, "{n}");
+    }
+    let files = crate::simulate::write_outputs(&sc, &run, &mut dir, "")?;
+    putln!(
+        io.out,
+        "{}: {} to t = {:.3} s in {} steps ({} evaluations)",
+        sc.scenario.name.get_ref(),
+        run.plant,
+        run.t_end,
+        run.steps,
+        run.evaluations
+    );
+    if let Some((d, what)) = &run.drift {
+        putln!(
+            io.out,
+            "  configuration drift: max |f| = {d:.1e} over the samples ({what})"
+        );
+    }
+    for g in &run.gains {
+        putln!(io.out, "  control: {g}");
+    }
+    for (n, t) in &run.events {
+        putln!(io.out, "  event: {n} at t = {t:.6} s");
+    }
+    for f in files {
+        putln!(io.out, "  wrote {}", f.display());
+    }
+    Ok(())
+}
+
+/// `rollgen eval`: the equations' matrices at one point.
+fn eval(
+    spec: &Path,
+    params: Option<String>,
+    state: Option<String>,
+    json: bool,
+    io: &mut Io,
+) -> Result<(), String> {
+    let p = crate::args::assignments("--params", params.as_deref())?;
+    let st = crate::args::assignments("--state", state.as_deref())?;
+    put!(io.out, "{}", crate::eval_model(spec, &p, &st, json)?);
+    Ok(())
+}
+
+/// `rollgen linearize`: the linear models at the parameter values, as text, JSON or MATLAB.
+fn linearize(
+    spec: &Path,
+    json: bool,
+    format: LinearFormat,
+    params: Option<String>,
+    io: &mut Io,
+) -> Result<(), String> {
+    let (mut sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
+    let la = rollgen_derive::linearize(&mut sys, &eqs).map_err(|d| d.render())?;
+    let given = crate::args::assignments("--params", params.as_deref())?;
+    let b = rollgen_derive::control::bindings(&sys, &given).map_err(|e| format!("--params: {e}"))?;
+    let problems = rollgen_derive::linear_report::numeric_problems(&sys, &la, &b);
+    if !problems.is_empty() {
+        return Err(crate::non_finite_linear(&sys, spec, &given, &problems));
+    }
+    let lin = la.linearization;
+    if format == LinearFormat::Matlab {
+        put!(
+            io.out,
+            "{}",
+            rollgen_derive::script::matlab_linear(&mut sys, &lin, &b)?
+        );
+    } else if json || format == LinearFormat::Json {
+        let v = rollgen_derive::linear_report::linearize_json(&sys, &lin, &b);
+        putln!(io.out, "{}", serde_json::to_string_pretty(&v).unwrap());
+    } else {
+        put!(
+            io.out,
+            "{}",
+            rollgen_derive::linear_report::linearize_text(&mut sys, &lin, &b)
+        );
+    }
+    Ok(())
+}
+
+/// `rollgen analyze`'s options as written on the command line, before they are parsed.
+struct AnalyzeArgs {
+    json: bool,
+    params: Option<String>,
+    sweep: Option<String>,
+    points: usize,
+    poles: Option<String>,
+    lqr: bool,
+    q_diag: Option<String>,
+    r_diag: Option<String>,
+}
+
+impl AnalyzeArgs {
+    /// `rollgen analyze`: the analyses of one spec's linear models, with sweeps and designs.
+    fn run(self, spec: &Path, allow_long: bool, io: &mut Io) -> Result<(), String> {
+        crate::cost::allow_long(allow_long);
+        let opts = self.options()?;
+        put!(io.out, "{}", crate::analyze(spec, &opts)?);
+        Ok(())
+    }
+
+    /// The options parsed, in the order written; the first malformed one is the error.
+    fn options(self) -> Result<crate::AnalyzeOptions, String> {
+        let AnalyzeArgs {
+            json,
+            params,
+            sweep,
+            points,
+            poles,
+            lqr,
+            q_diag,
+            r_diag,
+        } = self;
+        Ok(crate::AnalyzeOptions {
+            json,
+            params: crate::args::assignments("--params", params.as_deref())?,
+            sweep: sweep.as_deref().map(crate::args::sweep).transpose()?,
+            points,
+            poles: poles
+                .as_deref()
+                .map(|s| crate::args::complex_numbers("--poles", s))
+                .transpose()?,
+            lqr: lqr || q_diag.is_some() || r_diag.is_some(),
+            q_diag: q_diag
+                .as_deref()
+                .map(|s| crate::args::numbers("--q-diag", s))
+                .transpose()?,
+            r_diag: r_diag
+                .as_deref()
+                .map(|s| crate::args::numbers("--r-diag", s))
+                .transpose()?,
+        })
+    }
+}
+
+/// `rollgen check`: every published form against its derivation, optionally the errata file.
+fn check(specs: &Path, errata: Option<PathBuf>, io: &mut Io) -> Result<(), String> {
+    let outcomes = crate::check_all(specs)?;
+    put!(io.out, "{}", check_table(&outcomes));
+    let line = rollgen_derive::check::summary(&outcomes);
+    putln!(io.out, "{line}");
+    if let Some(path) = errata {
+        let findings = crate::scenario_findings(specs)?;
+        std::fs::write(&path, crate::errata_markdown(&outcomes, &findings)).map_err(|e| e.to_string())?;
+        putln!(io.err, "wrote {}", path.display());
+    }
+    if outcomes.iter().any(|o| o.failure.is_some()) {
+        return Err(failed_items(&outcomes));
+    }
+    Ok(())
 }
 
 fn check_table(outcomes: &[rollgen_derive::check::Outcome]) -> String {
@@ -752,7 +850,18 @@ fn steady(
     Ok(())
 }
 
-fn reproduce(out: &Path, specs: &Path, force: bool, io: &mut Io) -> Result<(), String> {
+/// `rollgen reproduce`: every spec derived and checked, every scenario, study and steady
+/// motion run, their outputs written and `report.md` over all of them.
+fn reproduce(
+    out: &Path,
+    specs: &Path,
+    force: bool,
+    allow_large: bool,
+    allow_long: bool,
+    io: &mut Io,
+) -> Result<(), String> {
+    crate::output::allow_large(allow_large);
+    crate::cost::allow_long(allow_long);
     if !specs.is_dir() {
         return Err(format!(
             "reproduce: there is no specs folder `{}` here ({}); run it from rollgen's repository, or pass --specs DIR (a folder of model specs with published/, scenarios/ and studies/)",
@@ -768,68 +877,117 @@ fn reproduce(out: &Path, specs: &Path, force: bool, io: &mut Io) -> Result<(), S
     let mut linear_rows = String::new();
     for (k, f) in files.iter().enumerate() {
         putln!(io.err, "[{}/{}] deriving {}", k + 1, files.len(), f.display());
-        let t0 = std::time::Instant::now();
-        let (mut sys, eqs) = rollgen_derive::derive_file(f).map_err(|d| d.render())?;
-        let dt = t0.elapsed();
-        let text = report::report(&mut sys, &eqs, Format::Text);
-        let latex = report::report(&mut sys, &eqs, Format::Latex);
-        dir.write(&format!("{}.txt", sys.name), text.as_bytes())?;
-        dir.write(&format!("{}.tex.txt", sys.name), latex.as_bytes())?;
-        let ops = report::stats_of(&sys, &eqs).cse.total();
-        md += &format!(
-            "| [{}]({}.txt) | {} | {} | {} | {:.1} ms | {} |\n",
-            sys.name,
-            sys.name,
-            sys.source,
-            eqs.coords.len(),
-            eqs.independent.len(),
-            dt.as_secs_f64() * 1e3,
-            ops
-        );
-        sections += &format!("### {}\n\n{}\n\n```text\n{}```\n\n", sys.name, sys.title, latex);
-        let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
-        if !la.linearization.models.is_empty() || !la.steady.is_empty() || !la.relations.is_empty() {
-            use rollgen_derive::linear_report as lr;
-            let b = rollgen_derive::control::bindings(&sys, &[])?;
-            let mut text = lr::linearize_text(&mut sys, &la.linearization, &b);
-            text += "\n";
-            text += &lr::analyze_text(&mut sys, &la, &b);
-            dir.write(&format!("{}.linear.txt", sys.name), text.as_bytes())?;
-            for (m, an) in la.linearization.models.iter().zip(&la.analyses) {
-                let na = lr::numeric_analysis(&sys, an, &b)?;
-                let eig: Vec<String> = na.eigenvalues.iter().map(lr::fmt_complex).collect();
-                let rhp = na.zeros.iter().any(|z| z.3);
-                linear_rows += &format!(
-                    "| [{}]({}.linear.txt) | {} | {} | {} | {} | {} | {} | {} |\n",
-                    sys.name,
-                    sys.name,
-                    m.name,
-                    m.state.join(", "),
-                    eig.join(", "),
-                    na.stability.name(),
-                    na.ctrb_det.map_or("—".into(), lr::fmt_num),
-                    na.obsv_det.map_or("—".into(), lr::fmt_num),
-                    if rhp { "yes" } else { "no" }
-                );
-            }
-        }
+        let (row, section, linear) = reproduce_model(f, &mut dir)?;
+        md += &row;
+        sections += &section;
+        linear_rows += &linear;
     }
     putln!(io.err, "checking published forms");
     let outcomes = crate::check_all(specs)?;
-    md += &format!(
-        "\n## Published versus derived\n\n`{}`\n\n```text\n{}```\n\n",
-        rollgen_derive::check::summary(&outcomes),
-        check_table(&outcomes)
-    );
-    md += "The errata, with their evidence, are in `errata.md` (a copy of `docs/errata.md`).\n\n";
-    md += "## Linear models\n\nAbout each spec's `[operating_point]`, at the spec's parameter values; the symbolic matrices and analyses are in the linked files.\n\n| model | linear | state (deviations) | eigenvalues of A | stability | det ctrb | det obsv | RHP zero |\n|---|---|---|---|---|---|---|---|\n";
-    md += &linear_rows;
-    md += "\n";
+    md += &checks_and_linear_section(&outcomes, &linear_rows);
     let findings = crate::scenario_findings(specs)?;
     dir.write(
         "errata.md",
         crate::errata_markdown(&outcomes, &findings).as_bytes(),
     )?;
+    md += &reproduce_simulations(specs, out, &mut dir, io)?;
+    md += &reproduce_studies(specs, out, &mut dir, io)?;
+    putln!(io.err, "steady motions");
+    md += &crate::steady::report::section(specs, &mut dir, out)?;
+    md += "## Derived equations (LaTeX)\n\n";
+    md += &sections;
+    let report = dir.write("report.md", md.as_bytes())?;
+    putln!(io.err, "wrote {}", report.display());
+    if outcomes.iter().any(|o| o.failure.is_some()) {
+        return Err(failed_items(&outcomes));
+    }
+    Ok(())
+}
+
+/// One spec derived for `reproduce`, its text and LaTeX reports (and linear report) written:
+/// its row of the models table, its LaTeX section and its rows of the linear models table.
+fn reproduce_model(f: &Path, dir: &mut crate::output::OutDir) -> Result<(String, String, String), String> {
+    let t0 = std::time::Instant::now();
+    let (mut sys, eqs) = rollgen_derive::derive_file(f).map_err(|d| d.render())?;
+    let dt = t0.elapsed();
+    let text = report::report(&mut sys, &eqs, Format::Text);
+    let latex = report::report(&mut sys, &eqs, Format::Latex);
+    dir.write(&format!("{}.txt", sys.name), text.as_bytes())?;
+    dir.write(&format!("{}.tex.txt", sys.name), latex.as_bytes())?;
+    let ops = report::stats_of(&sys, &eqs).cse.total();
+    let row = format!(
+        "| [{}]({}.txt) | {} | {} | {} | {:.1} ms | {} |\n",
+        sys.name,
+        sys.name,
+        sys.source,
+        eqs.coords.len(),
+        eqs.independent.len(),
+        dt.as_secs_f64() * 1e3,
+        ops
+    );
+    let section = format!("### {}\n\n{}\n\n```text\n{}```\n\n", sys.name, sys.title, latex);
+    let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
+    let mut linear_rows = String::new();
+    if !la.linearization.models.is_empty() || !la.steady.is_empty() || !la.relations.is_empty() {
+        linear_rows += &reproduce_linear(&mut sys, &la, dir)?;
+    }
+    Ok((row, section, linear_rows))
+}
+
+/// A model's linear report written for `reproduce`; its rows of the linear models table.
+fn reproduce_linear(
+    sys: &mut rollgen_derive::System,
+    la: &rollgen_derive::LinearAnalysis,
+    dir: &mut crate::output::OutDir,
+) -> Result<String, String> {
+    use rollgen_derive::linear_report as lr;
+    let mut linear_rows = String::new();
+    let b = rollgen_derive::control::bindings(sys, &[])?;
+    let mut text = lr::linearize_text(sys, &la.linearization, &b);
+    text += "\n";
+    text += &lr::analyze_text(sys, la, &b);
+    dir.write(&format!("{}.linear.txt", sys.name), text.as_bytes())?;
+    for (m, an) in la.linearization.models.iter().zip(&la.analyses) {
+        let na = lr::numeric_analysis(sys, an, &b)?;
+        let eig: Vec<String> = na.eigenvalues.iter().map(lr::fmt_complex).collect();
+        let rhp = na.zeros.iter().any(|z| z.3);
+        linear_rows += &format!(
+            "| [{}]({}.linear.txt) | {} | {} | {} | {} | {} | {} | {} |\n",
+            sys.name,
+            sys.name,
+            m.name,
+            m.state.join(", "),
+            eig.join(", "),
+            na.stability.name(),
+            na.ctrb_det.map_or("—".into(), lr::fmt_num),
+            na.obsv_det.map_or("—".into(), lr::fmt_num),
+            if rhp { "yes" } else { "no" }
+        );
+    }
+    Ok(linear_rows)
+}
+
+/// `reproduce`'s sections on the published forms' checks and on the linear models.
+fn checks_and_linear_section(outcomes: &[rollgen_derive::check::Outcome], linear_rows: &str) -> String {
+    let mut md = format!(
+        "\n## Published versus derived\n\n`{}`\n\n```text\n{}```\n\n",
+        rollgen_derive::check::summary(outcomes),
+        check_table(outcomes)
+    );
+    md += "The errata, with their evidence, are in `errata.md` (a copy of `docs/errata.md`).\n\n";
+    md += "## Linear models\n\nAbout each spec's `[operating_point]`, at the spec's parameter values; the symbolic matrices and analyses are in the linked files.\n\n| model | linear | state (deviations) | eigenvalues of A | stability | det ctrb | det obsv | RHP zero |\n|---|---|---|---|---|---|---|---|\n";
+    md += linear_rows;
+    md += "\n";
+    md
+}
+
+/// `reproduce`'s simulations section: every scenario run and its outputs written.
+fn reproduce_simulations(
+    specs: &Path,
+    out: &Path,
+    dir: &mut crate::output::OutDir,
+    io: &mut Io,
+) -> Result<String, String> {
     // Simulations: every scenario in model-specs/scenarios/.
     let scen_dir = specs.join("scenarios");
     let scenarios = if scen_dir.is_dir() {
@@ -837,7 +995,7 @@ fn reproduce(out: &Path, specs: &Path, force: bool, io: &mut Io) -> Result<(), S
     } else {
         vec![]
     };
-    md += "## Simulations\n\nEvery scenario in `model-specs/scenarios/`, run on the generated nonlinear model, or on a derived linear model where the scenario says so (`rollgen simulate`). Time histories are in `sim/NAME.csv`.\n\n";
+    let mut md = String::from("## Simulations\n\nEvery scenario in `model-specs/scenarios/`, run on the generated nonlinear model, or on a derived linear model where the scenario says so (`rollgen simulate`). Time histories are in `sim/NAME.csv`.\n\n");
     for (k, f) in scenarios.iter().enumerate() {
         putln!(
             io.err,
@@ -847,7 +1005,7 @@ fn reproduce(out: &Path, specs: &Path, force: bool, io: &mut Io) -> Result<(), S
             f.display()
         );
         let (sc, run) = crate::simulate::run(f, &mut |_| {})?;
-        let files = crate::simulate::write_outputs(&sc, &run, &mut dir, "sim/")?;
+        let files = crate::simulate::write_outputs(&sc, &run, dir, "sim/")?;
         md += &format!(
             "### {}\n\n{} ({}). Model `{}`{}, integrated to t = {:.3} s in {} steps.\n\n",
             sc.scenario.name.get_ref(),
@@ -868,11 +1026,18 @@ fn reproduce(out: &Path, specs: &Path, force: bool, io: &mut Io) -> Result<(), S
             md += &format!("- event: {n} at t = {t:.6} s\n");
         }
         md += "\n";
-        for p in files.iter().filter(|p| p.extension().is_some_and(|e| e == "png")) {
-            let rel = p.strip_prefix(out).unwrap_or(p);
-            md += &format!("![{}]({})\n\n", rel.display(), rel.display());
-        }
+        md += &figure_links(&files, out);
     }
+    Ok(md)
+}
+
+/// `reproduce`'s parameter studies section: every study run and its outputs written.
+fn reproduce_studies(
+    specs: &Path,
+    out: &Path,
+    dir: &mut crate::output::OutDir,
+    io: &mut Io,
+) -> Result<String, String> {
     // Parameter studies: every study in model-specs/studies/.
     let study_dir = specs.join("studies");
     let studies = if study_dir.is_dir() {
@@ -880,28 +1045,26 @@ fn reproduce(out: &Path, specs: &Path, force: bool, io: &mut Io) -> Result<(), S
     } else {
         vec![]
     };
-    md += "## Parameter studies\n\nEvery study in `model-specs/studies/` (`rollgen study`); the thesis's values beside ours where it gives them.\n\n";
+    let mut md = String::from("## Parameter studies\n\nEvery study in `model-specs/studies/` (`rollgen study`); the thesis's values beside ours where it gives them.\n\n");
     for (k, f) in studies.iter().enumerate() {
         putln!(io.err, "[{}/{}] study {}", k + 1, studies.len(), f.display());
         let r = crate::study::run(f, &|_, _| {})?;
-        let files = crate::study::write_outputs(&r, &mut dir, "sim/")?;
+        let files = crate::study::write_outputs(&r, dir, "sim/")?;
         md += &crate::study::markdown(&r);
         md += "\n";
-        for p in files.iter().filter(|p| p.extension().is_some_and(|e| e == "png")) {
-            let rel = p.strip_prefix(out).unwrap_or(p);
-            md += &format!("![{}]({})\n\n", rel.display(), rel.display());
-        }
+        md += &figure_links(&files, out);
     }
-    putln!(io.err, "steady motions");
-    md += &crate::steady::report::section(specs, &mut dir, out)?;
-    md += "## Derived equations (LaTeX)\n\n";
-    md += &sections;
-    let report = dir.write("report.md", md.as_bytes())?;
-    putln!(io.err, "wrote {}", report.display());
-    if outcomes.iter().any(|o| o.failure.is_some()) {
-        return Err(failed_items(&outcomes));
+    Ok(md)
+}
+
+/// Markdown images of the PNG files among `files`, each by its path relative to `out`.
+fn figure_links(files: &[PathBuf], out: &Path) -> String {
+    let mut md = String::new();
+    for p in files.iter().filter(|p| p.extension().is_some_and(|e| e == "png")) {
+        let rel = p.strip_prefix(out).unwrap_or(p);
+        md += &format!("![{}]({})\n\n", rel.display(), rel.display());
     }
-    Ok(())
+    md
 }
 
 /// The items that failed their check, each at its file, line and column.

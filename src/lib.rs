@@ -226,10 +226,52 @@ pub fn non_finite_linear(
 /// `rollgen analyze`.
 pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
     use rollgen_derive::{control, linear_report as lr};
-    use std::fmt::Write;
     let (mut sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
     let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
     let b = control::bindings(&sys, &o.params).map_err(|e| format!("--params: {e}"))?;
+    check_analyze_options(o)?;
+    let problems = lr::numeric_problems(&sys, &la, &b);
+    if !problems.is_empty() {
+        return Err(non_finite_linear(&sys, spec, &o.params, &problems));
+    }
+    let mut text = lr::analyze_text(&mut sys, &la, &b);
+    let mut json = lr::analyze_json(&mut sys, &la, &b);
+    if la.analyses.is_empty() && (o.sweep.is_some() || o.poles.is_some() || o.lqr) {
+        return Err(format!(
+            "{} has no [linear.NAME] sections to sweep or design for",
+            spec.display()
+        ));
+    }
+    for (k, an) in la.analyses.iter().enumerate() {
+        let name = &an.model;
+        if let Some(range) = &o.sweep {
+            let sw = sweep_model(&sys, spec, an, o, range)?;
+            write_sweep(&mut text, name, range, o.points, &sw);
+            json["models"][k]["sweep"] = sweep_json(&range.0, &sw);
+        }
+        let a = control::numeric(&sys.pool, &an.a, &b)?;
+        let bm = control::numeric(&sys.pool, &an.b, &b)?;
+        if let Some(poles) = &o.poles {
+            if let Some(v) = place_poles(&mut text, name, &a, &bm, poles) {
+                json["models"][k]["place"] = v;
+            }
+        }
+        if o.lqr {
+            if let Some(v) = lqr_design(&mut text, name, &a, &bm, o)? {
+                json["models"][k]["lqr"] = v;
+            }
+        }
+    }
+    Ok(if o.json {
+        serde_json::to_string_pretty(&json).unwrap() + "\n"
+    } else {
+        text
+    })
+}
+
+/// The checks of `rollgen analyze`'s options that need no model: the sweep's number of
+/// points and the signs of the LQR weights.
+fn check_analyze_options(o: &AnalyzeOptions) -> Result<(), String> {
     let max = expr::limits::MAX_SWEEP_POINTS;
     if o.sweep.is_some() && !(2..=max).contains(&o.points) {
         return Err(format!(
@@ -247,173 +289,202 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
             }
         }
     }
-    let problems = lr::numeric_problems(&sys, &la, &b);
-    if !problems.is_empty() {
-        return Err(non_finite_linear(&sys, spec, &o.params, &problems));
-    }
-    let mut text = lr::analyze_text(&mut sys, &la, &b);
-    let mut json = lr::analyze_json(&mut sys, &la, &b);
-    if la.analyses.is_empty() && (o.sweep.is_some() || o.poles.is_some() || o.lqr) {
-        return Err(format!(
-            "{} has no [linear.NAME] sections to sweep or design for",
-            spec.display()
-        ));
-    }
-    for (k, an) in la.analyses.iter().enumerate() {
-        let name = &an.model;
-        if let Some((p, lo, hi)) = &o.sweep {
-            let base = o.params.clone();
-            control::bindings(&sys, &[(p.clone(), *lo)])?; // the name is checked here
-            let deadline = crate::cost::Deadline::start(format!("{}: error: this sweep", spec.display()));
-            let calls = std::cell::Cell::new(0usize);
-            let a_of = |x: f64| -> Result<nalgebra::DMatrix<f64>, String> {
-                calls.set(calls.get() + 1);
-                // The grid's points first, then the bisections (about 60 points each).
-                deadline.check(calls.get() as f64 / o.points as f64)?;
-                let mut ov = base.clone();
-                ov.push((p.clone(), x));
-                let bb = control::bindings(&sys, &ov)?;
-                control::numeric(&sys.pool, &an.a, &bb)
-            };
-            let sw = control::sweep(p, *lo, *hi, o.points, 1e-12, &a_of)?;
+    Ok(())
+}
+
+/// The stability sweep of one linear model over the parameter `p` = `lo..hi` (the other
+/// parameters as given), within the cost deadline.
+fn sweep_model(
+    sys: &rollgen_derive::System,
+    spec: &Path,
+    an: &rollgen_derive::analysis::Analysis,
+    o: &AnalyzeOptions,
+    (p, lo, hi): &(String, f64, f64),
+) -> Result<rollgen_derive::control::Sweep, String> {
+    use rollgen_derive::control;
+    let base = o.params.clone();
+    control::bindings(sys, &[(p.clone(), *lo)])?; // the name is checked here
+    let deadline = crate::cost::Deadline::start(format!("{}: error: this sweep", spec.display()));
+    let calls = std::cell::Cell::new(0usize);
+    let a_of = |x: f64| -> Result<nalgebra::DMatrix<f64>, String> {
+        calls.set(calls.get() + 1);
+        // The grid's points first, then the bisections (about 60 points each).
+        deadline.check(calls.get() as f64 / o.points as f64)?;
+        let mut ov = base.clone();
+        ov.push((p.clone(), x));
+        let bb = control::bindings(sys, &ov)?;
+        control::numeric(&sys.pool, &an.a, &bb)
+    };
+    control::sweep(p, *lo, *hi, o.points, 1e-12, &a_of)
+}
+
+/// The text of a sweep: about ten of its points, its coalescences and its changes of
+/// stability.
+fn write_sweep(
+    text: &mut String,
+    name: &str,
+    (p, lo, hi): &(String, f64, f64),
+    points: usize,
+    sw: &rollgen_derive::control::Sweep,
+) {
+    use rollgen_derive::linear_report as lr;
+    use std::fmt::Write;
+    let _ = writeln!(
+        text,
+        "\n== sweep of {name} over {p} = {lo}..{hi} ({} points)",
+        points
+    );
+    let step = (sw.points.len() / 10).max(1);
+    let _ = writeln!(text, "  {:>14}  {:>14}  stability", p, "max Re λ");
+    for (i, (x, eig, st)) in sw.points.iter().enumerate() {
+        if i % step == 0 || i + 1 == sw.points.len() {
+            let m = eig.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
             let _ = writeln!(
                 text,
-                "\n== sweep of {name} over {p} = {lo}..{hi} ({} points)",
-                o.points
+                "  {:>14}  {:>14}  {}",
+                lr::fmt_num(*x),
+                lr::fmt_num(m),
+                st.name()
             );
-            let step = (sw.points.len() / 10).max(1);
-            let _ = writeln!(text, "  {:>14}  {:>14}  stability", p, "max Re λ");
-            for (i, (x, eig, st)) in sw.points.iter().enumerate() {
-                if i % step == 0 || i + 1 == sw.points.len() {
-                    let m = eig.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
-                    let _ = writeln!(
-                        text,
-                        "  {:>14}  {:>14}  {}",
-                        lr::fmt_num(*x),
-                        lr::fmt_num(m),
-                        st.name()
-                    );
-                }
-            }
-            if sw.crossings.is_empty() {
-                let _ = writeln!(text, "  no change of stability in the range");
-            }
-            for c in &sw.coalescences {
-                let _ = writeln!(
-                    text,
-                    "  {p} = {:.12}: two eigenvalues meet at {} and {}",
-                    c.value,
-                    lr::fmt_num(c.eigenvalue),
-                    if c.to_complex {
-                        "become a complex pair"
-                    } else {
-                        "split along the real axis"
-                    }
-                );
-            }
-            for c in &sw.crossings {
-                let ev: Vec<String> = c.eigenvalues.iter().map(lr::fmt_complex).collect();
-                let _ = writeln!(
-                    text,
-                    "  critical {p} = {:.12}: {} -> {} (eigenvalues just past: {})",
-                    c.value,
-                    c.from.name(),
-                    c.to.name(),
-                    ev.join(", ")
-                );
-            }
-            json["models"][k]["sweep"] = serde_json::json!({
-                "parameter": p,
-                "points": sw.points.iter().map(|(x, eig, st)| serde_json::json!({
-                    "value": x,
-                    "eigenvalues": eig.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
-                    "stability": st.name(),
-                })).collect::<Vec<_>>(),
-                "crossings": sw.crossings.iter().map(|c| serde_json::json!({
-                    "value": c.value, "from": c.from.name(), "to": c.to.name(),
-                })).collect::<Vec<_>>(),
-                "coalescences": sw.coalescences.iter().map(|c| serde_json::json!({
-                    "value": c.value, "eigenvalue": c.eigenvalue,
-                    "becomes": if c.to_complex { "complex pair" } else { "two real" },
-                })).collect::<Vec<_>>(),
-            });
-        }
-        let a = control::numeric(&sys.pool, &an.a, &b)?;
-        let bm = control::numeric(&sys.pool, &an.b, &b)?;
-        if let Some(poles) = &o.poles {
-            let _ = writeln!(text, "\n== pole placement for {name}");
-            match control::place(&a, &bm, poles) {
-                Ok(kk) => {
-                    let ks: Vec<String> = kk.iter().map(|x| lr::fmt_num(*x)).collect();
-                    let got = control::eigenvalues(&(&a - &bm * &kk));
-                    let gs: Vec<String> = got.iter().map(lr::fmt_complex).collect();
-                    let _ = writeln!(
-                        text,
-                        "  K = [{}]\n  eigenvalues of A − B K: {}",
-                        ks.join(", "),
-                        gs.join(", ")
-                    );
-                    json["models"][k]["place"] = serde_json::json!({
-                        "K": kk.iter().copied().collect::<Vec<f64>>(),
-                        "poles": got.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
-                    });
-                }
-                Err(e) => {
-                    let _ = writeln!(text, "  {e}");
-                }
-            }
-        }
-        if o.lqr {
-            let n = a.nrows();
-            let m = bm.ncols();
-            let diag =
-                |v: &Option<Vec<f64>>, len: usize, what: &str| -> Result<nalgebra::DMatrix<f64>, String> {
-                    match v {
-                        None => Ok(nalgebra::DMatrix::identity(len, len)),
-                        Some(d) if d.len() == len => Ok(nalgebra::DMatrix::from_diagonal(
-                            &nalgebra::DVector::from_vec(d.clone()),
-                        )),
-                        Some(d) => Err(format!("{what} has {} entries; `{name}` needs {len}", d.len())),
-                    }
-                };
-            let q = diag(&o.q_diag, n, "--q-diag")?;
-            let r = diag(&o.r_diag, m, "--r-diag")?;
-            let _ = writeln!(
-                text,
-                "\n== LQR for {name} (Q = diag{:?}, R = diag{:?})",
-                q.diagonal().as_slice(),
-                r.diagonal().as_slice()
-            );
-            match control::lqr(&a, &bm, &q, &r) {
-                Ok(l) => {
-                    for i in 0..l.k.nrows() {
-                        let ks: Vec<String> = l.k.row(i).iter().map(|x| lr::fmt_num(*x)).collect();
-                        let _ = writeln!(text, "  K[{}] = [{}]", i + 1, ks.join(", "));
-                    }
-                    let ps: Vec<String> = l.poles.iter().map(lr::fmt_complex).collect();
-                    let _ = writeln!(
-                        text,
-                        "  closed-loop eigenvalues: {}\n  Riccati residual {:.3e}",
-                        ps.join(", "),
-                        l.residual
-                    );
-                    json["models"][k]["lqr"] = serde_json::json!({
-                        "K": (0..l.k.nrows()).map(|i| l.k.row(i).iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>(),
-                        "residual": l.residual,
-                        "poles": l.poles.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
-                    });
-                }
-                Err(e) => {
-                    let _ = writeln!(text, "  {e}");
-                }
-            }
         }
     }
-    Ok(if o.json {
-        serde_json::to_string_pretty(&json).unwrap() + "\n"
-    } else {
-        text
+    if sw.crossings.is_empty() {
+        let _ = writeln!(text, "  no change of stability in the range");
+    }
+    for c in &sw.coalescences {
+        let _ = writeln!(
+            text,
+            "  {p} = {:.12}: two eigenvalues meet at {} and {}",
+            c.value,
+            lr::fmt_num(c.eigenvalue),
+            if c.to_complex {
+                "become a complex pair"
+            } else {
+                "split along the real axis"
+            }
+        );
+    }
+    for c in &sw.crossings {
+        let ev: Vec<String> = c.eigenvalues.iter().map(lr::fmt_complex).collect();
+        let _ = writeln!(
+            text,
+            "  critical {p} = {:.12}: {} -> {} (eigenvalues just past: {})",
+            c.value,
+            c.from.name(),
+            c.to.name(),
+            ev.join(", ")
+        );
+    }
+}
+
+/// The JSON of a sweep over the parameter `p`: every point, crossing and coalescence.
+fn sweep_json(p: &str, sw: &rollgen_derive::control::Sweep) -> serde_json::Value {
+    serde_json::json!({
+        "parameter": p,
+        "points": sw.points.iter().map(|(x, eig, st)| serde_json::json!({
+            "value": x,
+            "eigenvalues": eig.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
+            "stability": st.name(),
+        })).collect::<Vec<_>>(),
+        "crossings": sw.crossings.iter().map(|c| serde_json::json!({
+            "value": c.value, "from": c.from.name(), "to": c.to.name(),
+        })).collect::<Vec<_>>(),
+        "coalescences": sw.coalescences.iter().map(|c| serde_json::json!({
+            "value": c.value, "eigenvalue": c.eigenvalue,
+            "becomes": if c.to_complex { "complex pair" } else { "two real" },
+        })).collect::<Vec<_>>(),
     })
+}
+
+/// Pole placement for one linear model: its text written; its JSON when the placement
+/// succeeds.
+fn place_poles(
+    text: &mut String,
+    name: &str,
+    a: &nalgebra::DMatrix<f64>,
+    bm: &nalgebra::DMatrix<f64>,
+    poles: &[nalgebra::Complex<f64>],
+) -> Option<serde_json::Value> {
+    use rollgen_derive::{control, linear_report as lr};
+    use std::fmt::Write;
+    let _ = writeln!(text, "\n== pole placement for {name}");
+    match control::place(a, bm, poles) {
+        Ok(kk) => {
+            let ks: Vec<String> = kk.iter().map(|x| lr::fmt_num(*x)).collect();
+            let got = control::eigenvalues(&(a - bm * &kk));
+            let gs: Vec<String> = got.iter().map(lr::fmt_complex).collect();
+            let _ = writeln!(
+                text,
+                "  K = [{}]\n  eigenvalues of A − B K: {}",
+                ks.join(", "),
+                gs.join(", ")
+            );
+            Some(serde_json::json!({
+                "K": kk.iter().copied().collect::<Vec<f64>>(),
+                "poles": got.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
+            }))
+        }
+        Err(e) => {
+            let _ = writeln!(text, "  {e}");
+            None
+        }
+    }
+}
+
+/// LQR for one linear model with the options' weights (identities when not given): its
+/// text written; its JSON when the Riccati solver succeeds.
+fn lqr_design(
+    text: &mut String,
+    name: &str,
+    a: &nalgebra::DMatrix<f64>,
+    bm: &nalgebra::DMatrix<f64>,
+    o: &AnalyzeOptions,
+) -> Result<Option<serde_json::Value>, String> {
+    use rollgen_derive::{control, linear_report as lr};
+    use std::fmt::Write;
+    let n = a.nrows();
+    let m = bm.ncols();
+    let diag = |v: &Option<Vec<f64>>, len: usize, what: &str| -> Result<nalgebra::DMatrix<f64>, String> {
+        match v {
+            None => Ok(nalgebra::DMatrix::identity(len, len)),
+            Some(d) if d.len() == len => Ok(nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_vec(
+                d.clone(),
+            ))),
+            Some(d) => Err(format!("{what} has {} entries; `{name}` needs {len}", d.len())),
+        }
+    };
+    let q = diag(&o.q_diag, n, "--q-diag")?;
+    let r = diag(&o.r_diag, m, "--r-diag")?;
+    let _ = writeln!(
+        text,
+        "\n== LQR for {name} (Q = diag{:?}, R = diag{:?})",
+        q.diagonal().as_slice(),
+        r.diagonal().as_slice()
+    );
+    match control::lqr(a, bm, &q, &r) {
+        Ok(l) => {
+            for i in 0..l.k.nrows() {
+                let ks: Vec<String> = l.k.row(i).iter().map(|x| lr::fmt_num(*x)).collect();
+                let _ = writeln!(text, "  K[{}] = [{}]", i + 1, ks.join(", "));
+            }
+            let ps: Vec<String> = l.poles.iter().map(lr::fmt_complex).collect();
+            let _ = writeln!(
+                text,
+                "  closed-loop eigenvalues: {}\n  Riccati residual {:.3e}",
+                ps.join(", "),
+                l.residual
+            );
+            Ok(Some(serde_json::json!({
+                "K": (0..l.k.nrows()).map(|i| l.k.row(i).iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>(),
+                "residual": l.residual,
+                "poles": l.poles.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
+            })))
+        }
+        Err(e) => {
+            let _ = writeln!(text, "  {e}");
+            Ok(None)
+        }
+    }
 }
 
 /// `rollgen eval`: M̄, N̄ and B̄ (and R when the model has one) at a point, by the `expr`
@@ -424,12 +495,37 @@ pub fn eval_model(
     state: &[(String, f64)],
     json: bool,
 ) -> Result<String, String> {
-    use rollgen_derive::system::Role;
-    use std::fmt::Write;
     let (mut sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
     let mut b = rollgen_derive::control::bindings(&sys, params)?;
-    // The state names: coordinates, independent rates, kinematic inputs and their rates,
-    // generalized inputs. Everything not given is 0.
+    // Everything not given is 0.
+    let names = state_names(&sys);
+    bind_state(&sys, &names, state, &mut b)?;
+    let solved = solve_configuration(&mut sys, &eqs, &mut b, spec, state)?;
+    let at = matrices_at(&sys, &eqs, &b)?;
+    let motion = coordinate_motion(&mut sys, &eqs, &mut b, (&at.mbar, &at.nbar, &at.bbar, &at.rem))?;
+    let q2: Vec<String> = eqs
+        .independent
+        .iter()
+        .map(|c| sys.coord(*c).name.clone())
+        .collect();
+    let r = EvalReport {
+        sys: &sys,
+        eqs: &eqs,
+        q2,
+        at,
+        motion,
+        solved,
+    };
+    if json {
+        return Ok(r.json());
+    }
+    Ok(r.text())
+}
+
+/// The state names: coordinates, independent rates, kinematic inputs and their rates,
+/// generalized inputs.
+fn state_names(sys: &rollgen_derive::System) -> Vec<String> {
+    use rollgen_derive::system::Role;
     let mut names: Vec<String> = Vec::new();
     for c in &sys.coords {
         names.push(c.name.clone());
@@ -445,7 +541,17 @@ pub fn eval_model(
         }
     }
     names.extend(sys.inputs.iter().map(|i| i.name.clone()));
-    for n in &names {
+    names
+}
+
+/// Every state name bound to 0, then the given values; a name not among them is an error.
+fn bind_state(
+    sys: &rollgen_derive::System,
+    names: &[String],
+    state: &[(String, f64)],
+    b: &mut expr::Bindings,
+) -> Result<(), String> {
+    for n in names {
         if let Some(s) = sys.pool.find_sym(n) {
             b.set(s, 0.0);
         }
@@ -460,10 +566,23 @@ pub fn eval_model(
         }
         b.set(sys.pool.find_sym(k).unwrap(), *v);
     }
+    Ok(())
+}
+
+/// The dependent coordinates left out of the state solved for (the symbols solved), or the
+/// refusal of a configuration that violates a constraint.
+fn solve_configuration(
+    sys: &mut rollgen_derive::System,
+    eqs: &rollgen_derive::Equations,
+    b: &mut expr::Bindings,
+    spec: &Path,
+    state: &[(String, f64)],
+) -> Result<Vec<expr::SymId>, String> {
+    use rollgen_derive::system::Role;
     // The point must lie on the configuration manifold: dependent coordinates left out are
     // solved for, and a configuration that violates a constraint is refused.
     let given: Vec<&str> = state.iter().map(|(k, _)| k.as_str()).collect();
-    let solved = crate::configuration::solve(&mut sys, &eqs, &mut b, &given).map_err(|v| {
+    crate::configuration::solve(sys, eqs, b, &given).map_err(|v| {
         let dependent: Vec<&str> = sys
             .coords
             .iter()
@@ -487,9 +606,25 @@ pub fn eval_model(
                 format!("; leave the dependent coordinates ({}) out of --state to have them solved", dependent.join(", "))
             }
         )
-    })?;
+    })
+}
+
+/// M̄, N̄, B̄ and R evaluated at a point.
+struct AtPoint {
+    mbar: Vec<Vec<f64>>,
+    nbar: Vec<f64>,
+    bbar: Vec<Vec<f64>>,
+    rem: Vec<f64>,
+}
+
+/// M̄, N̄, B̄ and R at the point `b`; a value that is not finite is an error.
+fn matrices_at(
+    sys: &rollgen_derive::System,
+    eqs: &rollgen_derive::Equations,
+    b: &expr::Bindings,
+) -> Result<AtPoint, String> {
     let ev = |e: expr::ExprId| -> Result<f64, String> {
-        let v = sys.pool.eval(e, &b).map_err(|err| err.to_string())?;
+        let v = sys.pool.eval(e, b).map_err(|err| err.to_string())?;
         if v.is_finite() {
             Ok(v)
         } else {
@@ -511,13 +646,44 @@ pub fn eval_model(
         }
     }
     let rem: Vec<f64> = eqs.remainder.iter().map(|e| ev(*e)).collect::<Result<_, _>>()?;
-    let motion = coordinate_motion(&mut sys, &eqs, &mut b, (&mbar, &nbar, &bbar, &rem))?;
-    let q2: Vec<String> = eqs
-        .independent
-        .iter()
-        .map(|c| sys.coord(*c).name.clone())
-        .collect();
-    if json {
+    Ok(AtPoint {
+        mbar,
+        nbar,
+        bbar,
+        rem,
+    })
+}
+
+/// Everything `rollgen eval` reports about the point.
+struct EvalReport<'a> {
+    sys: &'a rollgen_derive::System,
+    eqs: &'a rollgen_derive::Equations,
+    /// The independent coordinates' names (M̄'s rows and columns).
+    q2: Vec<String>,
+    at: AtPoint,
+    /// (name, q, q̇, q̈) of every coordinate.
+    motion: Vec<(String, f64, f64, Option<f64>)>,
+    /// The symbols solved from the configuration constraints.
+    solved: Vec<expr::SymId>,
+}
+
+impl EvalReport<'_> {
+    /// The report as pretty JSON.
+    fn json(&self) -> String {
+        let EvalReport {
+            sys,
+            eqs,
+            q2,
+            motion,
+            solved,
+            ..
+        } = self;
+        let AtPoint {
+            mbar,
+            nbar,
+            bbar,
+            rem,
+        } = &self.at;
         let mut v = serde_json::json!({
             "model": sys.name,
             "independent": q2,
@@ -552,61 +718,80 @@ pub fn eval_model(
             .iter()
             .map(|s| sys.pool.symbol_name(*s))
             .collect::<Vec<_>>());
-        return Ok(serde_json::to_string_pretty(&v).unwrap() + "\n");
+        serde_json::to_string_pretty(&v).unwrap() + "\n"
     }
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "{} at the given point (rows and columns: {})",
-        sys.name,
-        q2.join(", ")
-    );
-    // 17 characters hold any value (`-1.234567890e-308`): every number has a space before it.
-    let fmt = |x: f64| format!(" {x:>17.9e}");
-    let _ = writeln!(out, "Mbar =");
-    for row in &mbar {
-        let _ = writeln!(out, "  [{} ]", row.iter().map(|x| fmt(*x)).collect::<String>());
-    }
-    let _ = writeln!(
-        out,
-        "Nbar = [{} ]",
-        nbar.iter().map(|x| fmt(*x)).collect::<String>()
-    );
-    if eqs.input_names.is_empty() {
-        let _ = writeln!(out, "Bbar: no inputs");
-    } else {
-        let _ = writeln!(out, "Bbar (columns: {}) =", eqs.input_names.join(", "));
-        for row in &bbar {
-            let _ = writeln!(out, "  [{} ]", row.iter().map(|x| fmt(*x)).collect::<String>());
-        }
-    }
-    if rem.iter().any(|x| *x != 0.0) {
-        let _ = writeln!(out, "R = [{} ]", rem.iter().map(|x| fmt(*x)).collect::<String>());
-    }
-    let _ = writeln!(
-        out,
-        "every coordinate (q, q̇ = C(q) q̇₂ + d, q̈ from M̄ q̈₂ = B̄ u + R − N̄){}:",
-        if solved.is_empty() {
-            String::new()
-        } else {
-            let names: Vec<&str> = solved.iter().map(|s| sys.pool.symbol_name(*s)).collect();
-            format!(
-                "; solved from the configuration constraints: {}",
-                names.join(", ")
-            )
-        }
-    );
-    for (name, q, qd, qdd) in &motion {
-        let qdd = qdd.map_or(format!(" {:>17}", "—"), fmt);
-        let _ = writeln!(out, "  {name:<12} q ={} qd ={} qdd ={qdd}", fmt(*q), fmt(*qd));
-    }
-    if motion.iter().any(|m| m.3.is_none()) {
+
+    /// The report as text: the matrices, then every coordinate's motion.
+    fn text(&self) -> String {
+        use std::fmt::Write;
+        let EvalReport {
+            sys,
+            eqs,
+            q2,
+            motion,
+            solved,
+            ..
+        } = self;
+        let AtPoint {
+            mbar,
+            nbar,
+            bbar,
+            rem,
+        } = &self.at;
+        let mut out = String::new();
         let _ = writeln!(
             out,
-            "  (M̄ is singular at this point: the accelerations are not defined)"
+            "{} at the given point (rows and columns: {})",
+            sys.name,
+            q2.join(", ")
         );
+        // 17 characters hold any value (`-1.234567890e-308`): every number has a space before it.
+        let fmt = |x: f64| format!(" {x:>17.9e}");
+        let _ = writeln!(out, "Mbar =");
+        for row in mbar {
+            let _ = writeln!(out, "  [{} ]", row.iter().map(|x| fmt(*x)).collect::<String>());
+        }
+        let _ = writeln!(
+            out,
+            "Nbar = [{} ]",
+            nbar.iter().map(|x| fmt(*x)).collect::<String>()
+        );
+        if eqs.input_names.is_empty() {
+            let _ = writeln!(out, "Bbar: no inputs");
+        } else {
+            let _ = writeln!(out, "Bbar (columns: {}) =", eqs.input_names.join(", "));
+            for row in bbar {
+                let _ = writeln!(out, "  [{} ]", row.iter().map(|x| fmt(*x)).collect::<String>());
+            }
+        }
+        if rem.iter().any(|x| *x != 0.0) {
+            let _ = writeln!(out, "R = [{} ]", rem.iter().map(|x| fmt(*x)).collect::<String>());
+        }
+        let _ = writeln!(
+            out,
+            "every coordinate (q, q̇ = C(q) q̇₂ + d, q̈ from M̄ q̈₂ = B̄ u + R − N̄){}:",
+            if solved.is_empty() {
+                String::new()
+            } else {
+                let names: Vec<&str> = solved.iter().map(|s| sys.pool.symbol_name(*s)).collect();
+                format!(
+                    "; solved from the configuration constraints: {}",
+                    names.join(", ")
+                )
+            }
+        );
+        for (name, q, qd, qdd) in motion {
+            let qdd = qdd.map_or(format!(" {:>17}", "—"), fmt);
+            let _ = writeln!(out, "  {name:<12} q ={} qd ={} qdd ={qdd}", fmt(*q), fmt(*qd));
+        }
+        if motion.iter().any(|m| m.3.is_none()) {
+            let _ = writeln!(
+                out,
+                "  (M̄ is singular at this point: the accelerations are not defined)"
+            );
+        }
+        out
     }
-    Ok(out)
 }
 
 /// Every coordinate's value, rate and acceleration at the point: q̇ from the velocity map

@@ -281,8 +281,25 @@ pub fn load_checked(path: &Path) -> Result<Loaded, Diagnostics> {
 
 const KINDS: &str = "spectrum_peak, final, linear_frequency, relation, overshoot, settling";
 
+/// Every check of a study that needs only the file.
 fn check(l: &Loaded) -> Vec<Diagnostic> {
-    use expr::limits::{MAX_CASES, MAX_DURATION, MAX_PLOTS, MAX_SAMPLES};
+    let mut e = check_header(l);
+    check_cases(l, &mut e);
+    check_outputs(l, &mut e);
+    check_plots(l, &mut e);
+    for p in &l.file.published {
+        if !p.get_ref().value.is_finite() {
+            e.push(Some(
+                l.at(p.span(), "a published value that is not a finite number"),
+            ));
+        }
+    }
+    e.into_iter().flatten().collect()
+}
+
+/// The checks of the `[study]` header (name, duration, samples) and of the number of cases.
+fn check_header(l: &Loaded) -> Vec<Option<Diagnostic>> {
+    use expr::limits::{MAX_CASES, MAX_DURATION, MAX_SAMPLES};
     let f = l.id;
     let st = &l.file;
     let mut e: Vec<Option<Diagnostic>> = vec![check_plain_name(f, &st.study.name, "the study name")];
@@ -316,6 +333,13 @@ fn check(l: &Loaded) -> Vec<Diagnostic> {
             format!("more than {MAX_CASES} cases (MAX_CASES)"),
         )));
     }
+    e
+}
+
+/// The checks of the `[[case]]`s: distinct names, finite parameter values and `x`.
+fn check_cases(l: &Loaded, e: &mut Vec<Option<Diagnostic>>) {
+    let f = l.id;
+    let st = &l.file;
     let mut names: Vec<&str> = Vec::new();
     for c in &st.cases {
         let c = c.get_ref();
@@ -339,6 +363,12 @@ fn check(l: &Loaded) -> Vec<Diagnostic> {
             e.push(check_number(f, x, "the case's x", "a finite number", |_| true));
         }
     }
+}
+
+/// The checks of the `[[output]]`s: a known kind with what it needs, and valid numbers.
+fn check_outputs(l: &Loaded, e: &mut Vec<Option<Diagnostic>>) {
+    let f = l.id;
+    let st = &l.file;
     for o in &st.outputs {
         let o = o.get_ref();
         let need = |what: &str, present: bool| {
@@ -370,6 +400,14 @@ fn check(l: &Loaded) -> Vec<Diagnostic> {
             }
         }
     }
+}
+
+/// The checks of the `[[plot]]`s and `[[overlay]]`s: their number, distinct plain file names
+/// and the plots' columns.
+fn check_plots(l: &Loaded, e: &mut Vec<Option<Diagnostic>>) {
+    use expr::limits::MAX_PLOTS;
+    let f = l.id;
+    let st = &l.file;
     if st.plot.len() + st.overlay.len() > MAX_PLOTS {
         e.push(Some(l.at(
             st.study.name.span(),
@@ -403,14 +441,6 @@ fn check(l: &Loaded) -> Vec<Diagnostic> {
             }
         }
     }
-    for p in &st.published {
-        if !p.get_ref().value.is_finite() {
-            e.push(Some(
-                l.at(p.span(), "a published value that is not a finite number"),
-            ));
-        }
-    }
-    e.into_iter().flatten().collect()
 }
 
 /// The columns of the outputs, in order.
@@ -465,22 +495,40 @@ pub fn run_selected(
 ) -> Result<StudyResult, Diagnostics> {
     let mut l = load_checked(path)?;
     if let Some(ix) = indices {
-        let n = l.file.cases.len();
-        if let Some(bad) = ix.iter().find(|&&k| k >= n) {
-            return Err(l.fail(vec![l.at(
-                l.file.study.name.span(),
-                format!("case index {bad} is out of range: the study has {n} cases"),
-            )]));
-        }
-        let all = std::mem::take(&mut l.file.cases);
-        l.file.cases = all
-            .into_iter()
-            .enumerate()
-            .filter(|(k, _)| ix.contains(k))
-            .map(|(_, c)| c)
-            .collect();
+        select_cases(&mut l, ix)?;
     }
     let columns = columns_of(&l.file);
+    let bases = load_bases(&l)?;
+    check_output_size(&l, &bases, &columns)?;
+    let cases = run_cases(&l, &bases, progress)?;
+    Ok(StudyResult {
+        file: l.file,
+        columns,
+        cases,
+    })
+}
+
+/// Keep only the cases at `ix` (in the file's order); an index out of range is an error.
+fn select_cases(l: &mut Loaded, ix: &[usize]) -> Result<(), Diagnostics> {
+    let n = l.file.cases.len();
+    if let Some(bad) = ix.iter().find(|&&k| k >= n) {
+        return Err(l.fail(vec![l.at(
+            l.file.study.name.span(),
+            format!("case index {bad} is out of range: the study has {n} cases"),
+        )]));
+    }
+    let all = std::mem::take(&mut l.file.cases);
+    l.file.cases = all
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| ix.contains(k))
+        .map(|(_, c)| c)
+        .collect();
+    Ok(())
+}
+
+/// The base scenarios of the study and its cases, by name, each loaded once.
+fn load_bases(l: &Loaded) -> Result<BTreeMap<String, Base>, Diagnostics> {
     // The base scenarios, each loaded once; the spectrum windows checked against them.
     let mut bases: BTreeMap<String, Base> = BTreeMap::new();
     let base_names = std::iter::once(&l.file.study.base)
@@ -489,65 +537,85 @@ pub fn run_selected(
         if bases.contains_key(b.get_ref()) {
             continue;
         }
-        let scenario = crate::simulate::format::load(&l.relative(b.get_ref())).map_err(|d| {
-            if d.sources.files.is_empty() {
-                l.fail(d.items.into_iter().map(|i| l.at(b.span(), i.message)).collect())
-            } else {
-                d
-            }
-        })?;
-        let duration = l
-            .file
-            .study
-            .duration
-            .as_ref()
-            .map_or(*scenario.sc.scenario.duration.get_ref(), |d| *d.get_ref());
-        let samples = l
-            .file
-            .study
-            .samples
-            .as_ref()
-            .map_or(scenario.samples(), |s| *s.get_ref() as usize);
-        let dt = duration / (samples - 1) as f64;
-        for o in &l.file.outputs {
-            let o = o.get_ref();
-            if o.kind() != "spectrum_peak" {
-                continue;
-            }
-            let window = ((duration - o.skip()) / dt).floor() as i64 + 1;
-            if window < 8 {
-                let at = o.skip.as_ref().map_or(o.kind.span(), |s| s.span());
-                return Err(l.fail(vec![l
-                    .at(at, format!(
-                        "the spectrum of `{}` would have {} samples: the window [skip, duration] = [{}, {duration}] s at {samples} samples needs at least 8",
-                        o.state(), window.max(0), o.skip()
-                    ))
-                    .label("too short a window")]));
-            }
-            let nyquist = 0.5 / dt;
-            if o.fmin() >= nyquist {
-                let at = o.fmin.as_ref().map_or(o.kind.span(), |s| s.span());
-                return Err(l.fail(vec![l
-                    .at(
-                        at,
-                        format!(
-                            "fmin = {} Hz is at or above the Nyquist frequency {nyquist} Hz of the samples",
-                            o.fmin()
-                        ),
-                    )
-                    .label("no frequency left")
-                    .help("raise samples or lower fmin")]));
-            }
-        }
-        bases.insert(
-            b.get_ref().clone(),
-            Base {
-                scenario,
-                duration,
-                samples,
-            },
-        );
+        let base = load_base(l, b)?;
+        bases.insert(b.get_ref().clone(), base);
     }
+    Ok(bases)
+}
+
+/// One base scenario loaded (its errors at `b` when it has no file of its own to show), with
+/// the study's duration and samples; the spectrum windows checked against them.
+fn load_base(l: &Loaded, b: &Name) -> Result<Base, Diagnostics> {
+    let scenario = crate::simulate::format::load(&l.relative(b.get_ref())).map_err(|d| {
+        if d.sources.files.is_empty() {
+            l.fail(d.items.into_iter().map(|i| l.at(b.span(), i.message)).collect())
+        } else {
+            d
+        }
+    })?;
+    let duration = l
+        .file
+        .study
+        .duration
+        .as_ref()
+        .map_or(*scenario.sc.scenario.duration.get_ref(), |d| *d.get_ref());
+    let samples = l
+        .file
+        .study
+        .samples
+        .as_ref()
+        .map_or(scenario.samples(), |s| *s.get_ref() as usize);
+    check_spectrum_windows(l, duration, samples)?;
+    Ok(Base {
+        scenario,
+        duration,
+        samples,
+    })
+}
+
+/// Every spectrum output's window [skip, duration] at least 8 samples long, and its `fmin`
+/// below the Nyquist frequency of the samples.
+fn check_spectrum_windows(l: &Loaded, duration: f64, samples: usize) -> Result<(), Diagnostics> {
+    let dt = duration / (samples - 1) as f64;
+    for o in &l.file.outputs {
+        let o = o.get_ref();
+        if o.kind() != "spectrum_peak" {
+            continue;
+        }
+        let window = ((duration - o.skip()) / dt).floor() as i64 + 1;
+        if window < 8 {
+            let at = o.skip.as_ref().map_or(o.kind.span(), |s| s.span());
+            return Err(l.fail(vec![l
+                .at(at, format!(
+                    "the spectrum of `{}` would have {} samples: the window [skip, duration] = [{}, {duration}] s at {samples} samples needs at least 8",
+                    o.state(), window.max(0), o.skip()
+                ))
+                .label("too short a window")]));
+        }
+        let nyquist = 0.5 / dt;
+        if o.fmin() >= nyquist {
+            let at = o.fmin.as_ref().map_or(o.kind.span(), |s| s.span());
+            return Err(l.fail(vec![l
+                .at(
+                    at,
+                    format!(
+                        "fmin = {} Hz is at or above the Nyquist frequency {nyquist} Hz of the samples",
+                        o.fmin()
+                    ),
+                )
+                .label("no frequency left")
+                .help("raise samples or lower fmin")]));
+        }
+    }
+    Ok(())
+}
+
+/// The outputs' size, estimated before any case runs, within the cap.
+fn check_output_size(
+    l: &Loaded,
+    bases: &BTreeMap<String, Base>,
+    columns: &[String],
+) -> Result<(), Diagnostics> {
     // The outputs' size, estimated before any case runs: the table, a spectrum figure per
     // spectrum output and an overlay per [[overlay]], each with a series per case.
     let samples = bases.values().map(|b| b.samples).max().unwrap_or(2);
@@ -564,6 +632,15 @@ pub fn run_selected(
     if let Err(e) = crate::output::within_cap(bytes, "this study") {
         return Err(l.fail(vec![l.at(l.file.study.name.span(), e)]));
     }
+    Ok(())
+}
+
+/// Every case run (in parallel) within the study's deadline; `progress(done, total)` after each.
+fn run_cases(
+    l: &Loaded,
+    bases: &BTreeMap<String, Base>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<CaseResult>, Diagnostics> {
     let done = std::sync::atomic::AtomicUsize::new(0);
     let total = l.file.cases.len();
     let span = l.file.study.name.span();
@@ -578,7 +655,7 @@ pub fn run_selected(
             if too_long.lock().map(|g| g.is_some()).unwrap_or(true) {
                 return Err(l.fail(vec![]));
             }
-            let r = run_case(&l, &bases, case.get_ref());
+            let r = run_case(l, bases, case.get_ref());
             let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
             if let Err(e) = deadline.check(k as f64 / total as f64) {
                 if let Ok(mut g) = too_long.lock() {
@@ -592,14 +669,10 @@ pub fn run_selected(
     if let Some(e) = too_long.into_inner().ok().flatten() {
         return Err(l.fail(vec![l.at(span, e)]));
     }
-    let cases = results.into_iter().collect::<Result<Vec<_>, _>>()?;
-    Ok(StudyResult {
-        file: l.file,
-        columns,
-        cases,
-    })
+    results.into_iter().collect::<Result<Vec<_>, _>>()
 }
 
+/// One case run on its base scenario, its outputs taken from the run.
 fn run_case(l: &Loaded, bases: &BTreeMap<String, Base>, case: &CaseSpec) -> Result<CaseResult, Diagnostics> {
     let name = case.name.get_ref();
     let b = case.base.as_ref().unwrap_or(&l.file.study.base);
@@ -610,147 +683,23 @@ fn run_case(l: &Loaded, bases: &BTreeMap<String, Base>, case: &CaseSpec) -> Resu
         .map(|(k, v)| (k.get_ref().clone(), *v.get_ref()))
         .collect();
     // A failure in the base scenario is shown there; the case is named above it.
-    let in_case = |msg: String| l.fail(vec![l.at(case.name.span(), format!("case `{name}`: {msg}"))]);
-    let mut prep = crate::simulate::prepare_loaded(&base.scenario, &params).map_err(|d| {
-        let located_here = d.items.iter().any(|i| i.at.is_none());
-        // A parameter the model does not have is shown at its key in the case.
-        let unknown = case.params.keys().find(|k| {
-            d.items.iter().any(|i| {
-                i.at.is_none()
-                    && i.message
-                        .contains(&format!("`{}` is not a parameter", k.get_ref()))
-            })
-        });
-        if let Some(k) = unknown {
-            let message = d
-                .items
-                .iter()
-                .map(|i| i.message.clone())
-                .collect::<Vec<_>>()
-                .join("; ");
-            l.fail(vec![l
-                .at(k.span(), format!("case `{name}`: {message}"))
-                .label("unknown parameter")])
-        } else if located_here {
-            in_case(
-                d.items
-                    .iter()
-                    .map(|i| i.message.clone())
-                    .collect::<Vec<_>>()
-                    .join("; "),
-            )
-        } else {
-            let mut d = d;
-            d.items.insert(
-                0,
-                Diagnostic::global(format!("in case `{name}` of {}:", l.path.display())),
-            );
-            d
-        }
-    })?;
+    let in_case = |msg: String| case_error(l, case, msg);
+    let mut prep =
+        crate::simulate::prepare_loaded(&base.scenario, &params).map_err(|d| prepare_error(l, case, d))?;
     prep.duration = base.duration;
     prep.samples = base.samples;
     let run = prep.integrate(&mut |_| {}).map_err(in_case)?;
-    let mut values = BTreeMap::new();
-    let mut spectra = Vec::new();
-    let column = |s: &Name| {
-        run.column(s.get_ref()).ok_or_else(|| {
-            l.fail(vec![l
-                .at(
-                    s.span(),
-                    format!("`{}` is not a state or input of the base scenario", s.get_ref()),
-                )
-                .help(format!("they are {}", run.names.join(", ")))])
-        })
+    let c = CaseOutputs {
+        l,
+        case,
+        prep: &prep,
+        run: &run,
     };
-    for o in &l.file.outputs {
-        let o = o.get_ref();
-        match o.kind() {
-            "spectrum_peak" => {
-                let s = o.state.as_ref().expect("checked");
-                let y = column(s)?;
-                let pts: Vec<f64> = run
-                    .t
-                    .iter()
-                    .zip(&y)
-                    .filter(|(t, _)| **t >= o.skip())
-                    .map(|(_, v)| *v)
-                    .collect();
-                let dt = run.t[1] - run.t[0];
-                let (sp, pk) = spectrum_peak(&pts, dt, o.fmin());
-                if let Some((f, m)) = pk {
-                    values.insert(format!("{} peak magnitude", o.state()), m);
-                    values.insert(format!("{} peak frequency [Hz]", o.state()), f);
-                }
-                spectra.push((o.state().to_string(), sp));
-            }
-            "final" => {
-                let y = column(o.state.as_ref().expect("checked"))?;
-                if let Some(v) = y.last() {
-                    values.insert(format!("{} final", o.state()), *v);
-                }
-            }
-            "linear_frequency" => {
-                let lname = o.linear.as_ref().expect("checked");
-                let eig = prep
-                    .linear_eigenvalues
-                    .iter()
-                    .find(|(n, _)| n == lname.get_ref())
-                    .ok_or_else(|| {
-                        l.fail(vec![l.at(
-                            lname.span(),
-                            format!("the base scenario's spec has no [linear.{}]", lname.get_ref()),
-                        )])
-                    })?;
-                let w = eig.1.iter().map(|z| z.im.abs()).fold(0.0, f64::max);
-                values.insert(
-                    format!("{} linear frequency [Hz]", lname.get_ref()),
-                    w / (2.0 * std::f64::consts::PI),
-                );
-            }
-            "overshoot" | "settling" => {
-                let y = column(o.state.as_ref().expect("checked"))?;
-                let (ov, ts) = step_metrics(&run.t, &y, o.band());
-                values.insert(
-                    step_column(o.kind(), o.state()),
-                    if o.kind() == "overshoot" { ov } else { ts },
-                );
-            }
-            "relation" => {
-                let rname = o.relation.as_ref().expect("checked");
-                let (_, v) = prep
-                    .relations
-                    .iter()
-                    .find(|(n, _)| n == rname.get_ref())
-                    .ok_or_else(|| {
-                        l.fail(vec![l.at(
-                            rname.span(),
-                            format!("the base scenario's spec has no [relation.{}]", rname.get_ref()),
-                        )])
-                    })?;
-                let v = v
-                    .as_ref()
-                    .map_err(|e| in_case(format!("relation {}: {e}", rname.get_ref())))?;
-                let x = v.get(o.root()).ok_or_else(|| {
-                    l.fail(vec![l.at(
-                        o.root.as_ref().map_or(rname.span(), |r| r.span()),
-                        format!("relation {} has {} root(s)", rname.get_ref(), v.len()),
-                    )])
-                })?;
-                values.insert(rname.get_ref().clone(), *x);
-            }
-            _ => unreachable!("checked when read"),
-        }
-    }
+    let (values, spectra) = c.values()?;
     if let Some((col, v)) = values.iter().find(|(_, v)| !v.is_finite()) {
         return Err(in_case(format!("the output `{col}` is {v}, not a finite number")));
     }
-    let mut histories = BTreeMap::new();
-    for ov in &l.file.overlay {
-        let ov = ov.get_ref();
-        let y = column(&ov.state)?;
-        histories.insert(ov.state.get_ref().clone(), run.t.iter().copied().zip(y).collect());
-    }
+    let histories = c.histories()?;
     Ok(CaseResult {
         case: Case {
             name: name.clone(),
@@ -763,6 +712,202 @@ fn run_case(l: &Loaded, bases: &BTreeMap<String, Base>, case: &CaseSpec) -> Resu
         spectra,
         histories,
     })
+}
+
+/// An error of a case, at its name in the study.
+fn case_error(l: &Loaded, case: &CaseSpec, msg: String) -> Diagnostics {
+    let name = case.name.get_ref();
+    l.fail(vec![l.at(case.name.span(), format!("case `{name}`: {msg}"))])
+}
+
+/// A failure to prepare a case's base scenario, shown where it belongs: an unknown parameter
+/// at its key in the case, an error without a place at the case, the rest in the base
+/// scenario under a line naming the case.
+fn prepare_error(l: &Loaded, case: &CaseSpec, d: Diagnostics) -> Diagnostics {
+    let name = case.name.get_ref();
+    let located_here = d.items.iter().any(|i| i.at.is_none());
+    // A parameter the model does not have is shown at its key in the case.
+    let unknown = case.params.keys().find(|k| {
+        d.items.iter().any(|i| {
+            i.at.is_none()
+                && i.message
+                    .contains(&format!("`{}` is not a parameter", k.get_ref()))
+        })
+    });
+    if let Some(k) = unknown {
+        let message = d
+            .items
+            .iter()
+            .map(|i| i.message.clone())
+            .collect::<Vec<_>>()
+            .join("; ");
+        l.fail(vec![l
+            .at(k.span(), format!("case `{name}`: {message}"))
+            .label("unknown parameter")])
+    } else if located_here {
+        case_error(
+            l,
+            case,
+            d.items
+                .iter()
+                .map(|i| i.message.clone())
+                .collect::<Vec<_>>()
+                .join("; "),
+        )
+    } else {
+        let mut d = d;
+        d.items.insert(
+            0,
+            Diagnostic::global(format!("in case `{name}` of {}:", l.path.display())),
+        );
+        d
+    }
+}
+
+/// What a case's outputs are taken from: the study, the case, its prepared model and its run.
+struct CaseOutputs<'a> {
+    l: &'a Loaded,
+    case: &'a CaseSpec,
+    prep: &'a crate::simulate::Prepared,
+    run: &'a crate::simulate::Run,
+}
+
+/// A case's output values (column → value) and the spectra of its spectrum outputs.
+type CaseValues = (BTreeMap<String, f64>, Vec<(String, Vec<(f64, f64)>)>);
+
+impl CaseOutputs<'_> {
+    /// The history of a state or input of the run; an error at `s` when there is none.
+    fn column(&self, s: &Name) -> Result<Vec<f64>, Diagnostics> {
+        let CaseOutputs { l, run, .. } = self;
+        run.column(s.get_ref()).ok_or_else(|| {
+            l.fail(vec![l
+                .at(
+                    s.span(),
+                    format!("`{}` is not a state or input of the base scenario", s.get_ref()),
+                )
+                .help(format!("they are {}", run.names.join(", ")))])
+        })
+    }
+
+    /// Every output's values, in the outputs' order, and the spectra.
+    fn values(&self) -> Result<CaseValues, Diagnostics> {
+        let mut values = BTreeMap::new();
+        let mut spectra = Vec::new();
+        for o in &self.l.file.outputs {
+            let o = o.get_ref();
+            match o.kind() {
+                "spectrum_peak" => spectra.push(self.spectrum_peak(o, &mut values)?),
+                "final" => {
+                    let y = self.column(o.state.as_ref().expect("checked"))?;
+                    if let Some(v) = y.last() {
+                        values.insert(format!("{} final", o.state()), *v);
+                    }
+                }
+                "linear_frequency" => self.linear_frequency(o, &mut values)?,
+                "overshoot" | "settling" => {
+                    let y = self.column(o.state.as_ref().expect("checked"))?;
+                    let (ov, ts) = step_metrics(&self.run.t, &y, o.band());
+                    values.insert(
+                        step_column(o.kind(), o.state()),
+                        if o.kind() == "overshoot" { ov } else { ts },
+                    );
+                }
+                "relation" => self.relation(o, &mut values)?,
+                _ => unreachable!("checked when read"),
+            }
+        }
+        Ok((values, spectra))
+    }
+
+    /// A `spectrum_peak` output: its peak's magnitude and frequency when it has one; the
+    /// spectrum, for the plots.
+    fn spectrum_peak(
+        &self,
+        o: &Output,
+        values: &mut BTreeMap<String, f64>,
+    ) -> Result<(String, Vec<(f64, f64)>), Diagnostics> {
+        let run = self.run;
+        let s = o.state.as_ref().expect("checked");
+        let y = self.column(s)?;
+        let pts: Vec<f64> = run
+            .t
+            .iter()
+            .zip(&y)
+            .filter(|(t, _)| **t >= o.skip())
+            .map(|(_, v)| *v)
+            .collect();
+        let dt = run.t[1] - run.t[0];
+        let (sp, pk) = spectrum_peak(&pts, dt, o.fmin());
+        if let Some((f, m)) = pk {
+            values.insert(format!("{} peak magnitude", o.state()), m);
+            values.insert(format!("{} peak frequency [Hz]", o.state()), f);
+        }
+        Ok((o.state().to_string(), sp))
+    }
+
+    /// A `linear_frequency` output: the largest |Im λ| of the linear model, in Hz.
+    fn linear_frequency(&self, o: &Output, values: &mut BTreeMap<String, f64>) -> Result<(), Diagnostics> {
+        let CaseOutputs { l, prep, .. } = self;
+        let lname = o.linear.as_ref().expect("checked");
+        let eig = prep
+            .linear_eigenvalues
+            .iter()
+            .find(|(n, _)| n == lname.get_ref())
+            .ok_or_else(|| {
+                l.fail(vec![l.at(
+                    lname.span(),
+                    format!("the base scenario's spec has no [linear.{}]", lname.get_ref()),
+                )])
+            })?;
+        let w = eig.1.iter().map(|z| z.im.abs()).fold(0.0, f64::max);
+        values.insert(
+            format!("{} linear frequency [Hz]", lname.get_ref()),
+            w / (2.0 * std::f64::consts::PI),
+        );
+        Ok(())
+    }
+
+    /// A `relation` output: the chosen root of the relation at the case's parameters.
+    fn relation(&self, o: &Output, values: &mut BTreeMap<String, f64>) -> Result<(), Diagnostics> {
+        let CaseOutputs { l, case, prep, .. } = self;
+        let in_case = |msg: String| case_error(l, case, msg);
+        let rname = o.relation.as_ref().expect("checked");
+        let (_, v) = prep
+            .relations
+            .iter()
+            .find(|(n, _)| n == rname.get_ref())
+            .ok_or_else(|| {
+                l.fail(vec![l.at(
+                    rname.span(),
+                    format!("the base scenario's spec has no [relation.{}]", rname.get_ref()),
+                )])
+            })?;
+        let v = v
+            .as_ref()
+            .map_err(|e| in_case(format!("relation {}: {e}", rname.get_ref())))?;
+        let x = v.get(o.root()).ok_or_else(|| {
+            l.fail(vec![l.at(
+                o.root.as_ref().map_or(rname.span(), |r| r.span()),
+                format!("relation {} has {} root(s)", rname.get_ref(), v.len()),
+            )])
+        })?;
+        values.insert(rname.get_ref().clone(), *x);
+        Ok(())
+    }
+
+    /// The histories of the states the `[[overlay]]`s draw.
+    fn histories(&self) -> Result<BTreeMap<String, Vec<(f64, f64)>>, Diagnostics> {
+        let mut histories = BTreeMap::new();
+        for ov in &self.l.file.overlay {
+            let ov = ov.get_ref();
+            let y = self.column(&ov.state)?;
+            histories.insert(
+                ov.state.get_ref().clone(),
+                self.run.t.iter().copied().zip(y).collect(),
+            );
+        }
+        Ok(histories)
+    }
 }
 
 /// The single-sided amplitude spectrum of `y` sampled at `dt` (mean removed, Hann window).
@@ -960,71 +1105,101 @@ pub fn write_outputs(r: &StudyResult, out: &mut OutDir, prefix: &str) -> Result<
         .clone()
         .unwrap_or_else(|| "case parameter x".into());
     if r.cases.iter().all(|c| c.case.x.is_some()) {
-        // Trends: every column against the cases' abscissa `x`, the thesis's values beside.
-        for col in &r.columns {
-            let mut series = vec![("rollgen".to_string(), points(r, col))];
+        files.extend(trend_figures(r, out, &name, &xl)?);
+        files.extend(plot_figures(r, out, &name, &xl)?);
+        files.extend(frequency_figure(r, out, &name, &xl)?);
+    }
+    files.extend(overlay_figures(r, out, &name)?);
+    files.extend(spectrum_figures(r, out, &name)?);
+    Ok(files)
+}
+
+/// The trend figures: every column against the cases' `x`, the thesis's values beside.
+fn trend_figures(r: &StudyResult, out: &mut OutDir, name: &str, xl: &str) -> Result<Vec<PathBuf>, String> {
+    let mut files = Vec::new();
+    // Trends: every column against the cases' abscissa `x`, the thesis's values beside.
+    for col in &r.columns {
+        let mut series = vec![("rollgen".to_string(), points(r, col))];
+        let thesis = thesis_points(r, col);
+        if !thesis.is_empty() {
+            series.push(("thesis".to_string(), thesis));
+        }
+        let stem = format!("{name}_trend_{}", file_slug(col));
+        files.extend(crate::simulate::figure(
+            out,
+            &stem,
+            &format!("{}: {col}", r.file.study.title),
+            xl,
+            col,
+            &series,
+        )?);
+    }
+    Ok(files)
+}
+
+/// The `[[plot]]` figures: their columns together against the cases' `x`.
+fn plot_figures(r: &StudyResult, out: &mut OutDir, name: &str, xl: &str) -> Result<Vec<PathBuf>, String> {
+    let mut files = Vec::new();
+    for pl in &r.file.plot {
+        let pl = pl.get_ref();
+        let mut series = Vec::new();
+        for col in &pl.columns {
+            let col = col.get_ref();
+            if !r.columns.contains(col) {
+                return Err(format!(
+                    "study {}: [[plot]] {}: no column `{col}`; the columns are {}",
+                    r.file.study.name.get_ref(),
+                    pl.file.get_ref(),
+                    r.columns.join(", ")
+                ));
+            }
+            series.push((col.clone(), points(r, col)));
+        }
+        files.extend(crate::simulate::figure(
+            out,
+            &format!("{name}_{}", pl.file.get_ref()),
+            &pl.title,
+            xl,
+            &pl.ylabel,
+            &series,
+        )?);
+    }
+    Ok(files)
+}
+
+/// The frequencies figure, when there are a linear frequency column and another frequency
+/// column: every frequency column against the cases' `x`.
+fn frequency_figure(r: &StudyResult, out: &mut OutDir, name: &str, xl: &str) -> Result<Vec<PathBuf>, String> {
+    let mut files = Vec::new();
+    // The linear model's nutation frequency next to the simulated peaks (and the thesis's).
+    let freq_cols: Vec<&String> = r.columns.iter().filter(|c| c.ends_with("[Hz]")).collect();
+    if freq_cols.iter().any(|c| c.contains("linear")) && freq_cols.len() > 1 {
+        let mut series = Vec::new();
+        for col in &freq_cols {
+            series.push(((*col).clone(), points(r, col)));
             let thesis = thesis_points(r, col);
             if !thesis.is_empty() {
-                series.push(("thesis".to_string(), thesis));
+                series.push((format!("thesis: {col}"), thesis));
             }
-            let stem = format!("{name}_trend_{}", file_slug(col));
-            files.extend(crate::simulate::figure(
-                out,
-                &stem,
-                &format!("{}: {col}", r.file.study.title),
-                &xl,
-                col,
-                &series,
-            )?);
         }
-        for pl in &r.file.plot {
-            let pl = pl.get_ref();
-            let mut series = Vec::new();
-            for col in &pl.columns {
-                let col = col.get_ref();
-                if !r.columns.contains(col) {
-                    return Err(format!(
-                        "study {}: [[plot]] {}: no column `{col}`; the columns are {}",
-                        r.file.study.name.get_ref(),
-                        pl.file.get_ref(),
-                        r.columns.join(", ")
-                    ));
-                }
-                series.push((col.clone(), points(r, col)));
-            }
-            files.extend(crate::simulate::figure(
-                out,
-                &format!("{name}_{}", pl.file.get_ref()),
-                &pl.title,
-                &xl,
-                &pl.ylabel,
-                &series,
-            )?);
-        }
-        // The linear model's nutation frequency next to the simulated peaks (and the thesis's).
-        let freq_cols: Vec<&String> = r.columns.iter().filter(|c| c.ends_with("[Hz]")).collect();
-        if freq_cols.iter().any(|c| c.contains("linear")) && freq_cols.len() > 1 {
-            let mut series = Vec::new();
-            for col in &freq_cols {
-                series.push(((*col).clone(), points(r, col)));
-                let thesis = thesis_points(r, col);
-                if !thesis.is_empty() {
-                    series.push((format!("thesis: {col}"), thesis));
-                }
-            }
-            files.extend(crate::simulate::figure(
-                out,
-                &format!("{name}_frequencies"),
-                &format!(
-                    "{}: linear nutation frequency and simulated peaks",
-                    r.file.study.title
-                ),
-                &xl,
-                "frequency [Hz]",
-                &series,
-            )?);
-        }
+        files.extend(crate::simulate::figure(
+            out,
+            &format!("{name}_frequencies"),
+            &format!(
+                "{}: linear nutation frequency and simulated peaks",
+                r.file.study.title
+            ),
+            xl,
+            "frequency [Hz]",
+            &series,
+        )?);
     }
+    Ok(files)
+}
+
+/// The `[[overlay]]` figures: one state against time, every case a series.
+fn overlay_figures(r: &StudyResult, out: &mut OutDir, name: &str) -> Result<Vec<PathBuf>, String> {
+    let mut files = Vec::new();
     for ov in &r.file.overlay {
         let ov = ov.get_ref();
         let series: Vec<(String, Vec<(f64, f64)>)> = r
@@ -1046,6 +1221,12 @@ pub fn write_outputs(r: &StudyResult, out: &mut OutDir, prefix: &str) -> Result<
             &series,
         )?);
     }
+    Ok(files)
+}
+
+/// The spectra figures: one per spectrum output, every case a series (up to 100 Hz).
+fn spectrum_figures(r: &StudyResult, out: &mut OutDir, name: &str) -> Result<Vec<PathBuf>, String> {
+    let mut files = Vec::new();
     // Spectra: one figure per spectrum output, every case a series (up to 100 Hz).
     let n_spec = r.cases.first().map_or(0, |c| c.spectra.len());
     for k in 0..n_spec {
