@@ -18,6 +18,7 @@ use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
 use std::collections::{BTreeMap, HashMap};
 
+mod module;
 pub mod tape;
 
 /// What a symbol is in the generated code.
@@ -671,11 +672,13 @@ fn names_list(v: &[String]) -> String {
     v.join(", ")
 }
 
-/// The hash of the code generator itself (this file and the CSE it relies on), part of every
-/// fingerprint: a change to how code is generated invalidates every compiled model.
+/// The hash of the code generator itself (this file, the module's sections in `module.rs` and
+/// the CSE it relies on), part of every fingerprint: a change to how code is generated
+/// invalidates every compiled model.
 fn generator_hash() -> u128 {
     expr::Fnv128::new()
         .str(include_str!("mod.rs"))
+        .str(include_str!("module.rs"))
         .str(include_str!("../../../../expr/src/cse.rs"))
         .finish()
 }
@@ -920,19 +923,9 @@ pub fn generate(
     analyses: &[Analysis],
     spec_path: &str,
 ) -> Result<String, String> {
-    let Bodies {
-        fingerprint,
-        layout,
-        mass: mass_body,
-        forcing: force_body,
-        velocities: vel_body,
-        energy: energy_body,
-        rhs: _,
-        rhs_pre,
-        rhs_hoisted,
-        rhs_rest,
-        linear: linear_bodies,
-    } = bodies(sys, eqs, linear, analyses)?;
+    let mut b = bodies(sys, eqs, linear, analyses)?;
+    let linear_bodies = std::mem::take(&mut b.linear);
+    let layout = &b.layout;
     let n = layout.n_independent;
     let nc = layout.n_coords;
     let ns = layout.state.len();
@@ -944,320 +937,28 @@ pub fn generate(
         .collect();
     let pool = &mut sys.pool;
     let (n_l, nc_l, ns_l, nu_l, nn_l) = (ix(n), ix(nc), ix(ns), ix(nu), ix(n * n));
-
-    // Params.
-    let fields: Vec<TokenStream> = layout
-        .params
-        .iter()
-        .map(|(name, _, unit, desc)| {
-            let id = ident(name);
-            let d = doc(&format!(
-                "{desc}{}{unit}{}",
-                if unit.is_empty() { "" } else { " [" },
-                if unit.is_empty() { "" } else { "]" }
-            ));
-            quote!(#d pub #id: f64,)
-        })
-        .collect();
-    let defaults: Vec<TokenStream> = layout
-        .params
-        .iter()
-        .map(|(name, v, _, _)| {
-            let id = ident(name);
-            let l = lit(*v);
-            quote!(#id: #l,)
-        })
-        .collect();
-    let set_arms: Vec<TokenStream> = layout
-        .params
-        .iter()
-        .map(|(name, _, _, _)| {
-            let id = ident(name);
-            quote!(#name => p.#id = value,)
-        })
-        .collect();
-    let get_arms: Vec<TokenStream> = layout
-        .params
-        .iter()
-        .map(|(name, _, _, _)| {
-            let id = ident(name);
-            quote!(#name => Some(p.#id),)
-        })
-        .collect();
-    let from_fields: Vec<TokenStream> = layout
-        .params
-        .iter()
-        .enumerate()
-        .map(|(i, (name, _, _, _))| {
-            let id = ident(name);
-            let i = ix(i);
-            quote!(#id: v[#i],)
-        })
-        .collect();
-    let to_fields: Vec<TokenStream> = layout
-        .params
-        .iter()
-        .map(|(name, _, _, _)| {
-            let id = ident(name);
-            quote!(p.#id)
-        })
-        .collect();
-    let n_generalized = sys.inputs.len();
-    let kinematic: Vec<bool> = (0..nu).map(|j| j >= n_generalized).collect();
-    let state_names = &layout.state;
-    let input_names = &layout.inputs;
-    let param_names: Vec<&String> = layout.params.iter().map(|p| &p.0).collect();
-    let np_l = ix(param_names.len());
-    // `state::beta`, `input::u1`: the index of each by name.
-    let by_name = |names: &[String]| -> Vec<TokenStream> {
-        names
-            .iter()
-            .enumerate()
-            .map(|(k, n)| {
-                let (id, k) = (ident(n), ix(k));
-                quote!(pub const #id: usize = #k;)
-            })
-            .collect()
-    };
-    let (state_index, input_index) = (by_name(state_names), by_name(input_names));
-
     let (linear_items, linear_consts, linear_dispatch) = linear_parts(pool, linear, analyses, linear_bodies);
     let title = format!("{} — {}", sys.title, sys.source);
-    let mass_doc = doc(&format!("M̄(q), row-major over q₂ = [{}].", names_list(&q2)));
-    let force_doc = doc(&format!(
-        "The forcing B̄ u + R − N̄ of the rows q₂ = [{}]; u = [{}], ud = their rates.",
-        names_list(&q2),
-        names_list(input_names)
-    ));
-    let vel_doc = doc(&format!(
-        "q̇ of every coordinate [{}] from the velocity map C(q) q̇₂ + d.",
-        names_list(&layout.state[..nc])
-    ));
-    let params_doc = doc(&format!(
-        "Parameters of `{}`, with the spec's values as `Default`.",
-        layout.model
-    ));
-    let model_doc = doc(&format!("`{}` as a `runtime::Model`: {}", layout.model, title));
-    let name = &layout.model;
+    let m = module::Module {
+        b: &b,
+        q2: &q2,
+        title: &title,
+        n_generalized: sys.inputs.len(),
+        n_l,
+        nc_l,
+        ns_l,
+        nu_l,
+        nn_l,
+    };
+    let (params, constants, evaluations) = (m.params(), m.constants(), m.evaluations());
+    let (prepared_rhs, model_impl) = (m.prepared_rhs(), m.model_impl(&linear_consts, &linear_dispatch));
     let file = quote! {
-        use ::runtime::model::{as_array, as_array_mut, check_len, to_array as arr, ModelError};
-
-        #params_doc
-        #[derive(Clone, Debug, PartialEq)]
-        #[allow(non_snake_case)]
-        pub struct Params {
-            #(#fields)*
-        }
-
-        impl Default for Params {
-            fn default() -> Self {
-                Params { #(#defaults)* }
-            }
-        }
-
-        /// The fingerprint of what this module was generated from (see
-        /// `rollgen_derive::codegen::fingerprint`).
-        pub const FINGERPRINT: &str = #fingerprint;
-        /// Number of coordinates (the first part of the state).
-        pub const N_COORDS: usize = #nc_l;
-        /// Number of independent coordinates.
-        pub const N_INDEPENDENT: usize = #n_l;
-        /// Length of the state `[q, q̇₂]`.
-        pub const N_STATE: usize = #ns_l;
-        /// Number of inputs.
-        pub const N_INPUTS: usize = #nu_l;
-        /// State names: coordinates, then independent rates.
-        pub const STATE_NAMES: [&str; #ns_l] = [#(#state_names),*];
-        /// Input names: generalized, then kinematic inputs.
-        pub const INPUT_NAMES: [&str; #nu_l] = [#(#input_names),*];
-        /// The index of each state in the state vector, by name (`state::beta`).
-        #[allow(non_upper_case_globals)]
-        pub mod state {
-            #(#state_index)*
-        }
-        /// The index of each input in the input vector, by name.
-        #[allow(non_upper_case_globals)]
-        pub mod input {
-            #(#input_index)*
-        }
-        /// Parameter names.
-        pub const PARAM_NAMES: [&str; #np_l] = [#(#param_names),*];
-        /// The state `[q, q̇₂]`.
-        pub type State = [f64; #ns_l];
-        /// The inputs.
-        pub type Inputs = [f64; #nu_l];
-
-        #mass_doc
-        #[allow(non_snake_case, unused_variables, clippy::all)]
-        pub fn mass_matrix(p: &Params, x: &State, out: &mut [[f64; #n_l]; #n_l]) {
-            #mass_body
-        }
-
-        #force_doc
-        #[allow(non_snake_case, unused_variables, clippy::all)]
-        pub fn forcing(p: &Params, x: &State, u: &Inputs, ud: &Inputs, out: &mut [f64; #n_l]) {
-            #force_body
-        }
-
-        #vel_doc
-        #[allow(non_snake_case, unused_variables, clippy::all)]
-        pub fn velocities(p: &Params, x: &State, u: &Inputs, out: &mut [f64; #nc_l]) {
-            #vel_body
-        }
-
-        /// The total energy T + V.
-        #[allow(non_snake_case, unused_variables, clippy::all)]
-        pub fn energy(p: &Params, x: &State, u: &Inputs) -> f64 {
-            #energy_body
-            energy
-        }
-
-        /// The parameters with what the right-hand side computes from them alone (products
-        /// of parameters, sines and cosines of parameter angles): [`rhs_prepared`] reads them
-        /// instead of computing them on every evaluation.
-        #[derive(Clone, Debug, PartialEq)]
-        #[allow(non_snake_case)]
-        pub struct Prepared {
-            pub p: Params,
-            #(#rhs_hoisted: f64,)*
-        }
-
-        impl Prepared {
-            #[allow(non_snake_case, unused_variables, clippy::all)]
-            pub fn new(p: &Params) -> Prepared {
-                #rhs_pre
-                Prepared { p: p.clone(), #(#rhs_hoisted,)* }
-            }
-        }
-
-        /// ẋ = [q̇, ν̇]: the velocity map, and M̄ ν̇ = B̄ u + R − N̄ solved by Cholesky.
-        #[allow(non_snake_case, unused_variables, clippy::all)]
-        pub fn rhs(p: &Params, x: &State, u: &Inputs, ud: &Inputs, dx: &mut State) -> Result<(), ModelError> {
-            rhs_prepared(&Prepared::new(p), x, u, ud, dx)
-        }
-
-        /// [`rhs`] with the parameter-only terms of [`Prepared`]: the same operations, so
-        /// the same bits.
-        #[allow(non_snake_case, unused_variables, clippy::all)]
-        pub fn rhs_prepared(pp: &Prepared, x: &State, u: &Inputs, ud: &Inputs, dx: &mut State) -> Result<(), ModelError> {
-            let p = &pp.p;
-            #(let #rhs_hoisted = pp.#rhs_hoisted;)*
-            let mut mm = [[0.0f64; #n_l]; #n_l];
-            let mut f = [0.0f64; #n_l];
-            #rhs_rest
-            ::runtime::linalg::solve_spd(&mut mm, &mut f)?;
-            dx[#nc_l..].copy_from_slice(&f);
-            Ok(())
-        }
-
+        #params
+        #constants
+        #evaluations
+        #prepared_rhs
         #linear_items
-
-        #model_doc
-        #[derive(Clone, Copy, Debug, Default)]
-        pub struct Model;
-
-        impl ::runtime::Model for Model {
-            type Params = Params;
-            const NAME: &'static str = #name;
-            const FINGERPRINT: &'static str = FINGERPRINT;
-            const STATE_NAMES: &'static [&'static str] = &STATE_NAMES;
-            const INPUT_NAMES: &'static [&'static str] = &INPUT_NAMES;
-            const PARAM_NAMES: &'static [&'static str] = &PARAM_NAMES;
-            const KINEMATIC_INPUTS: &'static [bool] = &[#(#kinematic),*];
-            const N_COORDS: usize = N_COORDS;
-            const N_INDEPENDENT: usize = N_INDEPENDENT;
-            const LINEAR: &'static [(&'static str, usize, usize, usize)] = &[#(#linear_consts),*];
-
-            fn params_from_slice(s: &[f64]) -> Result<Params, ModelError> {
-                let v: [f64; #np_l] = arr("parameters", s)?;
-                Ok(Params { #(#from_fields)* })
-            }
-
-            fn params_to_slice(p: &Params, out: &mut [f64]) -> Result<(), ModelError> {
-                check_len("parameters", out, #np_l)?;
-                out.copy_from_slice(&[#(#to_fields),*]);
-                Ok(())
-            }
-
-            fn velocities(p: &Params, x: &[f64], u: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
-                let x: State = arr("state", x)?;
-                let u: Inputs = arr("inputs", u)?;
-                check_len("velocities", out, #nc_l)?;
-                let mut o = [0.0; #nc_l];
-                velocities(p, &x, &u, &mut o);
-                out.copy_from_slice(&o);
-                Ok(())
-            }
-
-            #[allow(unused_variables)]
-            fn linear(p: &Params, name: &str, a: &mut [f64], b: &mut [f64], c: &mut [f64], d: &mut [f64]) -> Result<bool, ModelError> {
-                #linear_dispatch
-            }
-
-            fn set_param(p: &mut Params, name: &str, value: f64) -> bool {
-                match name {
-                    #(#set_arms)*
-                    _ => return false,
-                }
-                true
-            }
-
-            fn param(p: &Params, name: &str) -> Option<f64> {
-                match name {
-                    #(#get_arms)*
-                    _ => None,
-                }
-            }
-
-            fn mass_matrix(p: &Params, x: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
-                let x: State = arr("state", x)?;
-                check_len("mass matrix", out, #nn_l)?;
-                let mut m = [[0.0; #n_l]; #n_l];
-                mass_matrix(p, &x, &mut m);
-                ::runtime::model::flatten(&m, out);
-                Ok(())
-            }
-
-            fn forcing(p: &Params, x: &[f64], u: &[f64], ud: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
-                let x: State = arr("state", x)?;
-                let u: Inputs = arr("inputs", u)?;
-                let ud: Inputs = arr("input rates", ud)?;
-                let mut o = [0.0; #n_l];
-                check_len("forcing", out, #n_l)?;
-                forcing(p, &x, &u, &ud, &mut o);
-                out.copy_from_slice(&o);
-                Ok(())
-            }
-
-            fn rhs(p: &Params, x: &[f64], u: &[f64], ud: &[f64], dx: &mut [f64]) -> Result<(), ModelError> {
-                let x: State = arr("state", x)?;
-                let u: Inputs = arr("inputs", u)?;
-                let ud: Inputs = arr("input rates", ud)?;
-                check_len("state derivative", dx, #ns_l)?;
-                let mut d = [0.0; #ns_l];
-                rhs(p, &x, &u, &ud, &mut d)?;
-                dx.copy_from_slice(&d);
-                Ok(())
-            }
-
-            type Prepared = Prepared;
-            fn prepare(p: &Params) -> Prepared {
-                Prepared::new(p)
-            }
-            fn rhs_prepared(pp: &Prepared, x: &[f64], u: &[f64], ud: &[f64], dx: &mut [f64]) -> Result<(), ModelError> {
-                let x: &State = as_array("state", x)?;
-                let u: &Inputs = as_array("inputs", u)?;
-                let ud: &Inputs = as_array("input rates", ud)?;
-                let dx: &mut State = as_array_mut("state derivative", dx)?;
-                rhs_prepared(pp, x, u, ud, dx)
-            }
-
-            fn energy(p: &Params, x: &[f64], u: &[f64]) -> Result<f64, ModelError> {
-                let x: State = arr("state", x)?;
-                let u: Inputs = arr("inputs", u)?;
-                Ok(energy(p, &x, &u))
-            }
-        }
+        #model_impl
     };
     let parsed: syn::File = syn::parse2(file)
         .map_err(|e| format!("generated code for `{}` does not parse: {e}", layout.model))?;
