@@ -16,7 +16,7 @@ use crate::system::System;
 use expr::{ExprId, Func, Node, Pool, SymId, Q};
 use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 mod module;
 pub mod tape;
@@ -269,6 +269,65 @@ fn split_product(params: &std::collections::BTreeSet<ExprId>, factors: &[(ExprId
     (pp, pw)
 }
 
+/// The names of the layout's symbols by their nodes, and the parameters' nodes.
+fn named_symbols(pool: &mut Pool, layout: &Layout) -> (BTreeMap<ExprId, TokenStream>, BTreeSet<ExprId>) {
+    let mut names = BTreeMap::new();
+    let mut params = std::collections::BTreeSet::new();
+    for (s, (v, id)) in &layout.vars {
+        let e = pool.sym_expr(*s);
+        names.insert(e, quote!(#id));
+        if matches!(v, Var::Param(_)) {
+            params.insert(e);
+        }
+    }
+    (names, params)
+}
+
+/// The sines and cosines among `temps` by argument, each with both ids (the sine's and the
+/// cosine's, interning the partner).
+fn trig_partners(pool: &mut Pool, temps: &[ExprId]) -> BTreeMap<ExprId, (ExprId, ExprId)> {
+    // Sines and cosines by argument, with the partner's id.
+    let mut trig: BTreeMap<ExprId, (ExprId, ExprId)> = BTreeMap::new();
+    for &t in temps {
+        if let Node::Func(Func::Sin | Func::Cos, arg) = pool.node(t).clone() {
+            let sn = pool.func(Func::Sin, arg);
+            let cn = pool.func(Func::Cos, arg);
+            trig.entry(arg).or_insert((sn, cn));
+        }
+    }
+    trig
+}
+
+/// How often each parameter product (of degree ≥ 2, short of the whole product) and each
+/// integer power (k ≥ 2) occurs in the products the outputs reach.
+type SharedCounts = (BTreeMap<Vec<(ExprId, Q)>, usize>, BTreeMap<(ExprId, u64), usize>);
+
+/// The [`SharedCounts`] of the nodes `outs` reach.
+fn shared_counts(pool: &Pool, params: &BTreeSet<ExprId>, outs: &[ExprId]) -> SharedCounts {
+    // Shared parameter products and powers, over the nodes the outputs reach.
+    let mut pp_count: BTreeMap<Vec<(ExprId, Q)>, usize> = BTreeMap::new();
+    let mut pw_count: BTreeMap<(ExprId, u64), usize> = BTreeMap::new();
+    let mut seen = std::collections::BTreeSet::new();
+    let mut stack: Vec<ExprId> = outs.to_vec();
+    while let Some(e) = stack.pop() {
+        if !seen.insert(e) {
+            continue;
+        }
+        if let Node::Mul { factors, .. } = pool.node(e) {
+            let (pp, pw) = split_product(params, factors);
+            let deg: i64 = pp.iter().map(|(_, x)| x.to_i64().unwrap_or(1)).sum();
+            if deg >= 2 && pp.len() < factors.len() {
+                *pp_count.entry(pp).or_default() += 1;
+            }
+            for k in pw {
+                *pw_count.entry(k).or_default() += 1;
+            }
+        }
+        stack.extend(pool.args(e));
+    }
+    (pp_count, pw_count)
+}
+
 impl<'a> Program<'a> {
     /// Temporaries for `outs`: names for the symbols; products of parameters and integer
     /// powers shared by several products (`par1 = m R²`, `cos_theta_2 = cos θ²`); one
@@ -276,46 +335,10 @@ impl<'a> Program<'a> {
     /// sine or cosine may add a node to the pool; nothing else is created.
     fn new(pool: &'a mut Pool, layout: &Layout, outs: &[ExprId]) -> (Program<'a>, Lets) {
         let cse = pool.cse(outs);
-        let mut names = BTreeMap::new();
-        let mut params = std::collections::BTreeSet::new();
-        for (s, (v, id)) in &layout.vars {
-            let e = pool.sym_expr(*s);
-            names.insert(e, quote!(#id));
-            if matches!(v, Var::Param(_)) {
-                params.insert(e);
-            }
-        }
-        // Sines and cosines by argument, with the partner's id.
-        let mut trig: BTreeMap<ExprId, (ExprId, ExprId)> = BTreeMap::new();
-        for &t in &cse.temps {
-            if let Node::Func(Func::Sin | Func::Cos, arg) = pool.node(t).clone() {
-                let sn = pool.func(Func::Sin, arg);
-                let cn = pool.func(Func::Cos, arg);
-                trig.entry(arg).or_insert((sn, cn));
-            }
-        }
+        let (names, params) = named_symbols(pool, layout);
+        let trig = trig_partners(pool, &cse.temps);
         let pool: &'a Pool = pool;
-        // Shared parameter products and powers, over the nodes the outputs reach.
-        let mut pp_count: BTreeMap<Vec<(ExprId, Q)>, usize> = BTreeMap::new();
-        let mut pw_count: BTreeMap<(ExprId, u64), usize> = BTreeMap::new();
-        let mut seen = std::collections::BTreeSet::new();
-        let mut stack: Vec<ExprId> = outs.to_vec();
-        while let Some(e) = stack.pop() {
-            if !seen.insert(e) {
-                continue;
-            }
-            if let Node::Mul { factors, .. } = pool.node(e) {
-                let (pp, pw) = split_product(&params, factors);
-                let deg: i64 = pp.iter().map(|(_, x)| x.to_i64().unwrap_or(1)).sum();
-                if deg >= 2 && pp.len() < factors.len() {
-                    *pp_count.entry(pp).or_default() += 1;
-                }
-                for k in pw {
-                    *pw_count.entry(k).or_default() += 1;
-                }
-            }
-            stack.extend(pool.args(e));
-        }
+        let (pp_count, pw_count) = shared_counts(pool, &params, outs);
         let mut p = Program {
             pool,
             names,
@@ -326,6 +349,14 @@ impl<'a> Program<'a> {
         };
         let mut body = Lets::default();
         let mut fixed = ParamOnly::new(&params);
+        p.name_param_products(&mut body, pp_count);
+        let pending = p.name_symbol_powers(&mut body, &mut fixed, pw_count);
+        p.name_temps(&mut body, &mut fixed, &cse.temps, &trig, &pending);
+        (p, body)
+    }
+
+    /// `let parK = …;` for every parameter product shared by two or more products.
+    fn name_param_products(&mut self, body: &mut Lets, pp_count: BTreeMap<Vec<(ExprId, Q)>, usize>) {
         let mut k = 0;
         for (pp, c) in pp_count {
             if c < 2 {
@@ -333,10 +364,21 @@ impl<'a> Program<'a> {
             }
             k += 1;
             let name = format_ident!("par{}", k as usize);
-            let v = p.product(&pp);
+            let v = self.product(&pp);
             body.push(&[&name], quote!(let #name = #v;), true);
-            p.param_products.insert(pp, quote!(#name));
+            self.param_products.insert(pp, quote!(#name));
         }
+    }
+
+    /// Names the powers shared by two or more products whose base is already named; returns
+    /// the others, to be named after their base.
+    fn name_symbol_powers(
+        &mut self,
+        body: &mut Lets,
+        fixed: &mut ParamOnly<'_>,
+        pw_count: BTreeMap<(ExprId, u64), usize>,
+    ) -> Vec<(ExprId, u64)> {
+        let pool = self.pool;
         let shared: Vec<(ExprId, u64)> = pw_count
             .into_iter()
             .filter(|(_, c)| *c >= 2)
@@ -345,17 +387,31 @@ impl<'a> Program<'a> {
         // Powers of bases that already have names (symbols) now; the others after their base.
         let mut pending: Vec<(ExprId, u64)> = Vec::new();
         for &(b, kk) in &shared {
-            if p.names.contains_key(&b) {
+            if self.names.contains_key(&b) {
                 let only = fixed.test(pool, b);
-                p.name_power(&mut body, b, kk, only);
+                self.name_power(body, b, kk, only);
             } else {
                 pending.push((b, kk));
             }
         }
+        pending
+    }
+
+    /// Names the temporaries not named yet, in id order: one `sin_cos` per angle, `tmpN` for
+    /// the rest, each followed by the pending shared powers of it.
+    fn name_temps(
+        &mut self,
+        body: &mut Lets,
+        fixed: &mut ParamOnly<'_>,
+        temps: &[ExprId],
+        trig: &BTreeMap<ExprId, (ExprId, ExprId)>,
+        pending: &[(ExprId, u64)],
+    ) {
+        let pool = self.pool;
         let mut k = 0usize;
         let mut angles = 0usize;
-        for &t in &cse.temps {
-            if p.names.contains_key(&t) {
+        for &t in temps {
+            if self.names.contains_key(&t) {
                 continue;
             }
             if let Node::Func(Func::Sin | Func::Cos, arg) = pool.node(t).clone() {
@@ -370,35 +426,34 @@ impl<'a> Program<'a> {
                         (format_ident!("sin_{}", angles), format_ident!("cos_{}", angles))
                     }
                 };
-                let a = p.emit(arg);
+                let a = self.emit(arg);
                 let only = fixed.test(pool, arg);
                 body.push(
                     &[&sn, &cn],
                     quote!(let (#sn, #cn) = ::runtime::math::sin_cos(#a);),
                     only,
                 );
-                p.names.insert(se, quote!(#sn));
-                p.names.insert(ce, quote!(#cn));
-                for &(b, kk) in &pending {
+                self.names.insert(se, quote!(#sn));
+                self.names.insert(ce, quote!(#cn));
+                for &(b, kk) in pending {
                     if b == se || b == ce {
-                        p.name_power(&mut body, b, kk, only);
+                        self.name_power(body, b, kk, only);
                     }
                 }
                 continue;
             }
             k += 1;
             let name = format_ident!("tmp{}", k);
-            let v = p.emit_node(t);
+            let v = self.emit_node(t);
             let only = fixed.test(pool, t);
             body.push(&[&name], quote!(let #name = #v;), only);
-            p.names.insert(t, quote!(#name));
-            for &(b, kk) in &pending {
+            self.names.insert(t, quote!(#name));
+            for &(b, kk) in pending {
                 if b == t {
-                    p.name_power(&mut body, b, kk, only);
+                    self.name_power(body, b, kk, only);
                 }
             }
         }
-        (p, body)
     }
 
     /// `let NAME_k = b * b …;` for a shared power of a named base.
@@ -485,98 +540,8 @@ impl<'a> Program<'a> {
             }
             Node::Sym(_) => self.emit(e),
             Node::Pi => quote!(::core::f64::consts::PI),
-            Node::Add { constant, terms } => {
-                let mut ts = TokenStream::new();
-                let mut first = true;
-                if !constant.is_zero() {
-                    ts = q_lit(&constant.abs());
-                    if constant.is_negative() {
-                        ts = quote!(-#ts);
-                    }
-                    first = false;
-                }
-                for (t, c) in terms.iter() {
-                    let mag = c.abs();
-                    // A product term needs no parentheses in a sum (* binds tighter).
-                    let term = if matches!(self.pool.node(*t), Node::Mul { coeff, .. } if !coeff.is_negative())
-                        && !self.names.contains_key(t)
-                    {
-                        self.emit(*t)
-                    } else {
-                        self.factor(*t)
-                    };
-                    let body = if mag.is_one() {
-                        term
-                    } else {
-                        let l = q_lit(&mag);
-                        quote!(#l * #term)
-                    };
-                    ts = match (first, c.is_negative()) {
-                        (true, false) => body,
-                        (true, true) => quote!(-#body),
-                        (false, false) => quote!(#ts + #body),
-                        (false, true) => quote!(#ts - #body),
-                    };
-                    first = false;
-                }
-                ts
-            }
-            Node::Mul { coeff, factors } => {
-                let mut num: Vec<TokenStream> = Vec::new();
-                let mut den: Vec<TokenStream> = Vec::new();
-                if !coeff.abs().is_one() {
-                    num.push(q_lit(&coeff.abs()));
-                }
-                let (pp, _) = split_product(&self.params, &factors);
-                let shared = self.param_products.get(&pp).filter(|_| pp.len() < factors.len());
-                if let Some(n) = shared {
-                    num.push(n.clone());
-                }
-                for (b, x) in factors.iter() {
-                    if shared.is_some() && pp.iter().any(|(pb, _)| pb == b) {
-                        continue;
-                    }
-                    let neg = x.is_negative();
-                    let (target, x) = if neg {
-                        (&mut den, x.abs())
-                    } else {
-                        (&mut num, x.clone())
-                    };
-                    if x.is_integer() {
-                        let k = x.to_i64().unwrap_or(1) as u64;
-                        let pw = self.power(*b, k);
-                        // `a / (r * r)`: a power written out as a product is one divisor.
-                        let written_out = k >= 2 && pw.to_string().contains('*');
-                        target.push(if neg && written_out { quote!((#pw)) } else { pw });
-                    } else if x == Q::frac(1, 2) {
-                        let v = self.emit(*b);
-                        target.push(quote!(::runtime::math::sqrt(#v)));
-                    } else {
-                        let v = self.emit(*b);
-                        let l = q_lit(&x);
-                        target.push(quote!(::runtime::math::powf(#v, #l)));
-                    }
-                }
-                let mut ts = match num.split_first() {
-                    Some((h, rest)) => {
-                        let mut t = h.clone();
-                        for r in rest {
-                            t = quote!(#t * #r);
-                        }
-                        t
-                    }
-                    None => quote!(1.0),
-                };
-                for d in den {
-                    ts = quote!(#ts / #d);
-                }
-                // Unary minus binds tighter than * and /, and negation is exact: −a·b/c.
-                if coeff.is_negative() {
-                    quote!(-#ts)
-                } else {
-                    ts
-                }
-            }
+            Node::Add { constant, terms } => self.emit_sum(&constant, &terms),
+            Node::Mul { coeff, factors } => self.emit_product(&coeff, &factors),
             Node::Func(f, a) => {
                 let v = self.emit(a);
                 match f {
@@ -594,6 +559,109 @@ impl<'a> Program<'a> {
                 quote!(::runtime::math::atan2(#y, #x))
             }
         }
+    }
+
+    /// A sum: the constant first, then each term with its sign and magnitude.
+    fn emit_sum(&self, constant: &Q, terms: &[(ExprId, Q)]) -> TokenStream {
+        let mut ts = TokenStream::new();
+        let mut first = true;
+        if !constant.is_zero() {
+            ts = q_lit(&constant.abs());
+            if constant.is_negative() {
+                ts = quote!(-#ts);
+            }
+            first = false;
+        }
+        for (t, c) in terms.iter() {
+            let mag = c.abs();
+            // A product term needs no parentheses in a sum (* binds tighter).
+            let term = if matches!(self.pool.node(*t), Node::Mul { coeff, .. } if !coeff.is_negative())
+                && !self.names.contains_key(t)
+            {
+                self.emit(*t)
+            } else {
+                self.factor(*t)
+            };
+            let body = if mag.is_one() {
+                term
+            } else {
+                let l = q_lit(&mag);
+                quote!(#l * #term)
+            };
+            ts = match (first, c.is_negative()) {
+                (true, false) => body,
+                (true, true) => quote!(-#body),
+                (false, false) => quote!(#ts + #body),
+                (false, true) => quote!(#ts - #body),
+            };
+            first = false;
+        }
+        ts
+    }
+
+    /// A product: its numerator factors joined by `*`, then `/` each divisor.
+    fn emit_product(&self, coeff: &Q, factors: &[(ExprId, Q)]) -> TokenStream {
+        let (num, den) = self.product_factors(coeff, factors);
+        let mut ts = match num.split_first() {
+            Some((h, rest)) => {
+                let mut t = h.clone();
+                for r in rest {
+                    t = quote!(#t * #r);
+                }
+                t
+            }
+            None => quote!(1.0),
+        };
+        for d in den {
+            ts = quote!(#ts / #d);
+        }
+        // Unary minus binds tighter than * and /, and negation is exact: −a·b/c.
+        if coeff.is_negative() {
+            quote!(-#ts)
+        } else {
+            ts
+        }
+    }
+
+    /// The numerator and denominator factors of a product (the coefficient's magnitude, a
+    /// shared parameter product, the powers, square roots and real powers).
+    fn product_factors(&self, coeff: &Q, factors: &[(ExprId, Q)]) -> (Vec<TokenStream>, Vec<TokenStream>) {
+        let mut num: Vec<TokenStream> = Vec::new();
+        let mut den: Vec<TokenStream> = Vec::new();
+        if !coeff.abs().is_one() {
+            num.push(q_lit(&coeff.abs()));
+        }
+        let (pp, _) = split_product(&self.params, factors);
+        let shared = self.param_products.get(&pp).filter(|_| pp.len() < factors.len());
+        if let Some(n) = shared {
+            num.push(n.clone());
+        }
+        for (b, x) in factors.iter() {
+            if shared.is_some() && pp.iter().any(|(pb, _)| pb == b) {
+                continue;
+            }
+            let neg = x.is_negative();
+            let (target, x) = if neg {
+                (&mut den, x.abs())
+            } else {
+                (&mut num, x.clone())
+            };
+            if x.is_integer() {
+                let k = x.to_i64().unwrap_or(1) as u64;
+                let pw = self.power(*b, k);
+                // `a / (r * r)`: a power written out as a product is one divisor.
+                let written_out = k >= 2 && pw.to_string().contains('*');
+                target.push(if neg && written_out { quote!((#pw)) } else { pw });
+            } else if x == Q::frac(1, 2) {
+                let v = self.emit(*b);
+                target.push(quote!(::runtime::math::sqrt(#v)));
+            } else {
+                let v = self.emit(*b);
+                let l = q_lit(&x);
+                target.push(quote!(::runtime::math::powf(#v, #l)));
+            }
+        }
+        (num, den)
     }
 }
 
@@ -755,32 +823,8 @@ pub fn bodies(
     let layout = Layout::new(sys, eqs);
     let us = input_symbols(sys, eqs);
     let force = generalized_force(sys, eqs, &us);
-    let mut rate_syms = crate::report::velocity_symbols(sys);
-    for &u in &us {
-        let s = sys.sym_of(u);
-        rate_syms.push(s);
-        if let Some(d) = sys.pool.existing_dt(s) {
-            rate_syms.push(d);
-        }
-    }
-    rate_syms.sort();
-    rate_syms.dedup();
-    // The forcing as the report prints N̄: collected by products of rates and inputs, each
-    // coefficient a function of q with its common factors pulled out, so a product of rates
-    // is multiplied once per monomial rather than once per term.
-    // (Not in the DAG form: collecting would expand it.)
-    let dag = sys.form == crate::form::Form::Dag;
-    let force: Vec<ExprId> = force
-        .iter()
-        .map(|&f| {
-            if dag {
-                return f;
-            }
-            let terms = crate::report::collected(&mut sys.pool, f, &rate_syms);
-            let parts: Vec<ExprId> = terms.into_iter().map(|(m, c)| sys.pool.mul2(m, c)).collect();
-            sys.pool.add(&parts)
-        })
-        .collect();
+    let rate_syms = rate_symbols(sys, &us);
+    let force = collected_force(sys, &force, &rate_syms);
     let (n, nc) = (layout.n_independent, layout.n_coords);
     let pool = &mut sys.pool;
     let out = format_ident!("out");
@@ -789,43 +833,8 @@ pub fn bodies(
     let velocities = straight_line(pool, &layout, &eqs.velocity_map, &vector_places(&out, nc, 0))?;
     let energy_ident = format_ident!("energy");
     let energy = straight_line(pool, &layout, &[eqs.energy], &[quote!(let #energy_ident)])?;
-    // The fused right-hand side: one program for q̇, M̄ and F.
-    let (dx, mm, f) = (format_ident!("dx"), format_ident!("mm"), format_ident!("f"));
-    let mut outs: Vec<ExprId> = eqs.velocity_map.clone();
-    let mut places = vector_places(&dx, nc, 0);
-    outs.extend(&eqs.mass.data);
-    places.extend(matrix_places(&mm, n, n));
-    outs.extend(&force);
-    places.extend(vector_places(&f, n, 0));
-    let rhs_prog = program(pool, &layout, &outs, &places)?;
-    let rhs = rhs_prog.whole();
-    let rhs_pre = {
-        let (bind, pre) = (layout.param_bindings(pool, &outs)?, &rhs_prog.lets.pre);
-        quote!(#bind #pre)
-    };
-    let rhs_rest = {
-        let Straight { bind, lets, assigns } = &rhs_prog;
-        let rest = &lets.rest;
-        quote!(#bind #rest #assigns)
-    };
-    let rhs_hoisted = rhs_prog.lets.hoisted.clone();
-    let mut lin = Vec::new();
-    for an in analyses.iter().take(linear.len()) {
-        let (k, ni, no) = (an.a.rows, an.b.cols, an.c.rows);
-        let (a, b, c, d) = (
-            format_ident!("a"),
-            format_ident!("b"),
-            format_ident!("c"),
-            format_ident!("d"),
-        );
-        let mut outs: Vec<ExprId> = an.a.data.clone();
-        let mut places = matrix_places(&a, k, k);
-        for (mat, id, r, cc) in [(&an.b, &b, k, ni), (&an.c, &c, no, k), (&an.d, &d, no, ni)] {
-            outs.extend(mat.data.iter().copied());
-            places.extend(matrix_places(id, r, cc));
-        }
-        lin.push(straight_line(pool, &layout, &outs, &places)?);
-    }
+    let (rhs, rhs_pre, rhs_hoisted, rhs_rest) = rhs_bodies(pool, &layout, eqs, &force)?;
+    let lin = linear_bodies(pool, &layout, analyses, linear.len())?;
     Ok(Bodies {
         fingerprint,
         layout,
@@ -839,6 +848,101 @@ pub fn bodies(
         rhs_rest,
         linear: lin,
     })
+}
+
+/// The symbols the forcing is collected by: the velocity symbols, the inputs and their
+/// rates, sorted and without repeats.
+fn rate_symbols(sys: &System, us: &[ExprId]) -> Vec<SymId> {
+    let mut rate_syms = crate::report::velocity_symbols(sys);
+    for &u in us {
+        let s = sys.sym_of(u);
+        rate_syms.push(s);
+        if let Some(d) = sys.pool.existing_dt(s) {
+            rate_syms.push(d);
+        }
+    }
+    rate_syms.sort();
+    rate_syms.dedup();
+    rate_syms
+}
+
+/// The forcing as the report prints N̄ (unchanged in the DAG form).
+fn collected_force(sys: &mut System, force: &[ExprId], rate_syms: &[SymId]) -> Vec<ExprId> {
+    // The forcing as the report prints N̄: collected by products of rates and inputs, each
+    // coefficient a function of q with its common factors pulled out, so a product of rates
+    // is multiplied once per monomial rather than once per term.
+    // (Not in the DAG form: collecting would expand it.)
+    let dag = sys.form == crate::form::Form::Dag;
+    force
+        .iter()
+        .map(|&f| {
+            if dag {
+                return f;
+            }
+            let terms = crate::report::collected(&mut sys.pool, f, rate_syms);
+            let parts: Vec<ExprId> = terms.into_iter().map(|(m, c)| sys.pool.mul2(m, c)).collect();
+            sys.pool.add(&parts)
+        })
+        .collect()
+}
+
+/// The fused right-hand side's bodies: whole, the prepared part (parameter bindings and
+/// parameter-only temporaries), the names that part hoists, and the rest.
+fn rhs_bodies(
+    pool: &mut Pool,
+    layout: &Layout,
+    eqs: &Equations,
+    force: &[ExprId],
+) -> Result<(TokenStream, TokenStream, Vec<Ident>, TokenStream), String> {
+    let (n, nc) = (layout.n_independent, layout.n_coords);
+    // The fused right-hand side: one program for q̇, M̄ and F.
+    let (dx, mm, f) = (format_ident!("dx"), format_ident!("mm"), format_ident!("f"));
+    let mut outs: Vec<ExprId> = eqs.velocity_map.clone();
+    let mut places = vector_places(&dx, nc, 0);
+    outs.extend(&eqs.mass.data);
+    places.extend(matrix_places(&mm, n, n));
+    outs.extend(force);
+    places.extend(vector_places(&f, n, 0));
+    let rhs_prog = program(pool, layout, &outs, &places)?;
+    let rhs = rhs_prog.whole();
+    let rhs_pre = {
+        let (bind, pre) = (layout.param_bindings(pool, &outs)?, &rhs_prog.lets.pre);
+        quote!(#bind #pre)
+    };
+    let rhs_rest = {
+        let Straight { bind, lets, assigns } = &rhs_prog;
+        let rest = &lets.rest;
+        quote!(#bind #rest #assigns)
+    };
+    let rhs_hoisted = rhs_prog.lets.hoisted.clone();
+    Ok((rhs, rhs_pre, rhs_hoisted, rhs_rest))
+}
+
+/// The bodies of the first `n_linear` linear models: A, B, C, D into `a`, `b`, `c`, `d`.
+fn linear_bodies(
+    pool: &mut Pool,
+    layout: &Layout,
+    analyses: &[Analysis],
+    n_linear: usize,
+) -> Result<Vec<TokenStream>, String> {
+    let mut lin = Vec::new();
+    for an in analyses.iter().take(n_linear) {
+        let (k, ni, no) = (an.a.rows, an.b.cols, an.c.rows);
+        let (a, b, c, d) = (
+            format_ident!("a"),
+            format_ident!("b"),
+            format_ident!("c"),
+            format_ident!("d"),
+        );
+        let mut outs: Vec<ExprId> = an.a.data.clone();
+        let mut places = matrix_places(&a, k, k);
+        for (mat, id, r, cc) in [(&an.b, &b, k, ni), (&an.c, &c, no, k), (&an.d, &d, no, ni)] {
+            outs.extend(mat.data.iter().copied());
+            places.extend(matrix_places(id, r, cc));
+        }
+        lin.push(straight_line(pool, layout, &outs, &places)?);
+    }
+    Ok(lin)
 }
 
 /// The generated linear models: each model's function, its `LINEAR` entry and its arm of the
