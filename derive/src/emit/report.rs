@@ -68,6 +68,23 @@ pub fn report(sys: &mut System, eqs: &Equations, fmt: Format) -> String {
     let mut out = String::new();
     let ind = names(sys, &eqs.independent);
     let all = names(sys, &eqs.coords);
+    header(&mut out, sys, eqs, &ind, &all);
+    let forces = if sys.forces.is_empty() {
+        Vec::new()
+    } else {
+        crate::forces::constraint_forces(sys, eqs)
+    };
+    let mut pr = Printer { sys, fmt };
+    pr.kinematics(&mut out, eqs, &all);
+    pr.mass_and_forcing(&mut out, eqs, &ind);
+    pr.inputs_and_remainder(&mut out, eqs, &ind);
+    pr.forces_and_energy(&mut out, eqs, &forces);
+    out
+}
+
+/// The report's header: the model's names, coordinates, prescribed rates and kinematic
+/// inputs, parameters and inputs.
+fn header(out: &mut String, sys: &System, eqs: &Equations, ind: &[String], all: &[String]) {
     let _ = writeln!(out, "model: {}", sys.name);
     if !sys.title.is_empty() {
         let _ = writeln!(out, "title: {}", sys.title);
@@ -110,81 +127,98 @@ pub fn report(sys: &mut System, eqs: &Equations, fmt: Format) -> String {
     if !sys.inputs.is_empty() {
         let _ = writeln!(out, "inputs: [{}]", eqs.input_names.join(", "));
     }
-    let forces = if sys.forces.is_empty() {
-        Vec::new()
-    } else {
-        crate::forces::constraint_forces(sys, eqs)
-    };
-    let pr = Printer { sys, fmt };
-    let _ = writeln!(out, "\nkinetic energy T = {}", pr.show(eqs.kinetic));
-    let _ = writeln!(out, "potential energy V = {}", pr.show(eqs.potential));
-    let _ = writeln!(out, "\nconstraints A(q) q' = 0:");
-    if eqs.constraint_matrix.rows == 0 {
-        let _ = writeln!(out, "  (none)");
+}
+
+impl Printer<'_> {
+    /// The energies, the constraint rows A(q) and the velocity map.
+    fn kinematics(&self, out: &mut String, eqs: &Equations, all: &[String]) {
+        let _ = writeln!(out, "\nkinetic energy T = {}", self.show(eqs.kinetic));
+        let _ = writeln!(out, "potential energy V = {}", self.show(eqs.potential));
+        let _ = writeln!(out, "\nconstraints A(q) q' = 0:");
+        if eqs.constraint_matrix.rows == 0 {
+            let _ = writeln!(out, "  (none)");
+        }
+        for (r, origin) in eqs.constraint_origins.iter().enumerate() {
+            let _ = writeln!(out, "  row {} ({origin}):", r + 1);
+            for (j, name) in all.iter().enumerate() {
+                let a = eqs.constraint_matrix.get(r, j);
+                if !self.sys.pool.is_zero(a) {
+                    let _ = writeln!(out, "    A[{}, {name}] = {}", r + 1, self.show(a));
+                }
+            }
+        }
+        let _ = writeln!(out, "\nvelocities q' = C(q) q2' + d:");
+        for (i, name) in all.iter().enumerate() {
+            let _ = writeln!(out, "  {name}' = {}", self.show(eqs.velocity_map[i]));
+        }
     }
-    for (r, origin) in eqs.constraint_origins.iter().enumerate() {
-        let _ = writeln!(out, "  row {} ({origin}):", r + 1);
-        for (j, name) in all.iter().enumerate() {
-            let a = eqs.constraint_matrix.get(r, j);
-            if !pr.sys.pool.is_zero(a) {
-                let _ = writeln!(out, "    A[{}, {name}] = {}", r + 1, pr.show(a));
+
+    /// The reduced equations' heading, the upper triangle of M̄ and N̄ collected by the
+    /// velocity symbols.
+    fn mass_and_forcing(&mut self, out: &mut String, eqs: &Equations, ind: &[String]) {
+        let _ = writeln!(out, "\nreduced equations M(q) q2'' + N(q, q2') = B u + R:");
+        let n = eqs.independent.len();
+        for i in 0..n {
+            for j in i..n {
+                let m = eqs.mass.get(i, j);
+                if !self.sys.pool.is_zero(m) {
+                    let _ = writeln!(out, "  M[{}, {}] = {}", ind[i], ind[j], self.show(m));
+                }
+            }
+        }
+        let vars = velocity_symbols(self.sys);
+        for (i, name) in ind.iter().enumerate() {
+            let terms = collected(&mut self.sys.pool, eqs.forcing[i], &vars);
+            if terms.is_empty() {
+                let _ = writeln!(out, "  N[{name}] = 0");
+                continue;
+            }
+            let _ = writeln!(out, "  N[{name}] =");
+            for (m, c) in terms {
+                let label = if self.sys.pool.is_one(m) {
+                    "1".to_string()
+                } else {
+                    self.show(m)
+                };
+                let _ = writeln!(out, "      [{label}]  {}", self.show(c));
             }
         }
     }
-    let _ = writeln!(out, "\nvelocities q' = C(q) q2' + d:");
-    for (i, name) in all.iter().enumerate() {
-        let _ = writeln!(out, "  {name}' = {}", pr.show(eqs.velocity_map[i]));
-    }
-    let _ = writeln!(out, "\nreduced equations M(q) q2'' + N(q, q2') = B u + R:");
-    let n = eqs.independent.len();
-    for i in 0..n {
-        for j in i..n {
-            let m = eqs.mass.get(i, j);
-            if !pr.sys.pool.is_zero(m) {
-                let _ = writeln!(out, "  M[{}, {}] = {}", ind[i], ind[j], pr.show(m));
+
+    /// The nonzero entries of B̄ and R.
+    fn inputs_and_remainder(&self, out: &mut String, eqs: &Equations, ind: &[String]) {
+        for (i, name) in ind.iter().enumerate() {
+            for (j, u) in eqs.input_names.iter().enumerate() {
+                let b = eqs.input.get(i, j);
+                if !self.sys.pool.is_zero(b) {
+                    let _ = writeln!(out, "  B[{name}, {u}] = {}", self.show(b));
+                }
+            }
+        }
+        for (i, name) in ind.iter().enumerate() {
+            let r = eqs.remainder[i];
+            if !self.sys.pool.is_zero(r) {
+                let _ = writeln!(out, "  R[{name}] = {}", self.show(r));
             }
         }
     }
-    let vars = velocity_symbols(pr.sys);
-    for (i, name) in ind.iter().enumerate() {
-        let terms = collected(&mut pr.sys.pool, eqs.forcing[i], &vars);
-        if terms.is_empty() {
-            let _ = writeln!(out, "  N[{name}] = 0");
-            continue;
-        }
-        let _ = writeln!(out, "  N[{name}] =");
-        for (m, c) in terms {
-            let label = if pr.sys.pool.is_one(m) {
-                "1".to_string()
-            } else {
-                pr.show(m)
-            };
-            let _ = writeln!(out, "      [{label}]  {}", pr.show(c));
-        }
-    }
-    for (i, name) in ind.iter().enumerate() {
-        for (j, u) in eqs.input_names.iter().enumerate() {
-            let b = eqs.input.get(i, j);
-            if !pr.sys.pool.is_zero(b) {
-                let _ = writeln!(out, "  B[{name}, {u}] = {}", pr.show(b));
+
+    /// The constraint forces (if any) and the total energy.
+    fn forces_and_energy(
+        &self,
+        out: &mut String,
+        eqs: &Equations,
+        forces: &[crate::forces::ConstraintForce],
+    ) {
+        if !forces.is_empty() {
+            let _ = writeln!(out, "\nconstraint forces, A_D^T lambda = (M q'' + N - B u)_D:");
+            for (k, f) in forces.iter().enumerate() {
+                let name = f.name.clone().unwrap_or_else(|| format!("lambda{}", k + 1));
+                let _ = writeln!(out, "  {name} ({}) = {}", f.origin, self.show(f.value));
             }
         }
+        let _ = writeln!(out, "\nenergy T + V = {}", self.show(eqs.energy));
     }
-    for (i, name) in ind.iter().enumerate() {
-        let r = eqs.remainder[i];
-        if !pr.sys.pool.is_zero(r) {
-            let _ = writeln!(out, "  R[{name}] = {}", pr.show(r));
-        }
-    }
-    if !forces.is_empty() {
-        let _ = writeln!(out, "\nconstraint forces, A_D^T lambda = (M q'' + N - B u)_D:");
-        for (k, f) in forces.iter().enumerate() {
-            let name = f.name.clone().unwrap_or_else(|| format!("lambda{}", k + 1));
-            let _ = writeln!(out, "  {name} ({}) = {}", f.origin, pr.show(f.value));
-        }
-    }
-    let _ = writeln!(out, "\nenergy T + V = {}", pr.show(eqs.energy));
-    out
 }
 
 /// Operation counts of the reduced equations (M̄, N̄, B̄, R) as trees and after CSE.
@@ -266,6 +300,34 @@ pub const MAX_LISTED_TEMPORARIES: usize = 20_000;
 fn dag_report(sys: &mut System, eqs: &Equations, fmt: Format) -> String {
     let ind = names(sys, &eqs.independent);
     let all = names(sys, &eqs.coords);
+    let d = dag_listing(sys, eqs, &ind, &all);
+    if fmt == Format::Json {
+        return dag_json(sys, eqs, &ind, &all, &d);
+    }
+    let mut out = String::new();
+    dag_header(&mut out, sys, eqs, &ind, &all);
+    dag_equations(&mut out, &d);
+    out
+}
+
+/// The reduced equations of a DAG-form model after CSE, as `dag_report` lists them.
+struct DagListing {
+    /// The outputs' names (`M[x, y]`, `N[x]`, `B[x, u]`, `R[x]`, `x'`).
+    labels: Vec<String>,
+    /// The operation counts as trees and after CSE.
+    tree: expr::OpCount,
+    ops: expr::OpCount,
+    /// How many temporaries the CSE has.
+    temporaries: usize,
+    /// Whether they are listed (at most [`MAX_LISTED_TEMPORARIES`]); if not, `temps` and
+    /// `exprs` are empty.
+    listed: bool,
+    temps: Vec<String>,
+    exprs: Vec<String>,
+}
+
+/// The outputs (upper triangle of M̄, N̄, the nonzero B̄ and R, the velocity map) after CSE.
+fn dag_listing(sys: &System, eqs: &Equations, ind: &[String], all: &[String]) -> DagListing {
     let mut labels: Vec<String> = Vec::new();
     let mut outs: Vec<ExprId> = Vec::new();
     let n = ind.len();
@@ -304,27 +366,42 @@ fn dag_report(sys: &mut System, eqs: &Equations, fmt: Format) -> String {
     } else {
         (Vec::new(), Vec::new())
     };
-    if fmt == Format::Json {
-        use serde_json::json;
-        let v = json!({
-            "model": sys.name,
-            "title": sys.title,
-            "source": sys.source,
-            "form": "dag",
-            "coordinates": all,
-            "independent": ind,
-            "parameters": sys.params.iter().map(|p| json!({
-                "name": p.name, "value": p.value, "unit": p.unit, "description": p.description
-            })).collect::<Vec<_>>(),
-            "inputs": eqs.input_names,
-            "constraints": eqs.constraint_origins,
-            "operations": { "trees": tree.total(), "cse": ops.total(), "temporaries": cse.temps.len() },
-            "temporaries": temps,
-            "outputs": labels.iter().zip(&exprs).map(|(l, e)| json!({ "name": l, "value": e })).collect::<Vec<_>>(),
-        });
-        return serde_json::to_string_pretty(&v).unwrap_or_default() + "\n";
+    DagListing {
+        labels,
+        tree,
+        ops,
+        temporaries: cse.temps.len(),
+        listed,
+        temps,
+        exprs,
     }
-    let mut out = String::new();
+}
+
+/// The JSON report of a DAG-form model.
+fn dag_json(sys: &System, eqs: &Equations, ind: &[String], all: &[String], d: &DagListing) -> String {
+    use serde_json::json;
+    let v = json!({
+        "model": sys.name,
+        "title": sys.title,
+        "source": sys.source,
+        "form": "dag",
+        "coordinates": all,
+        "independent": ind,
+        "parameters": sys.params.iter().map(|p| json!({
+            "name": p.name, "value": p.value, "unit": p.unit, "description": p.description
+        })).collect::<Vec<_>>(),
+        "inputs": eqs.input_names,
+        "constraints": eqs.constraint_origins,
+        "operations": { "trees": d.tree.total(), "cse": d.ops.total(), "temporaries": d.temporaries },
+        "temporaries": d.temps,
+        "outputs": d.labels.iter().zip(&d.exprs).map(|(l, e)| json!({ "name": l, "value": e })).collect::<Vec<_>>(),
+    });
+    serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
+}
+
+/// The DAG-form text report's header: names, form, coordinates, parameters, inputs and the
+/// constraint rows by origin.
+fn dag_header(out: &mut String, sys: &System, eqs: &Equations, ind: &[String], all: &[String]) {
     let _ = writeln!(out, "model: {}", sys.name);
     if !sys.title.is_empty() {
         let _ = writeln!(out, "title: {}", sys.title);
@@ -358,25 +435,29 @@ fn dag_report(sys: &mut System, eqs: &Equations, fmt: Format) -> String {
     for (r, origin) in eqs.constraint_origins.iter().enumerate() {
         let _ = writeln!(out, "  row {}: {origin}", r + 1);
     }
+}
+
+/// The DAG-form text report's equations: the operation counts, then (when listed) the
+/// temporaries and the outputs.
+fn dag_equations(out: &mut String, d: &DagListing) {
     let _ = writeln!(
         out,
         "\nreduced equations M(q) q2'' + N(q, q2') = B u + R and q' = C(q) q2' + d, after CSE:\n  {} ops as trees; {} with {} temporaries",
-        tree.total(),
-        ops,
-        cse.temps.len()
+        d.tree.total(),
+        d.ops,
+        d.temporaries
     );
-    if !listed {
+    if !d.listed {
         let _ = writeln!(
             out,
             "  (more than {MAX_LISTED_TEMPORARIES} temporaries: not listed; the generated code has every line)"
         );
-        return out;
+        return;
     }
-    for t in &temps {
+    for t in &d.temps {
         let _ = writeln!(out, "  {t}");
     }
-    for (l, e) in labels.iter().zip(&exprs) {
+    for (l, e) in d.labels.iter().zip(&d.exprs) {
         let _ = writeln!(out, "  {l} = {e}");
     }
-    out
 }

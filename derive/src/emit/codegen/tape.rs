@@ -143,60 +143,14 @@ impl Lowering {
     }
 
     fn expr(&mut self, e: &syn::Expr) -> Result<u32, String> {
-        use syn::{BinOp, Expr, UnOp};
+        use syn::{Expr, UnOp};
         Ok(match e {
             Expr::Paren(p) => self.expr(&p.expr)?,
             Expr::Group(g) => self.expr(&g.expr)?,
-            Expr::Lit(lit) => {
-                let v = match &lit.lit {
-                    syn::Lit::Float(f) => f.base10_parse::<f64>().map_err(|e| e.to_string())?,
-                    syn::Lit::Int(i) => i.base10_parse::<f64>().map_err(|e| e.to_string())?,
-                    other => return Err(format!("a literal `{}`", quote::quote!(#other))),
-                };
-                self.constant(v)
-            }
-            Expr::Path(p) => {
-                let text = quote::quote!(#p).to_string().replace(' ', "");
-                if text == "::core::f64::consts::PI" {
-                    self.constant(std::f64::consts::PI)
-                } else {
-                    *self
-                        .names
-                        .get(&text)
-                        .ok_or_else(|| format!("`{text}` is not bound"))?
-                }
-            }
-            Expr::Field(f) => {
-                let syn::Member::Named(name) = &f.member else {
-                    return Err("a tuple field".into());
-                };
-                let i = *self
-                    .params
-                    .get(&name.to_string())
-                    .ok_or_else(|| format!("`p.{name}` is not a parameter"))?;
-                self.push(Op::Load(Slot::Param(i)))
-            }
-            Expr::Index(ix) => {
-                let Expr::Path(p) = &*ix.expr else {
-                    return Err("an index into something other than x, u or ud".into());
-                };
-                let base = quote::quote!(#p).to_string();
-                let Expr::Lit(syn::ExprLit {
-                    lit: syn::Lit::Int(i),
-                    ..
-                }) = &*ix.index
-                else {
-                    return Err("an index that is not a literal".into());
-                };
-                let i: u32 = i.base10_parse().map_err(|e| e.to_string())?;
-                let slot = match base.as_str() {
-                    "x" => Slot::State(i),
-                    "u" => Slot::Input(i),
-                    "ud" => Slot::InputRate(i),
-                    other => return Err(format!("an index into `{other}`")),
-                };
-                self.push(Op::Load(slot))
-            }
+            Expr::Lit(lit) => self.literal(lit)?,
+            Expr::Path(p) => self.path(p)?,
+            Expr::Field(f) => self.field(f)?,
+            Expr::Index(ix) => self.index(ix)?,
             Expr::Unary(u) => match u.op {
                 UnOp::Neg(_) => {
                     let a = self.expr(&u.expr)?;
@@ -204,103 +158,176 @@ impl Lowering {
                 }
                 _ => return Err("a unary operator other than `-`".into()),
             },
-            Expr::Binary(b) => {
-                // A left-nested chain `((a + b) - c) + d` or `((a * b) * c) * d` is one
-                // instruction over its operands, folded in the same order (the intermediate
-                // results have no other use, so nothing else changes).
-                let additive = matches!(b.op, BinOp::Add(_) | BinOp::Sub(_));
-                let multiplicative = matches!(b.op, BinOp::Mul(_));
-                if additive || multiplicative {
-                    let mut chain: Vec<(bool, &syn::Expr)> = Vec::new();
-                    let mut cur: &syn::Expr = e;
-                    loop {
-                        match strip(cur) {
-                            Expr::Binary(bb)
-                                if (additive && matches!(bb.op, BinOp::Add(_) | BinOp::Sub(_)))
-                                    || (multiplicative && matches!(bb.op, BinOp::Mul(_))) =>
-                            {
-                                chain.push((matches!(bb.op, BinOp::Sub(_)), &bb.right));
-                                cur = &bb.left;
-                            }
-                            _ => break,
-                        }
-                    }
-                    let first = self.expr(cur)?;
-                    let mut rest = Vec::with_capacity(chain.len());
-                    for (sub, x) in chain.iter().rev() {
-                        rest.push((*sub, self.expr(x)?));
-                    }
-                    if rest.len() == 1 {
-                        let (sub, r) = rest[0];
-                        return Ok(self.push(match (additive, sub) {
-                            (true, false) => Op::Add(first, r),
-                            (true, true) => Op::Sub(first, r),
-                            _ => Op::Mul(first, r),
-                        }));
-                    }
-                    let start = self.tape.args.len() as u32;
-                    self.tape.args.push(first);
-                    for (sub, r) in &rest {
-                        self.tape
-                            .args
-                            .push(if additive { (r << 1) | u32::from(*sub) } else { *r });
-                    }
-                    let len = rest.len() as u32 + 1;
-                    return Ok(self.push(if additive {
-                        Op::Sum(start, len)
-                    } else {
-                        Op::Product(start, len)
-                    }));
-                }
-                let l = self.expr(&b.left)?;
-                let r = self.expr(&b.right)?;
-                self.push(match b.op {
-                    BinOp::Div(_) => Op::Div(l, r),
-                    _ => return Err("an unexpected binary operator".into()),
-                })
-            }
-            Expr::Call(c) => {
-                let name = path_name(&c.func).ok_or("a call of something other than ::runtime::math")?;
-                let arg = |l: &mut Lowering, k: usize| -> Result<u32, String> {
-                    l.expr(c.args.get(k).ok_or("too few arguments")?)
-                };
-                let f = |f: Func, l: &mut Lowering| -> Result<u32, String> {
-                    let a = arg(l, 0)?;
-                    Ok(l.push(Op::Call(f, a)))
-                };
-                match name.as_str() {
-                    "sin" => f(Func::Sin, self)?,
-                    "cos" => f(Func::Cos, self)?,
-                    "tan" => f(Func::Tan, self)?,
-                    "sqrt" => f(Func::Sqrt, self)?,
-                    "exp" => f(Func::Exp, self)?,
-                    "ln" => f(Func::Ln, self)?,
-                    "abs" => f(Func::Abs, self)?,
-                    "sign" => f(Func::Sign, self)?,
-                    "powi" => {
-                        let a = arg(self, 0)?;
-                        let syn::Expr::Lit(syn::ExprLit {
-                            lit: syn::Lit::Int(k),
-                            ..
-                        }) = &c.args[1]
-                        else {
-                            return Err("powi with an exponent that is not a literal".into());
-                        };
-                        let k: i32 = k.base10_parse().map_err(|e| e.to_string())?;
-                        self.push(Op::Powi(a, k))
-                    }
-                    "powf" => {
-                        let (a, b) = (arg(self, 0)?, arg(self, 1)?);
-                        self.push(Op::Powf(a, b))
-                    }
-                    "atan2" => {
-                        let (a, b) = (arg(self, 0)?, arg(self, 1)?);
-                        self.push(Op::Atan2(a, b))
-                    }
-                    other => return Err(format!("a call of `{other}`")),
-                }
-            }
+            Expr::Binary(b) => self.binary(e, b)?,
+            Expr::Call(c) => self.call(c)?,
             other => return Err(format!("an unexpected expression `{}`", quote::quote!(#other))),
+        })
+    }
+
+    /// A float or integer literal: a constant.
+    fn literal(&mut self, lit: &syn::ExprLit) -> Result<u32, String> {
+        let v = match &lit.lit {
+            syn::Lit::Float(f) => f.base10_parse::<f64>().map_err(|e| e.to_string())?,
+            syn::Lit::Int(i) => i.base10_parse::<f64>().map_err(|e| e.to_string())?,
+            other => return Err(format!("a literal `{}`", quote::quote!(#other))),
+        };
+        Ok(self.constant(v))
+    }
+
+    /// A path: π, or a name bound before.
+    fn path(&mut self, p: &syn::ExprPath) -> Result<u32, String> {
+        let text = quote::quote!(#p).to_string().replace(' ', "");
+        Ok(if text == "::core::f64::consts::PI" {
+            self.constant(std::f64::consts::PI)
+        } else {
+            *self
+                .names
+                .get(&text)
+                .ok_or_else(|| format!("`{text}` is not bound"))?
+        })
+    }
+
+    /// `p.NAME`: a load of the parameter.
+    fn field(&mut self, f: &syn::ExprField) -> Result<u32, String> {
+        let syn::Member::Named(name) = &f.member else {
+            return Err("a tuple field".into());
+        };
+        let i = *self
+            .params
+            .get(&name.to_string())
+            .ok_or_else(|| format!("`p.{name}` is not a parameter"))?;
+        Ok(self.push(Op::Load(Slot::Param(i))))
+    }
+
+    /// `x[i]`, `u[i]`, `ud[i]`: a load of the state, input or input rate.
+    fn index(&mut self, ix: &syn::ExprIndex) -> Result<u32, String> {
+        use syn::Expr;
+        let Expr::Path(p) = &*ix.expr else {
+            return Err("an index into something other than x, u or ud".into());
+        };
+        let base = quote::quote!(#p).to_string();
+        let Expr::Lit(syn::ExprLit {
+            lit: syn::Lit::Int(i),
+            ..
+        }) = &*ix.index
+        else {
+            return Err("an index that is not a literal".into());
+        };
+        let i: u32 = i.base10_parse().map_err(|e| e.to_string())?;
+        let slot = match base.as_str() {
+            "x" => Slot::State(i),
+            "u" => Slot::Input(i),
+            "ud" => Slot::InputRate(i),
+            other => return Err(format!("an index into `{other}`")),
+        };
+        Ok(self.push(Op::Load(slot)))
+    }
+
+    /// A binary operation `e`: a chain of `+`/`-` or of `*`, or a division.
+    fn binary(&mut self, e: &syn::Expr, b: &syn::ExprBinary) -> Result<u32, String> {
+        use syn::BinOp;
+        // A left-nested chain `((a + b) - c) + d` or `((a * b) * c) * d` is one
+        // instruction over its operands, folded in the same order (the intermediate
+        // results have no other use, so nothing else changes).
+        let additive = matches!(b.op, BinOp::Add(_) | BinOp::Sub(_));
+        let multiplicative = matches!(b.op, BinOp::Mul(_));
+        if additive || multiplicative {
+            return self.chain(e, additive, multiplicative);
+        }
+        let l = self.expr(&b.left)?;
+        let r = self.expr(&b.right)?;
+        Ok(self.push(match b.op {
+            BinOp::Div(_) => Op::Div(l, r),
+            _ => return Err("an unexpected binary operator".into()),
+        }))
+    }
+
+    /// A left-nested chain of `+`/`-` (`additive`) or of `*`: one `Add`, `Sub` or `Mul` for
+    /// two operands, else one `Sum` or `Product` over the operands in order.
+    fn chain(&mut self, e: &syn::Expr, additive: bool, multiplicative: bool) -> Result<u32, String> {
+        use syn::{BinOp, Expr};
+        let mut chain: Vec<(bool, &syn::Expr)> = Vec::new();
+        let mut cur: &syn::Expr = e;
+        loop {
+            match strip(cur) {
+                Expr::Binary(bb)
+                    if (additive && matches!(bb.op, BinOp::Add(_) | BinOp::Sub(_)))
+                        || (multiplicative && matches!(bb.op, BinOp::Mul(_))) =>
+                {
+                    chain.push((matches!(bb.op, BinOp::Sub(_)), &bb.right));
+                    cur = &bb.left;
+                }
+                _ => break,
+            }
+        }
+        let first = self.expr(cur)?;
+        let mut rest = Vec::with_capacity(chain.len());
+        for (sub, x) in chain.iter().rev() {
+            rest.push((*sub, self.expr(x)?));
+        }
+        if rest.len() == 1 {
+            let (sub, r) = rest[0];
+            return Ok(self.push(match (additive, sub) {
+                (true, false) => Op::Add(first, r),
+                (true, true) => Op::Sub(first, r),
+                _ => Op::Mul(first, r),
+            }));
+        }
+        let start = self.tape.args.len() as u32;
+        self.tape.args.push(first);
+        for (sub, r) in &rest {
+            self.tape
+                .args
+                .push(if additive { (r << 1) | u32::from(*sub) } else { *r });
+        }
+        let len = rest.len() as u32 + 1;
+        Ok(self.push(if additive {
+            Op::Sum(start, len)
+        } else {
+            Op::Product(start, len)
+        }))
+    }
+
+    /// A call of `::runtime::math::NAME`: one instruction over its arguments.
+    fn call(&mut self, c: &syn::ExprCall) -> Result<u32, String> {
+        let name = path_name(&c.func).ok_or("a call of something other than ::runtime::math")?;
+        let arg = |l: &mut Lowering, k: usize| -> Result<u32, String> {
+            l.expr(c.args.get(k).ok_or("too few arguments")?)
+        };
+        let f = |f: Func, l: &mut Lowering| -> Result<u32, String> {
+            let a = arg(l, 0)?;
+            Ok(l.push(Op::Call(f, a)))
+        };
+        Ok(match name.as_str() {
+            "sin" => f(Func::Sin, self)?,
+            "cos" => f(Func::Cos, self)?,
+            "tan" => f(Func::Tan, self)?,
+            "sqrt" => f(Func::Sqrt, self)?,
+            "exp" => f(Func::Exp, self)?,
+            "ln" => f(Func::Ln, self)?,
+            "abs" => f(Func::Abs, self)?,
+            "sign" => f(Func::Sign, self)?,
+            "powi" => {
+                let a = arg(self, 0)?;
+                let syn::Expr::Lit(syn::ExprLit {
+                    lit: syn::Lit::Int(k),
+                    ..
+                }) = &c.args[1]
+                else {
+                    return Err("powi with an exponent that is not a literal".into());
+                };
+                let k: i32 = k.base10_parse().map_err(|e| e.to_string())?;
+                self.push(Op::Powi(a, k))
+            }
+            "powf" => {
+                let (a, b) = (arg(self, 0)?, arg(self, 1)?);
+                self.push(Op::Powf(a, b))
+            }
+            "atan2" => {
+                let (a, b) = (arg(self, 0)?, arg(self, 1)?);
+                self.push(Op::Atan2(a, b))
+            }
+            other => return Err(format!("a call of `{other}`")),
         })
     }
 }
