@@ -16,8 +16,9 @@ use crate::system::System;
 use expr::{ExprId, Func, Node, Pool, SymId, Q};
 use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 
+mod module;
 pub mod tape;
 
 /// What a symbol is in the generated code.
@@ -268,6 +269,65 @@ fn split_product(params: &std::collections::BTreeSet<ExprId>, factors: &[(ExprId
     (pp, pw)
 }
 
+/// The names of the layout's symbols by their nodes, and the parameters' nodes.
+fn named_symbols(pool: &mut Pool, layout: &Layout) -> (BTreeMap<ExprId, TokenStream>, BTreeSet<ExprId>) {
+    let mut names = BTreeMap::new();
+    let mut params = std::collections::BTreeSet::new();
+    for (s, (v, id)) in &layout.vars {
+        let e = pool.sym_expr(*s);
+        names.insert(e, quote!(#id));
+        if matches!(v, Var::Param(_)) {
+            params.insert(e);
+        }
+    }
+    (names, params)
+}
+
+/// The sines and cosines among `temps` by argument, each with both ids (the sine's and the
+/// cosine's, interning the partner).
+fn trig_partners(pool: &mut Pool, temps: &[ExprId]) -> BTreeMap<ExprId, (ExprId, ExprId)> {
+    // Sines and cosines by argument, with the partner's id.
+    let mut trig: BTreeMap<ExprId, (ExprId, ExprId)> = BTreeMap::new();
+    for &t in temps {
+        if let Node::Func(Func::Sin | Func::Cos, arg) = pool.node(t).clone() {
+            let sn = pool.func(Func::Sin, arg);
+            let cn = pool.func(Func::Cos, arg);
+            trig.entry(arg).or_insert((sn, cn));
+        }
+    }
+    trig
+}
+
+/// How often each parameter product (of degree ≥ 2, short of the whole product) and each
+/// integer power (k ≥ 2) occurs in the products the outputs reach.
+type SharedCounts = (BTreeMap<Vec<(ExprId, Q)>, usize>, BTreeMap<(ExprId, u64), usize>);
+
+/// The [`SharedCounts`] of the nodes `outs` reach.
+fn shared_counts(pool: &Pool, params: &BTreeSet<ExprId>, outs: &[ExprId]) -> SharedCounts {
+    // Shared parameter products and powers, over the nodes the outputs reach.
+    let mut pp_count: BTreeMap<Vec<(ExprId, Q)>, usize> = BTreeMap::new();
+    let mut pw_count: BTreeMap<(ExprId, u64), usize> = BTreeMap::new();
+    let mut seen = std::collections::BTreeSet::new();
+    let mut stack: Vec<ExprId> = outs.to_vec();
+    while let Some(e) = stack.pop() {
+        if !seen.insert(e) {
+            continue;
+        }
+        if let Node::Mul { factors, .. } = pool.node(e) {
+            let (pp, pw) = split_product(params, factors);
+            let deg: i64 = pp.iter().map(|(_, x)| x.to_i64().unwrap_or(1)).sum();
+            if deg >= 2 && pp.len() < factors.len() {
+                *pp_count.entry(pp).or_default() += 1;
+            }
+            for k in pw {
+                *pw_count.entry(k).or_default() += 1;
+            }
+        }
+        stack.extend(pool.args(e));
+    }
+    (pp_count, pw_count)
+}
+
 impl<'a> Program<'a> {
     /// Temporaries for `outs`: names for the symbols; products of parameters and integer
     /// powers shared by several products (`par1 = m R²`, `cos_theta_2 = cos θ²`); one
@@ -275,46 +335,10 @@ impl<'a> Program<'a> {
     /// sine or cosine may add a node to the pool; nothing else is created.
     fn new(pool: &'a mut Pool, layout: &Layout, outs: &[ExprId]) -> (Program<'a>, Lets) {
         let cse = pool.cse(outs);
-        let mut names = BTreeMap::new();
-        let mut params = std::collections::BTreeSet::new();
-        for (s, (v, id)) in &layout.vars {
-            let e = pool.sym_expr(*s);
-            names.insert(e, quote!(#id));
-            if matches!(v, Var::Param(_)) {
-                params.insert(e);
-            }
-        }
-        // Sines and cosines by argument, with the partner's id.
-        let mut trig: BTreeMap<ExprId, (ExprId, ExprId)> = BTreeMap::new();
-        for &t in &cse.temps {
-            if let Node::Func(Func::Sin | Func::Cos, arg) = pool.node(t).clone() {
-                let sn = pool.func(Func::Sin, arg);
-                let cn = pool.func(Func::Cos, arg);
-                trig.entry(arg).or_insert((sn, cn));
-            }
-        }
+        let (names, params) = named_symbols(pool, layout);
+        let trig = trig_partners(pool, &cse.temps);
         let pool: &'a Pool = pool;
-        // Shared parameter products and powers, over the nodes the outputs reach.
-        let mut pp_count: BTreeMap<Vec<(ExprId, Q)>, usize> = BTreeMap::new();
-        let mut pw_count: BTreeMap<(ExprId, u64), usize> = BTreeMap::new();
-        let mut seen = std::collections::BTreeSet::new();
-        let mut stack: Vec<ExprId> = outs.to_vec();
-        while let Some(e) = stack.pop() {
-            if !seen.insert(e) {
-                continue;
-            }
-            if let Node::Mul { factors, .. } = pool.node(e) {
-                let (pp, pw) = split_product(&params, factors);
-                let deg: i64 = pp.iter().map(|(_, x)| x.to_i64().unwrap_or(1)).sum();
-                if deg >= 2 && pp.len() < factors.len() {
-                    *pp_count.entry(pp).or_default() += 1;
-                }
-                for k in pw {
-                    *pw_count.entry(k).or_default() += 1;
-                }
-            }
-            stack.extend(pool.args(e));
-        }
+        let (pp_count, pw_count) = shared_counts(pool, &params, outs);
         let mut p = Program {
             pool,
             names,
@@ -325,6 +349,14 @@ impl<'a> Program<'a> {
         };
         let mut body = Lets::default();
         let mut fixed = ParamOnly::new(&params);
+        p.name_param_products(&mut body, pp_count);
+        let pending = p.name_symbol_powers(&mut body, &mut fixed, pw_count);
+        p.name_temps(&mut body, &mut fixed, &cse.temps, &trig, &pending);
+        (p, body)
+    }
+
+    /// `let parK = …;` for every parameter product shared by two or more products.
+    fn name_param_products(&mut self, body: &mut Lets, pp_count: BTreeMap<Vec<(ExprId, Q)>, usize>) {
         let mut k = 0;
         for (pp, c) in pp_count {
             if c < 2 {
@@ -332,10 +364,21 @@ impl<'a> Program<'a> {
             }
             k += 1;
             let name = format_ident!("par{}", k as usize);
-            let v = p.product(&pp);
+            let v = self.product(&pp);
             body.push(&[&name], quote!(let #name = #v;), true);
-            p.param_products.insert(pp, quote!(#name));
+            self.param_products.insert(pp, quote!(#name));
         }
+    }
+
+    /// Names the powers shared by two or more products whose base is already named; returns
+    /// the others, to be named after their base.
+    fn name_symbol_powers(
+        &mut self,
+        body: &mut Lets,
+        fixed: &mut ParamOnly<'_>,
+        pw_count: BTreeMap<(ExprId, u64), usize>,
+    ) -> Vec<(ExprId, u64)> {
+        let pool = self.pool;
         let shared: Vec<(ExprId, u64)> = pw_count
             .into_iter()
             .filter(|(_, c)| *c >= 2)
@@ -344,17 +387,31 @@ impl<'a> Program<'a> {
         // Powers of bases that already have names (symbols) now; the others after their base.
         let mut pending: Vec<(ExprId, u64)> = Vec::new();
         for &(b, kk) in &shared {
-            if p.names.contains_key(&b) {
+            if self.names.contains_key(&b) {
                 let only = fixed.test(pool, b);
-                p.name_power(&mut body, b, kk, only);
+                self.name_power(body, b, kk, only);
             } else {
                 pending.push((b, kk));
             }
         }
+        pending
+    }
+
+    /// Names the temporaries not named yet, in id order: one `sin_cos` per angle, `tmpN` for
+    /// the rest, each followed by the pending shared powers of it.
+    fn name_temps(
+        &mut self,
+        body: &mut Lets,
+        fixed: &mut ParamOnly<'_>,
+        temps: &[ExprId],
+        trig: &BTreeMap<ExprId, (ExprId, ExprId)>,
+        pending: &[(ExprId, u64)],
+    ) {
+        let pool = self.pool;
         let mut k = 0usize;
         let mut angles = 0usize;
-        for &t in &cse.temps {
-            if p.names.contains_key(&t) {
+        for &t in temps {
+            if self.names.contains_key(&t) {
                 continue;
             }
             if let Node::Func(Func::Sin | Func::Cos, arg) = pool.node(t).clone() {
@@ -369,35 +426,34 @@ impl<'a> Program<'a> {
                         (format_ident!("sin_{}", angles), format_ident!("cos_{}", angles))
                     }
                 };
-                let a = p.emit(arg);
+                let a = self.emit(arg);
                 let only = fixed.test(pool, arg);
                 body.push(
                     &[&sn, &cn],
                     quote!(let (#sn, #cn) = ::runtime::math::sin_cos(#a);),
                     only,
                 );
-                p.names.insert(se, quote!(#sn));
-                p.names.insert(ce, quote!(#cn));
-                for &(b, kk) in &pending {
+                self.names.insert(se, quote!(#sn));
+                self.names.insert(ce, quote!(#cn));
+                for &(b, kk) in pending {
                     if b == se || b == ce {
-                        p.name_power(&mut body, b, kk, only);
+                        self.name_power(body, b, kk, only);
                     }
                 }
                 continue;
             }
             k += 1;
             let name = format_ident!("tmp{}", k);
-            let v = p.emit_node(t);
+            let v = self.emit_node(t);
             let only = fixed.test(pool, t);
             body.push(&[&name], quote!(let #name = #v;), only);
-            p.names.insert(t, quote!(#name));
-            for &(b, kk) in &pending {
+            self.names.insert(t, quote!(#name));
+            for &(b, kk) in pending {
                 if b == t {
-                    p.name_power(&mut body, b, kk, only);
+                    self.name_power(body, b, kk, only);
                 }
             }
         }
-        (p, body)
     }
 
     /// `let NAME_k = b * b …;` for a shared power of a named base.
@@ -484,98 +540,8 @@ impl<'a> Program<'a> {
             }
             Node::Sym(_) => self.emit(e),
             Node::Pi => quote!(::core::f64::consts::PI),
-            Node::Add { constant, terms } => {
-                let mut ts = TokenStream::new();
-                let mut first = true;
-                if !constant.is_zero() {
-                    ts = q_lit(&constant.abs());
-                    if constant.is_negative() {
-                        ts = quote!(-#ts);
-                    }
-                    first = false;
-                }
-                for (t, c) in terms.iter() {
-                    let mag = c.abs();
-                    // A product term needs no parentheses in a sum (* binds tighter).
-                    let term = if matches!(self.pool.node(*t), Node::Mul { coeff, .. } if !coeff.is_negative())
-                        && !self.names.contains_key(t)
-                    {
-                        self.emit(*t)
-                    } else {
-                        self.factor(*t)
-                    };
-                    let body = if mag.is_one() {
-                        term
-                    } else {
-                        let l = q_lit(&mag);
-                        quote!(#l * #term)
-                    };
-                    ts = match (first, c.is_negative()) {
-                        (true, false) => body,
-                        (true, true) => quote!(-#body),
-                        (false, false) => quote!(#ts + #body),
-                        (false, true) => quote!(#ts - #body),
-                    };
-                    first = false;
-                }
-                ts
-            }
-            Node::Mul { coeff, factors } => {
-                let mut num: Vec<TokenStream> = Vec::new();
-                let mut den: Vec<TokenStream> = Vec::new();
-                if !coeff.abs().is_one() {
-                    num.push(q_lit(&coeff.abs()));
-                }
-                let (pp, _) = split_product(&self.params, &factors);
-                let shared = self.param_products.get(&pp).filter(|_| pp.len() < factors.len());
-                if let Some(n) = shared {
-                    num.push(n.clone());
-                }
-                for (b, x) in factors.iter() {
-                    if shared.is_some() && pp.iter().any(|(pb, _)| pb == b) {
-                        continue;
-                    }
-                    let neg = x.is_negative();
-                    let (target, x) = if neg {
-                        (&mut den, x.abs())
-                    } else {
-                        (&mut num, x.clone())
-                    };
-                    if x.is_integer() {
-                        let k = x.to_i64().unwrap_or(1) as u64;
-                        let pw = self.power(*b, k);
-                        // `a / (r * r)`: a power written out as a product is one divisor.
-                        let written_out = k >= 2 && pw.to_string().contains('*');
-                        target.push(if neg && written_out { quote!((#pw)) } else { pw });
-                    } else if x == Q::frac(1, 2) {
-                        let v = self.emit(*b);
-                        target.push(quote!(::runtime::math::sqrt(#v)));
-                    } else {
-                        let v = self.emit(*b);
-                        let l = q_lit(&x);
-                        target.push(quote!(::runtime::math::powf(#v, #l)));
-                    }
-                }
-                let mut ts = match num.split_first() {
-                    Some((h, rest)) => {
-                        let mut t = h.clone();
-                        for r in rest {
-                            t = quote!(#t * #r);
-                        }
-                        t
-                    }
-                    None => quote!(1.0),
-                };
-                for d in den {
-                    ts = quote!(#ts / #d);
-                }
-                // Unary minus binds tighter than * and /, and negation is exact: −a·b/c.
-                if coeff.is_negative() {
-                    quote!(-#ts)
-                } else {
-                    ts
-                }
-            }
+            Node::Add { constant, terms } => self.emit_sum(&constant, &terms),
+            Node::Mul { coeff, factors } => self.emit_product(&coeff, &factors),
             Node::Func(f, a) => {
                 let v = self.emit(a);
                 match f {
@@ -593,6 +559,109 @@ impl<'a> Program<'a> {
                 quote!(::runtime::math::atan2(#y, #x))
             }
         }
+    }
+
+    /// A sum: the constant first, then each term with its sign and magnitude.
+    fn emit_sum(&self, constant: &Q, terms: &[(ExprId, Q)]) -> TokenStream {
+        let mut ts = TokenStream::new();
+        let mut first = true;
+        if !constant.is_zero() {
+            ts = q_lit(&constant.abs());
+            if constant.is_negative() {
+                ts = quote!(-#ts);
+            }
+            first = false;
+        }
+        for (t, c) in terms.iter() {
+            let mag = c.abs();
+            // A product term needs no parentheses in a sum (* binds tighter).
+            let term = if matches!(self.pool.node(*t), Node::Mul { coeff, .. } if !coeff.is_negative())
+                && !self.names.contains_key(t)
+            {
+                self.emit(*t)
+            } else {
+                self.factor(*t)
+            };
+            let body = if mag.is_one() {
+                term
+            } else {
+                let l = q_lit(&mag);
+                quote!(#l * #term)
+            };
+            ts = match (first, c.is_negative()) {
+                (true, false) => body,
+                (true, true) => quote!(-#body),
+                (false, false) => quote!(#ts + #body),
+                (false, true) => quote!(#ts - #body),
+            };
+            first = false;
+        }
+        ts
+    }
+
+    /// A product: its numerator factors joined by `*`, then `/` each divisor.
+    fn emit_product(&self, coeff: &Q, factors: &[(ExprId, Q)]) -> TokenStream {
+        let (num, den) = self.product_factors(coeff, factors);
+        let mut ts = match num.split_first() {
+            Some((h, rest)) => {
+                let mut t = h.clone();
+                for r in rest {
+                    t = quote!(#t * #r);
+                }
+                t
+            }
+            None => quote!(1.0),
+        };
+        for d in den {
+            ts = quote!(#ts / #d);
+        }
+        // Unary minus binds tighter than * and /, and negation is exact: −a·b/c.
+        if coeff.is_negative() {
+            quote!(-#ts)
+        } else {
+            ts
+        }
+    }
+
+    /// The numerator and denominator factors of a product (the coefficient's magnitude, a
+    /// shared parameter product, the powers, square roots and real powers).
+    fn product_factors(&self, coeff: &Q, factors: &[(ExprId, Q)]) -> (Vec<TokenStream>, Vec<TokenStream>) {
+        let mut num: Vec<TokenStream> = Vec::new();
+        let mut den: Vec<TokenStream> = Vec::new();
+        if !coeff.abs().is_one() {
+            num.push(q_lit(&coeff.abs()));
+        }
+        let (pp, _) = split_product(&self.params, factors);
+        let shared = self.param_products.get(&pp).filter(|_| pp.len() < factors.len());
+        if let Some(n) = shared {
+            num.push(n.clone());
+        }
+        for (b, x) in factors.iter() {
+            if shared.is_some() && pp.iter().any(|(pb, _)| pb == b) {
+                continue;
+            }
+            let neg = x.is_negative();
+            let (target, x) = if neg {
+                (&mut den, x.abs())
+            } else {
+                (&mut num, x.clone())
+            };
+            if x.is_integer() {
+                let k = x.to_i64().unwrap_or(1) as u64;
+                let pw = self.power(*b, k);
+                // `a / (r * r)`: a power written out as a product is one divisor.
+                let written_out = k >= 2 && pw.to_string().contains('*');
+                target.push(if neg && written_out { quote!((#pw)) } else { pw });
+            } else if x == Q::frac(1, 2) {
+                let v = self.emit(*b);
+                target.push(quote!(::runtime::math::sqrt(#v)));
+            } else {
+                let v = self.emit(*b);
+                let l = q_lit(&x);
+                target.push(quote!(::runtime::math::powf(#v, #l)));
+            }
+        }
+        (num, den)
     }
 }
 
@@ -671,11 +740,13 @@ fn names_list(v: &[String]) -> String {
     v.join(", ")
 }
 
-/// The hash of the code generator itself (this file and the CSE it relies on), part of every
-/// fingerprint: a change to how code is generated invalidates every compiled model.
+/// The hash of the code generator itself (this file, the module's sections in `module.rs` and
+/// the CSE it relies on), part of every fingerprint: a change to how code is generated
+/// invalidates every compiled model.
 fn generator_hash() -> u128 {
     expr::Fnv128::new()
         .str(include_str!("mod.rs"))
+        .str(include_str!("module.rs"))
         .str(include_str!("../../../../expr/src/cse.rs"))
         .finish()
 }
@@ -752,32 +823,8 @@ pub fn bodies(
     let layout = Layout::new(sys, eqs);
     let us = input_symbols(sys, eqs);
     let force = generalized_force(sys, eqs, &us);
-    let mut rate_syms = crate::report::velocity_symbols(sys);
-    for &u in &us {
-        let s = sys.sym_of(u);
-        rate_syms.push(s);
-        if let Some(d) = sys.pool.existing_dt(s) {
-            rate_syms.push(d);
-        }
-    }
-    rate_syms.sort();
-    rate_syms.dedup();
-    // The forcing as the report prints N̄: collected by products of rates and inputs, each
-    // coefficient a function of q with its common factors pulled out, so a product of rates
-    // is multiplied once per monomial rather than once per term.
-    // (Not in the DAG form: collecting would expand it.)
-    let dag = sys.form == crate::form::Form::Dag;
-    let force: Vec<ExprId> = force
-        .iter()
-        .map(|&f| {
-            if dag {
-                return f;
-            }
-            let terms = crate::report::collected(&mut sys.pool, f, &rate_syms);
-            let parts: Vec<ExprId> = terms.into_iter().map(|(m, c)| sys.pool.mul2(m, c)).collect();
-            sys.pool.add(&parts)
-        })
-        .collect();
+    let rate_syms = rate_symbols(sys, &us);
+    let force = collected_force(sys, &force, &rate_syms);
     let (n, nc) = (layout.n_independent, layout.n_coords);
     let pool = &mut sys.pool;
     let out = format_ident!("out");
@@ -786,43 +833,8 @@ pub fn bodies(
     let velocities = straight_line(pool, &layout, &eqs.velocity_map, &vector_places(&out, nc, 0))?;
     let energy_ident = format_ident!("energy");
     let energy = straight_line(pool, &layout, &[eqs.energy], &[quote!(let #energy_ident)])?;
-    // The fused right-hand side: one program for q̇, M̄ and F.
-    let (dx, mm, f) = (format_ident!("dx"), format_ident!("mm"), format_ident!("f"));
-    let mut outs: Vec<ExprId> = eqs.velocity_map.clone();
-    let mut places = vector_places(&dx, nc, 0);
-    outs.extend(&eqs.mass.data);
-    places.extend(matrix_places(&mm, n, n));
-    outs.extend(&force);
-    places.extend(vector_places(&f, n, 0));
-    let rhs_prog = program(pool, &layout, &outs, &places)?;
-    let rhs = rhs_prog.whole();
-    let rhs_pre = {
-        let (bind, pre) = (layout.param_bindings(pool, &outs)?, &rhs_prog.lets.pre);
-        quote!(#bind #pre)
-    };
-    let rhs_rest = {
-        let Straight { bind, lets, assigns } = &rhs_prog;
-        let rest = &lets.rest;
-        quote!(#bind #rest #assigns)
-    };
-    let rhs_hoisted = rhs_prog.lets.hoisted.clone();
-    let mut lin = Vec::new();
-    for an in analyses.iter().take(linear.len()) {
-        let (k, ni, no) = (an.a.rows, an.b.cols, an.c.rows);
-        let (a, b, c, d) = (
-            format_ident!("a"),
-            format_ident!("b"),
-            format_ident!("c"),
-            format_ident!("d"),
-        );
-        let mut outs: Vec<ExprId> = an.a.data.clone();
-        let mut places = matrix_places(&a, k, k);
-        for (mat, id, r, cc) in [(&an.b, &b, k, ni), (&an.c, &c, no, k), (&an.d, &d, no, ni)] {
-            outs.extend(mat.data.iter().copied());
-            places.extend(matrix_places(id, r, cc));
-        }
-        lin.push(straight_line(pool, &layout, &outs, &places)?);
-    }
+    let (rhs, rhs_pre, rhs_hoisted, rhs_rest) = rhs_bodies(pool, &layout, eqs, &force)?;
+    let lin = linear_bodies(pool, &layout, analyses, linear.len())?;
     Ok(Bodies {
         fingerprint,
         layout,
@@ -836,6 +848,101 @@ pub fn bodies(
         rhs_rest,
         linear: lin,
     })
+}
+
+/// The symbols the forcing is collected by: the velocity symbols, the inputs and their
+/// rates, sorted and without repeats.
+fn rate_symbols(sys: &System, us: &[ExprId]) -> Vec<SymId> {
+    let mut rate_syms = crate::report::velocity_symbols(sys);
+    for &u in us {
+        let s = sys.sym_of(u);
+        rate_syms.push(s);
+        if let Some(d) = sys.pool.existing_dt(s) {
+            rate_syms.push(d);
+        }
+    }
+    rate_syms.sort();
+    rate_syms.dedup();
+    rate_syms
+}
+
+/// The forcing as the report prints N̄ (unchanged in the DAG form).
+fn collected_force(sys: &mut System, force: &[ExprId], rate_syms: &[SymId]) -> Vec<ExprId> {
+    // The forcing as the report prints N̄: collected by products of rates and inputs, each
+    // coefficient a function of q with its common factors pulled out, so a product of rates
+    // is multiplied once per monomial rather than once per term.
+    // (Not in the DAG form: collecting would expand it.)
+    let dag = sys.form == crate::form::Form::Dag;
+    force
+        .iter()
+        .map(|&f| {
+            if dag {
+                return f;
+            }
+            let terms = crate::report::collected(&mut sys.pool, f, rate_syms);
+            let parts: Vec<ExprId> = terms.into_iter().map(|(m, c)| sys.pool.mul2(m, c)).collect();
+            sys.pool.add(&parts)
+        })
+        .collect()
+}
+
+/// The fused right-hand side's bodies: whole, the prepared part (parameter bindings and
+/// parameter-only temporaries), the names that part hoists, and the rest.
+fn rhs_bodies(
+    pool: &mut Pool,
+    layout: &Layout,
+    eqs: &Equations,
+    force: &[ExprId],
+) -> Result<(TokenStream, TokenStream, Vec<Ident>, TokenStream), String> {
+    let (n, nc) = (layout.n_independent, layout.n_coords);
+    // The fused right-hand side: one program for q̇, M̄ and F.
+    let (dx, mm, f) = (format_ident!("dx"), format_ident!("mm"), format_ident!("f"));
+    let mut outs: Vec<ExprId> = eqs.velocity_map.clone();
+    let mut places = vector_places(&dx, nc, 0);
+    outs.extend(&eqs.mass.data);
+    places.extend(matrix_places(&mm, n, n));
+    outs.extend(force);
+    places.extend(vector_places(&f, n, 0));
+    let rhs_prog = program(pool, layout, &outs, &places)?;
+    let rhs = rhs_prog.whole();
+    let rhs_pre = {
+        let (bind, pre) = (layout.param_bindings(pool, &outs)?, &rhs_prog.lets.pre);
+        quote!(#bind #pre)
+    };
+    let rhs_rest = {
+        let Straight { bind, lets, assigns } = &rhs_prog;
+        let rest = &lets.rest;
+        quote!(#bind #rest #assigns)
+    };
+    let rhs_hoisted = rhs_prog.lets.hoisted.clone();
+    Ok((rhs, rhs_pre, rhs_hoisted, rhs_rest))
+}
+
+/// The bodies of the first `n_linear` linear models: A, B, C, D into `a`, `b`, `c`, `d`.
+fn linear_bodies(
+    pool: &mut Pool,
+    layout: &Layout,
+    analyses: &[Analysis],
+    n_linear: usize,
+) -> Result<Vec<TokenStream>, String> {
+    let mut lin = Vec::new();
+    for an in analyses.iter().take(n_linear) {
+        let (k, ni, no) = (an.a.rows, an.b.cols, an.c.rows);
+        let (a, b, c, d) = (
+            format_ident!("a"),
+            format_ident!("b"),
+            format_ident!("c"),
+            format_ident!("d"),
+        );
+        let mut outs: Vec<ExprId> = an.a.data.clone();
+        let mut places = matrix_places(&a, k, k);
+        for (mat, id, r, cc) in [(&an.b, &b, k, ni), (&an.c, &c, no, k), (&an.d, &d, no, ni)] {
+            outs.extend(mat.data.iter().copied());
+            places.extend(matrix_places(id, r, cc));
+        }
+        lin.push(straight_line(pool, layout, &outs, &places)?);
+    }
+    Ok(lin)
 }
 
 /// The generated linear models: each model's function, its `LINEAR` entry and its arm of the
@@ -920,19 +1027,9 @@ pub fn generate(
     analyses: &[Analysis],
     spec_path: &str,
 ) -> Result<String, String> {
-    let Bodies {
-        fingerprint,
-        layout,
-        mass: mass_body,
-        forcing: force_body,
-        velocities: vel_body,
-        energy: energy_body,
-        rhs: _,
-        rhs_pre,
-        rhs_hoisted,
-        rhs_rest,
-        linear: linear_bodies,
-    } = bodies(sys, eqs, linear, analyses)?;
+    let mut b = bodies(sys, eqs, linear, analyses)?;
+    let linear_bodies = std::mem::take(&mut b.linear);
+    let layout = &b.layout;
     let n = layout.n_independent;
     let nc = layout.n_coords;
     let ns = layout.state.len();
@@ -944,320 +1041,28 @@ pub fn generate(
         .collect();
     let pool = &mut sys.pool;
     let (n_l, nc_l, ns_l, nu_l, nn_l) = (ix(n), ix(nc), ix(ns), ix(nu), ix(n * n));
-
-    // Params.
-    let fields: Vec<TokenStream> = layout
-        .params
-        .iter()
-        .map(|(name, _, unit, desc)| {
-            let id = ident(name);
-            let d = doc(&format!(
-                "{desc}{}{unit}{}",
-                if unit.is_empty() { "" } else { " [" },
-                if unit.is_empty() { "" } else { "]" }
-            ));
-            quote!(#d pub #id: f64,)
-        })
-        .collect();
-    let defaults: Vec<TokenStream> = layout
-        .params
-        .iter()
-        .map(|(name, v, _, _)| {
-            let id = ident(name);
-            let l = lit(*v);
-            quote!(#id: #l,)
-        })
-        .collect();
-    let set_arms: Vec<TokenStream> = layout
-        .params
-        .iter()
-        .map(|(name, _, _, _)| {
-            let id = ident(name);
-            quote!(#name => p.#id = value,)
-        })
-        .collect();
-    let get_arms: Vec<TokenStream> = layout
-        .params
-        .iter()
-        .map(|(name, _, _, _)| {
-            let id = ident(name);
-            quote!(#name => Some(p.#id),)
-        })
-        .collect();
-    let from_fields: Vec<TokenStream> = layout
-        .params
-        .iter()
-        .enumerate()
-        .map(|(i, (name, _, _, _))| {
-            let id = ident(name);
-            let i = ix(i);
-            quote!(#id: v[#i],)
-        })
-        .collect();
-    let to_fields: Vec<TokenStream> = layout
-        .params
-        .iter()
-        .map(|(name, _, _, _)| {
-            let id = ident(name);
-            quote!(p.#id)
-        })
-        .collect();
-    let n_generalized = sys.inputs.len();
-    let kinematic: Vec<bool> = (0..nu).map(|j| j >= n_generalized).collect();
-    let state_names = &layout.state;
-    let input_names = &layout.inputs;
-    let param_names: Vec<&String> = layout.params.iter().map(|p| &p.0).collect();
-    let np_l = ix(param_names.len());
-    // `state::beta`, `input::u1`: the index of each by name.
-    let by_name = |names: &[String]| -> Vec<TokenStream> {
-        names
-            .iter()
-            .enumerate()
-            .map(|(k, n)| {
-                let (id, k) = (ident(n), ix(k));
-                quote!(pub const #id: usize = #k;)
-            })
-            .collect()
-    };
-    let (state_index, input_index) = (by_name(state_names), by_name(input_names));
-
     let (linear_items, linear_consts, linear_dispatch) = linear_parts(pool, linear, analyses, linear_bodies);
     let title = format!("{} — {}", sys.title, sys.source);
-    let mass_doc = doc(&format!("M̄(q), row-major over q₂ = [{}].", names_list(&q2)));
-    let force_doc = doc(&format!(
-        "The forcing B̄ u + R − N̄ of the rows q₂ = [{}]; u = [{}], ud = their rates.",
-        names_list(&q2),
-        names_list(input_names)
-    ));
-    let vel_doc = doc(&format!(
-        "q̇ of every coordinate [{}] from the velocity map C(q) q̇₂ + d.",
-        names_list(&layout.state[..nc])
-    ));
-    let params_doc = doc(&format!(
-        "Parameters of `{}`, with the spec's values as `Default`.",
-        layout.model
-    ));
-    let model_doc = doc(&format!("`{}` as a `runtime::Model`: {}", layout.model, title));
-    let name = &layout.model;
+    let m = module::Module {
+        b: &b,
+        q2: &q2,
+        title: &title,
+        n_generalized: sys.inputs.len(),
+        n_l,
+        nc_l,
+        ns_l,
+        nu_l,
+        nn_l,
+    };
+    let (params, constants, evaluations) = (m.params(), m.constants(), m.evaluations());
+    let (prepared_rhs, model_impl) = (m.prepared_rhs(), m.model_impl(&linear_consts, &linear_dispatch));
     let file = quote! {
-        use ::runtime::model::{as_array, as_array_mut, check_len, to_array as arr, ModelError};
-
-        #params_doc
-        #[derive(Clone, Debug, PartialEq)]
-        #[allow(non_snake_case)]
-        pub struct Params {
-            #(#fields)*
-        }
-
-        impl Default for Params {
-            fn default() -> Self {
-                Params { #(#defaults)* }
-            }
-        }
-
-        /// The fingerprint of what this module was generated from (see
-        /// `rollgen_derive::codegen::fingerprint`).
-        pub const FINGERPRINT: &str = #fingerprint;
-        /// Number of coordinates (the first part of the state).
-        pub const N_COORDS: usize = #nc_l;
-        /// Number of independent coordinates.
-        pub const N_INDEPENDENT: usize = #n_l;
-        /// Length of the state `[q, q̇₂]`.
-        pub const N_STATE: usize = #ns_l;
-        /// Number of inputs.
-        pub const N_INPUTS: usize = #nu_l;
-        /// State names: coordinates, then independent rates.
-        pub const STATE_NAMES: [&str; #ns_l] = [#(#state_names),*];
-        /// Input names: generalized, then kinematic inputs.
-        pub const INPUT_NAMES: [&str; #nu_l] = [#(#input_names),*];
-        /// The index of each state in the state vector, by name (`state::beta`).
-        #[allow(non_upper_case_globals)]
-        pub mod state {
-            #(#state_index)*
-        }
-        /// The index of each input in the input vector, by name.
-        #[allow(non_upper_case_globals)]
-        pub mod input {
-            #(#input_index)*
-        }
-        /// Parameter names.
-        pub const PARAM_NAMES: [&str; #np_l] = [#(#param_names),*];
-        /// The state `[q, q̇₂]`.
-        pub type State = [f64; #ns_l];
-        /// The inputs.
-        pub type Inputs = [f64; #nu_l];
-
-        #mass_doc
-        #[allow(non_snake_case, unused_variables, clippy::all)]
-        pub fn mass_matrix(p: &Params, x: &State, out: &mut [[f64; #n_l]; #n_l]) {
-            #mass_body
-        }
-
-        #force_doc
-        #[allow(non_snake_case, unused_variables, clippy::all)]
-        pub fn forcing(p: &Params, x: &State, u: &Inputs, ud: &Inputs, out: &mut [f64; #n_l]) {
-            #force_body
-        }
-
-        #vel_doc
-        #[allow(non_snake_case, unused_variables, clippy::all)]
-        pub fn velocities(p: &Params, x: &State, u: &Inputs, out: &mut [f64; #nc_l]) {
-            #vel_body
-        }
-
-        /// The total energy T + V.
-        #[allow(non_snake_case, unused_variables, clippy::all)]
-        pub fn energy(p: &Params, x: &State, u: &Inputs) -> f64 {
-            #energy_body
-            energy
-        }
-
-        /// The parameters with what the right-hand side computes from them alone (products
-        /// of parameters, sines and cosines of parameter angles): [`rhs_prepared`] reads them
-        /// instead of computing them on every evaluation.
-        #[derive(Clone, Debug, PartialEq)]
-        #[allow(non_snake_case)]
-        pub struct Prepared {
-            pub p: Params,
-            #(#rhs_hoisted: f64,)*
-        }
-
-        impl Prepared {
-            #[allow(non_snake_case, unused_variables, clippy::all)]
-            pub fn new(p: &Params) -> Prepared {
-                #rhs_pre
-                Prepared { p: p.clone(), #(#rhs_hoisted,)* }
-            }
-        }
-
-        /// ẋ = [q̇, ν̇]: the velocity map, and M̄ ν̇ = B̄ u + R − N̄ solved by Cholesky.
-        #[allow(non_snake_case, unused_variables, clippy::all)]
-        pub fn rhs(p: &Params, x: &State, u: &Inputs, ud: &Inputs, dx: &mut State) -> Result<(), ModelError> {
-            rhs_prepared(&Prepared::new(p), x, u, ud, dx)
-        }
-
-        /// [`rhs`] with the parameter-only terms of [`Prepared`]: the same operations, so
-        /// the same bits.
-        #[allow(non_snake_case, unused_variables, clippy::all)]
-        pub fn rhs_prepared(pp: &Prepared, x: &State, u: &Inputs, ud: &Inputs, dx: &mut State) -> Result<(), ModelError> {
-            let p = &pp.p;
-            #(let #rhs_hoisted = pp.#rhs_hoisted;)*
-            let mut mm = [[0.0f64; #n_l]; #n_l];
-            let mut f = [0.0f64; #n_l];
-            #rhs_rest
-            ::runtime::linalg::solve_spd(&mut mm, &mut f)?;
-            dx[#nc_l..].copy_from_slice(&f);
-            Ok(())
-        }
-
+        #params
+        #constants
+        #evaluations
+        #prepared_rhs
         #linear_items
-
-        #model_doc
-        #[derive(Clone, Copy, Debug, Default)]
-        pub struct Model;
-
-        impl ::runtime::Model for Model {
-            type Params = Params;
-            const NAME: &'static str = #name;
-            const FINGERPRINT: &'static str = FINGERPRINT;
-            const STATE_NAMES: &'static [&'static str] = &STATE_NAMES;
-            const INPUT_NAMES: &'static [&'static str] = &INPUT_NAMES;
-            const PARAM_NAMES: &'static [&'static str] = &PARAM_NAMES;
-            const KINEMATIC_INPUTS: &'static [bool] = &[#(#kinematic),*];
-            const N_COORDS: usize = N_COORDS;
-            const N_INDEPENDENT: usize = N_INDEPENDENT;
-            const LINEAR: &'static [(&'static str, usize, usize, usize)] = &[#(#linear_consts),*];
-
-            fn params_from_slice(s: &[f64]) -> Result<Params, ModelError> {
-                let v: [f64; #np_l] = arr("parameters", s)?;
-                Ok(Params { #(#from_fields)* })
-            }
-
-            fn params_to_slice(p: &Params, out: &mut [f64]) -> Result<(), ModelError> {
-                check_len("parameters", out, #np_l)?;
-                out.copy_from_slice(&[#(#to_fields),*]);
-                Ok(())
-            }
-
-            fn velocities(p: &Params, x: &[f64], u: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
-                let x: State = arr("state", x)?;
-                let u: Inputs = arr("inputs", u)?;
-                check_len("velocities", out, #nc_l)?;
-                let mut o = [0.0; #nc_l];
-                velocities(p, &x, &u, &mut o);
-                out.copy_from_slice(&o);
-                Ok(())
-            }
-
-            #[allow(unused_variables)]
-            fn linear(p: &Params, name: &str, a: &mut [f64], b: &mut [f64], c: &mut [f64], d: &mut [f64]) -> Result<bool, ModelError> {
-                #linear_dispatch
-            }
-
-            fn set_param(p: &mut Params, name: &str, value: f64) -> bool {
-                match name {
-                    #(#set_arms)*
-                    _ => return false,
-                }
-                true
-            }
-
-            fn param(p: &Params, name: &str) -> Option<f64> {
-                match name {
-                    #(#get_arms)*
-                    _ => None,
-                }
-            }
-
-            fn mass_matrix(p: &Params, x: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
-                let x: State = arr("state", x)?;
-                check_len("mass matrix", out, #nn_l)?;
-                let mut m = [[0.0; #n_l]; #n_l];
-                mass_matrix(p, &x, &mut m);
-                ::runtime::model::flatten(&m, out);
-                Ok(())
-            }
-
-            fn forcing(p: &Params, x: &[f64], u: &[f64], ud: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
-                let x: State = arr("state", x)?;
-                let u: Inputs = arr("inputs", u)?;
-                let ud: Inputs = arr("input rates", ud)?;
-                let mut o = [0.0; #n_l];
-                check_len("forcing", out, #n_l)?;
-                forcing(p, &x, &u, &ud, &mut o);
-                out.copy_from_slice(&o);
-                Ok(())
-            }
-
-            fn rhs(p: &Params, x: &[f64], u: &[f64], ud: &[f64], dx: &mut [f64]) -> Result<(), ModelError> {
-                let x: State = arr("state", x)?;
-                let u: Inputs = arr("inputs", u)?;
-                let ud: Inputs = arr("input rates", ud)?;
-                check_len("state derivative", dx, #ns_l)?;
-                let mut d = [0.0; #ns_l];
-                rhs(p, &x, &u, &ud, &mut d)?;
-                dx.copy_from_slice(&d);
-                Ok(())
-            }
-
-            type Prepared = Prepared;
-            fn prepare(p: &Params) -> Prepared {
-                Prepared::new(p)
-            }
-            fn rhs_prepared(pp: &Prepared, x: &[f64], u: &[f64], ud: &[f64], dx: &mut [f64]) -> Result<(), ModelError> {
-                let x: &State = as_array("state", x)?;
-                let u: &Inputs = as_array("inputs", u)?;
-                let ud: &Inputs = as_array("input rates", ud)?;
-                let dx: &mut State = as_array_mut("state derivative", dx)?;
-                rhs_prepared(pp, x, u, ud, dx)
-            }
-
-            fn energy(p: &Params, x: &[f64], u: &[f64]) -> Result<f64, ModelError> {
-                let x: State = arr("state", x)?;
-                let u: Inputs = arr("inputs", u)?;
-                Ok(energy(p, &x, &u))
-            }
-        }
+        #model_impl
     };
     let parsed: syn::File = syn::parse2(file)
         .map_err(|e| format!("generated code for `{}` does not parse: {e}", layout.model))?;
