@@ -14,7 +14,7 @@
 use crate::diag::Diagnostic;
 use crate::form::{normal, Form};
 use crate::kinematics::{cross, Kinematics};
-use crate::system::{Constraint, Loc, System};
+use crate::system::{Constraint, FrameId, Loc, System};
 use expr::{ExprId, Matrix, Pool};
 
 /// One constraint row `Σⱼ A_kj q̇ⱼ = 0` and where it came from.
@@ -118,7 +118,7 @@ pub fn check_ground(sys: &System) -> Vec<Diagnostic> {
 }
 
 pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Vec<Diagnostic>> {
-    let mut raw: Vec<(ExprId, String, Loc, (usize, usize))> = Vec::new();
+    let mut raw: Vec<RawRow> = Vec::new();
     let mut configuration: Vec<(ExprId, String)> = Vec::new();
     let constraints = sys.constraints.clone();
     for (ci, c) in constraints.iter().enumerate() {
@@ -133,36 +133,7 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
                 let bname = b.name.clone();
                 let bframe = b.frame;
                 let p = &mut sys.pool;
-                // Vertical and axle in the axle frame's coordinates.
-                let ra = &kin.rotation[axle.index()];
-                let e_up = ra.row(2); // third row of R = Rᵀ e_z
-                let rho2 = {
-                    let x2 = p.powi(e_up[0], 2);
-                    let y2 = p.powi(e_up[1], 2);
-                    p.add2(x2, y2)
-                };
-                let rho = sqrt_assuming(kin.form, p, rho2, &sys.assume_positive);
-                let inv = p.powi(rho, -1);
-                let dx = {
-                    let t = p.mul2(e_up[0], inv);
-                    p.neg(t)
-                };
-                let dy = {
-                    let t = p.mul2(e_up[1], inv);
-                    p.neg(t)
-                };
-                let z = p.zero();
-                let d_local = Matrix::column(vec![dx, dy, z]);
-                let d_o = p.mat_mul(ra, &d_local);
-                let r_o: Vec<ExprId> = d_o
-                    .data
-                    .iter()
-                    .map(|x| {
-                        let t = p.mul2(*radius, *x);
-                        normal(kin.form, p, t)
-                    })
-                    .collect();
-                let r_o = [r_o[0], r_o[1], r_o[2]];
+                let r_o = disk_contact_offset(p, kin, *axle, *radius, &sys.assume_positive);
                 let h = p.add2(kin.origin[bframe.index()][2], r_o[2]);
                 // Kept as built (it is only ever evaluated): no normal form to pay for.
                 configuration.push((h, format!("height of the contact point of `{bname}`")));
@@ -214,6 +185,56 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
             }
         }
     }
+    let rows = checked_rows(sys, raw)?;
+    Ok(Constraints { rows, configuration })
+}
+
+/// A constraint component before it is checked: (expression, origin, where, tag).
+type RawRow = (ExprId, String, Loc, (usize, usize));
+
+/// The offset in O from a rolling disk's centre to its contact point, the rim's lowest point.
+fn disk_contact_offset(
+    p: &mut Pool,
+    kin: &Kinematics,
+    axle: FrameId,
+    radius: ExprId,
+    assume_positive: &[ExprId],
+) -> [ExprId; 3] {
+    // Vertical and axle in the axle frame's coordinates.
+    let ra = &kin.rotation[axle.index()];
+    let e_up = ra.row(2); // third row of R = Rᵀ e_z
+    let rho2 = {
+        let x2 = p.powi(e_up[0], 2);
+        let y2 = p.powi(e_up[1], 2);
+        p.add2(x2, y2)
+    };
+    let rho = sqrt_assuming(kin.form, p, rho2, assume_positive);
+    let inv = p.powi(rho, -1);
+    let dx = {
+        let t = p.mul2(e_up[0], inv);
+        p.neg(t)
+    };
+    let dy = {
+        let t = p.mul2(e_up[1], inv);
+        p.neg(t)
+    };
+    let z = p.zero();
+    let d_local = Matrix::column(vec![dx, dy, z]);
+    let d_o = p.mat_mul(ra, &d_local);
+    let r_o: Vec<ExprId> = d_o
+        .data
+        .iter()
+        .map(|x| {
+            let t = p.mul2(radius, *x);
+            normal(kin.form, p, t)
+        })
+        .collect();
+    [r_o[0], r_o[1], r_o[2]]
+}
+
+/// The rows of the components that are not identically zero, split into their coefficients,
+/// or an error for each that is not linear and homogeneous in the velocities.
+fn checked_rows(sys: &mut System, raw: Vec<RawRow>) -> Result<Vec<Row>, Vec<Diagnostic>> {
     let form = sys.form;
     let probes = &mut sys.probes;
     let p = &mut sys.pool;
@@ -266,7 +287,7 @@ pub fn constraints(sys: &mut System, kin: &Kinematics) -> Result<Constraints, Ve
         rows.push(Row { coeffs, origin, tag });
     }
     if errors.is_empty() {
-        Ok(Constraints { rows, configuration })
+        Ok(rows)
     } else {
         Err(errors)
     }
