@@ -113,28 +113,10 @@ pub fn quantity(sys: &mut System, eqs: &Equations, la: &LinearAnalysis, q: &str)
     // `point(Q)`: Q at the operating point; `slope(Q, x)`: ∂Q/∂x there (the coefficient of δx
     // in a paper's linearised equation).
     if let Some(inner) = q.strip_prefix("point(").and_then(|r| r.strip_suffix(')')) {
-        let e = quantity(sys, eqs, la, inner)?;
-        let map = point_map(sys, la)?;
-        let e = sys.pool.subs(e, &map);
-        return Ok(sys.pool.cancel(e));
+        return point_quantity(sys, eqs, la, inner);
     }
     if let Some(inner) = q.strip_prefix("slope(").and_then(|r| r.strip_suffix(')')) {
-        let (inner, var) = inner
-            .rsplit_once(',')
-            .ok_or("slope(Q, x) needs a quantity and a coordinate or rate")?;
-        let e = quantity(sys, eqs, la, inner)?;
-        let var = var.trim();
-        let map = point_map(sys, la)?;
-        let x = map
-            .iter()
-            .find(|(k, _)| sys.pool.to_text(*k) == var)
-            .and_then(|(k, _)| sys.pool.as_sym(*k))
-            .ok_or_else(|| {
-                format!("slope: `{var}` is not a coordinate, rate or input of the operating point")
-            })?;
-        let d = sys.pool.diff(e, x);
-        let d = sys.pool.subs(d, &map);
-        return Ok(sys.pool.cancel(d));
+        return slope_quantity(sys, eqs, la, inner);
     }
     if let Some(rest) = q.strip_prefix("linear.") {
         return linear_quantity(sys, la, rest);
@@ -156,27 +138,73 @@ pub fn quantity(sys: &mut System, eqs: &Equations, la: &LinearAnalysis, q: &str)
             .ok_or_else(|| format!("`{}` has no constraint force named `{}`", sys.name, name.trim()));
     }
     if let Some(name) = q.strip_prefix("relation.") {
-        let (name, k) = match name.split_once('[') {
-            Some((n, rest)) => (
-                n.trim(),
-                rest.trim_end_matches(']')
-                    .trim()
-                    .parse::<usize>()
-                    .map_err(|e| e.to_string())?,
-            ),
-            None => (name.trim(), 0),
-        };
-        let rel = la
-            .relations
-            .iter()
-            .find(|s| s.name == name)
-            .ok_or_else(|| format!("`{}` has no [relation.{name}]", sys.name))?;
-        return rel
-            .solutions
-            .get(k)
-            .copied()
-            .ok_or_else(|| format!("[relation.{name}] has {} solutions", rel.solutions.len()));
+        return relation_quantity(sys, la, name);
     }
+    equation_quantity(sys, eqs, q)
+}
+
+/// `point(Q)`: Q at the operating point.
+fn point_quantity(
+    sys: &mut System,
+    eqs: &Equations,
+    la: &LinearAnalysis,
+    inner: &str,
+) -> Result<ExprId, String> {
+    let e = quantity(sys, eqs, la, inner)?;
+    let map = point_map(sys, la)?;
+    let e = sys.pool.subs(e, &map);
+    Ok(sys.pool.cancel(e))
+}
+
+/// `slope(Q, x)`: ∂Q/∂x at the operating point.
+fn slope_quantity(
+    sys: &mut System,
+    eqs: &Equations,
+    la: &LinearAnalysis,
+    inner: &str,
+) -> Result<ExprId, String> {
+    let (inner, var) = inner
+        .rsplit_once(',')
+        .ok_or("slope(Q, x) needs a quantity and a coordinate or rate")?;
+    let e = quantity(sys, eqs, la, inner)?;
+    let var = var.trim();
+    let map = point_map(sys, la)?;
+    let x = map
+        .iter()
+        .find(|(k, _)| sys.pool.to_text(*k) == var)
+        .and_then(|(k, _)| sys.pool.as_sym(*k))
+        .ok_or_else(|| format!("slope: `{var}` is not a coordinate, rate or input of the operating point"))?;
+    let d = sys.pool.diff(e, x);
+    let d = sys.pool.subs(d, &map);
+    Ok(sys.pool.cancel(d))
+}
+
+/// `relation.NAME` or `relation.NAME[k]`: a solution of a `[relation.NAME]`.
+fn relation_quantity(sys: &System, la: &LinearAnalysis, name: &str) -> Result<ExprId, String> {
+    let (name, k) = match name.split_once('[') {
+        Some((n, rest)) => (
+            n.trim(),
+            rest.trim_end_matches(']')
+                .trim()
+                .parse::<usize>()
+                .map_err(|e| e.to_string())?,
+        ),
+        None => (name.trim(), 0),
+    };
+    let rel = la
+        .relations
+        .iter()
+        .find(|s| s.name == name)
+        .ok_or_else(|| format!("`{}` has no [relation.{name}]", sys.name))?;
+    rel.solutions
+        .get(k)
+        .copied()
+        .ok_or_else(|| format!("[relation.{name}] has {} solutions", rel.solutions.len()))
+}
+
+/// A quantity of the equations (`T`, `V`, `energy`, `M[i, j]`, `N[i]`, `R[i]`, `B[i, u]`,
+/// `velocity[q]`), optionally the coefficient of a velocity monomial (`Q @ m`).
+fn equation_quantity(sys: &mut System, eqs: &Equations, q: &str) -> Result<ExprId, String> {
     let coord_index = |name: &str| -> Result<usize, String> {
         let name = name.trim();
         eqs.independent
@@ -228,32 +256,35 @@ pub fn quantity(sys: &mut System, eqs: &Equations, la: &LinearAnalysis, q: &str)
     };
     match mono {
         None => Ok(e),
-        Some(m) => {
-            let vars = velocity_symbols(sys);
-            // The monomial may name only the symbols N̄ is collected by.
-            let allowed: Vec<(String, ExprId)> = vars
-                .iter()
-                .map(|v| (sys.pool.symbol_name(*v).to_string(), sys.pool.sym_expr(*v)))
-                .collect();
-            let target = expr::parse(&mut sys.pool, m, &mut |n| {
-                allowed.iter().find(|(k, _)| k == n).map(|(_, e)| *e)
-            })
-            .map_err(|e| {
-                let names: Vec<&str> = allowed.iter().map(|(k, _)| k.as_str()).collect();
-                format!(
-                    "bad monomial `{m}`: {} (velocity symbols: {})",
-                    e.message,
-                    names.join(", ")
-                )
-            })?;
-            let terms = sys.pool.collect(e, &vars);
-            Ok(terms
-                .into_iter()
-                .find(|(_, mm, _)| *mm == target)
-                .map(|(_, _, c)| c)
-                .unwrap_or_else(|| sys.pool.zero()))
-        }
+        Some(m) => monomial_coefficient(sys, e, m),
     }
+}
+
+/// The coefficient of the velocity monomial `m` in `e`.
+fn monomial_coefficient(sys: &mut System, e: ExprId, m: &str) -> Result<ExprId, String> {
+    let vars = velocity_symbols(sys);
+    // The monomial may name only the symbols N̄ is collected by.
+    let allowed: Vec<(String, ExprId)> = vars
+        .iter()
+        .map(|v| (sys.pool.symbol_name(*v).to_string(), sys.pool.sym_expr(*v)))
+        .collect();
+    let target = expr::parse(&mut sys.pool, m, &mut |n| {
+        allowed.iter().find(|(k, _)| k == n).map(|(_, e)| *e)
+    })
+    .map_err(|e| {
+        let names: Vec<&str> = allowed.iter().map(|(k, _)| k.as_str()).collect();
+        format!(
+            "bad monomial `{m}`: {} (velocity symbols: {})",
+            e.message,
+            names.join(", ")
+        )
+    })?;
+    let terms = sys.pool.collect(e, &vars);
+    Ok(terms
+        .into_iter()
+        .find(|(_, mm, _)| *mm == target)
+        .map(|(_, _, c)| c)
+        .unwrap_or_else(|| sys.pool.zero()))
 }
 
 /// The substitution of the operating point (every coordinate, independent rate and input).
@@ -303,21 +334,8 @@ fn linear_quantity(sys: &mut System, la: &LinearAnalysis, q: &str) -> Result<Exp
     let m = &la.linearization.models[k];
     let an = &la.analyses[k];
     let (head, args) = split_index(rest)?;
-    let pos = |names: &[String], n: &str, what: &str| -> Result<usize, String> {
-        names.iter().position(|x| x == n).ok_or_else(|| {
-            format!(
-                "`{n}` is not {what} of linear model `{name}` ({})",
-                names.join(", ")
-            )
-        })
-    };
-    let idx = |n: &str, len: usize| -> Result<usize, String> {
-        let i: usize = n.parse().map_err(|_| format!("`{n}` is not a 1-based index"))?;
-        if i == 0 || i > len {
-            return Err(format!("index {i} is out of range 1..{len}"));
-        }
-        Ok(i - 1)
-    };
+    let pos = |names: &[String], n: &str, what: &str| model_position(names, n, what, name);
+    let idx = one_based;
     Ok(match (head, args.len()) {
         ("A", 2) => m.a.get(
             pos(&m.state, &args[0], "a state")?,
@@ -359,17 +377,7 @@ fn linear_quantity(sys: &mut System, la: &LinearAnalysis, q: &str) -> Result<Exp
                 .ok_or("the closed loop polynomial needs one input")?;
             poly_in(&mut sys.pool, &c, an.s)
         }
-        ("mass" | "damping" | "stiffness", 2) => {
-            let (mm, cc, kk) = second_order(sys, m)?;
-            let n = m.state.len() / 2;
-            let i = pos(&m.state[..n], &args[0], "a position")?;
-            let j = pos(&m.state[..n], &args[1], "a position")?;
-            match head {
-                "mass" => mm.get(i, j),
-                "damping" => cc.get(i, j),
-                _ => kk.get(i, j),
-            }
-        }
+        ("mass" | "damping" | "stiffness", 2) => second_order_entry(sys, m, head, &args, &pos)?,
         ("H", 2) => {
             an.transfer
                 .iter()
@@ -378,6 +386,45 @@ fn linear_quantity(sys: &mut System, la: &LinearAnalysis, q: &str) -> Result<Exp
                 .h
         }
         _ => return Err(format!("unknown linear quantity `{rest}`")),
+    })
+}
+
+/// The position of `n` in `names`, or the error naming what it should be in linear model `name`.
+fn model_position(names: &[String], n: &str, what: &str, name: &str) -> Result<usize, String> {
+    names.iter().position(|x| x == n).ok_or_else(|| {
+        format!(
+            "`{n}` is not {what} of linear model `{name}` ({})",
+            names.join(", ")
+        )
+    })
+}
+
+/// The 0-based index of the 1-based index `n` in 1..`len`.
+fn one_based(n: &str, len: usize) -> Result<usize, String> {
+    let i: usize = n.parse().map_err(|_| format!("`{n}` is not a 1-based index"))?;
+    if i == 0 || i > len {
+        return Err(format!("index {i} is out of range 1..{len}"));
+    }
+    Ok(i - 1)
+}
+
+/// `NAME.mass[i, j]`, `NAME.damping[i, j]` or `NAME.stiffness[i, j]`: an entry of the
+/// model's second-order form.
+fn second_order_entry(
+    sys: &mut System,
+    m: &LinearModel,
+    head: &str,
+    args: &[String],
+    pos: &dyn Fn(&[String], &str, &str) -> Result<usize, String>,
+) -> Result<ExprId, String> {
+    let (mm, cc, kk) = second_order(sys, m)?;
+    let n = m.state.len() / 2;
+    let i = pos(&m.state[..n], &args[0], "a position")?;
+    let j = pos(&m.state[..n], &args[1], "a position")?;
+    Ok(match head {
+        "mass" => mm.get(i, j),
+        "damping" => cc.get(i, j),
+        _ => kk.get(i, j),
     })
 }
 
