@@ -537,34 +537,27 @@ pub fn check_file(
             )],
         )
     })?;
-    let mut errors = Vec::new();
+    let errors = Vec::new();
     let mut out = Vec::new();
-    let mut known = known_names(sys);
+    let known = known_names(sys);
+    let mut ck = FileCheck {
+        path,
+        text,
+        fid,
+        eqs,
+        la,
+        model: &file.model,
+        known,
+        errors,
+    };
     // Analysis symbols (s, k1 … kn), and the abbreviations, bound to derived quantities.
-    for an in &la.analyses {
-        for s in std::iter::once(an.s).chain(an.gains.iter().copied()) {
-            let name = sys.pool.symbol_name(s).to_string();
-            if !known.iter().any(|(k, _)| *k == name) {
-                known.push((name, sys.pool.sym_expr(s)));
-            }
-        }
-    }
-    for (abbr, q) in &file.abbreviations {
-        match expr::budget::run(CHECK_LIMITS, || quantity(sys, eqs, la, q.get_ref())) {
-            Ok(Ok(e)) => known.push((abbr.clone(), e)),
-            Ok(Err(msg)) => errors.push(Diagnostic::at(fid, q.span(), msg)),
-            Err(ex) => errors.push(Diagnostic::at(
-                fid,
-                q.span(),
-                format!("computing the quantity stopped: {ex}"),
-            )),
-        }
-    }
+    ck.bind_analysis_symbols(sys);
+    ck.bind_abbreviations(sys, &file);
     let mut ids: Vec<&str> = Vec::new();
     for it in &file.items {
         let item = it.get_ref();
         if ids.contains(&item.id.get_ref().as_str()) {
-            errors.push(
+            ck.errors.push(
                 Diagnostic::at(
                     fid,
                     item.id.span(),
@@ -575,119 +568,102 @@ pub fn check_file(
             continue;
         }
         ids.push(item.id.get_ref());
+        if let Some(outcome) = ck.item(sys, item) {
+            out.push(outcome);
+        }
+    }
+    if ck.errors.is_empty() {
+        Ok(out)
+    } else {
+        Err(Diagnostics::new(sources, ck.errors))
+    }
+}
+
+/// What checking the items of one published file shares.
+struct FileCheck<'a> {
+    path: &'a Path,
+    text: &'a str,
+    fid: FileId,
+    eqs: &'a Equations,
+    la: &'a LinearAnalysis,
+    /// The published file's `model`.
+    model: &'a str,
+    /// The names a published form may use, with what they stand for.
+    known: Vec<(String, ExprId)>,
+    errors: Vec<Diagnostic>,
+}
+
+/// The forms one item compares: the derived quantity, the published form and its correction.
+struct Forms {
+    derived: ExprId,
+    published: ExprId,
+    corrected: Option<ExprId>,
+}
+
+impl FileCheck<'_> {
+    /// Binds the analysis symbols (s, k1 … kn) not already known.
+    fn bind_analysis_symbols(&mut self, sys: &mut System) {
+        let known = &mut self.known;
+        for an in &self.la.analyses {
+            for s in std::iter::once(an.s).chain(an.gains.iter().copied()) {
+                let name = sys.pool.symbol_name(s).to_string();
+                if !known.iter().any(|(k, _)| *k == name) {
+                    known.push((name, sys.pool.sym_expr(s)));
+                }
+            }
+        }
+    }
+
+    /// Binds the file's abbreviations to the derived quantities they name.
+    fn bind_abbreviations(&mut self, sys: &mut System, file: &PublishedFile) {
+        let (eqs, la, fid) = (self.eqs, self.la, self.fid);
+        let (known, errors) = (&mut self.known, &mut self.errors);
+        for (abbr, q) in &file.abbreviations {
+            match expr::budget::run(CHECK_LIMITS, || quantity(sys, eqs, la, q.get_ref())) {
+                Ok(Ok(e)) => known.push((abbr.clone(), e)),
+                Ok(Err(msg)) => errors.push(Diagnostic::at(fid, q.span(), msg)),
+                Err(ex) => errors.push(Diagnostic::at(
+                    fid,
+                    q.span(),
+                    format!("computing the quantity stopped: {ex}"),
+                )),
+            }
+        }
+    }
+
+    /// Checks one item: its outcome, or `None` when it has an error (recorded in `errors`).
+    fn item(&mut self, sys: &mut System, item: &Item) -> Option<Outcome> {
+        let fid = self.fid;
         let status = match item.status.get_ref().as_str() {
             "match" => Status::Match,
             "erratum" => Status::Erratum,
             "garbled" => Status::Garbled,
             other => {
-                errors.push(
+                self.errors.push(
                     Diagnostic::at(fid, item.status.span(), format!("unknown status `{other}`"))
                         .help("use match, erratum or garbled"),
                 );
-                continue;
+                return None;
             }
         };
-        let derived =
-            match expr::budget::run(CHECK_LIMITS, || quantity(sys, eqs, la, item.quantity.get_ref())) {
-                Ok(Ok(e)) => e,
-                Ok(Err(msg)) => {
-                    errors.push(Diagnostic::at(fid, item.quantity.span(), msg));
-                    continue;
-                }
-                Err(ex) => {
-                    errors.push(Diagnostic::at(
-                        fid,
-                        item.quantity.span(),
-                        format!("computing the quantity stopped: {ex}"),
-                    ));
-                    continue;
-                }
-            };
-        let parse = |sys: &mut System, s: &Spanned<String>, errors: &mut Vec<Diagnostic>| -> Option<ExprId> {
-            let r = expr::parse(&mut sys.pool, s.get_ref(), &mut |n| {
-                known.iter().find(|(k, _)| k == n).map(|(_, e)| *e)
-            });
-            match r {
-                Ok(e) => Some(e),
-                Err(pe) => {
-                    // Decoded offsets go through the literal's escapes to the file.
-                    let span = match crate::span_map::StringMap::new(text, s.span().start, s.get_ref()) {
-                        Some(m) => m.range(pe.span.clone()),
-                        None => s.span(),
-                    };
-                    errors.push(Diagnostic::at(fid, span, pe.message).label("here"));
-                    None
-                }
-            }
-        };
-        let Some(published) = parse(sys, &item.published, &mut errors) else {
-            continue;
-        };
+        let derived = self.derived(sys, item)?;
+        let published = self.parse(sys, &item.published)?;
         let corrected = match &item.corrected {
-            Some(c) => match parse(sys, c, &mut errors) {
+            Some(c) => match self.parse(sys, c) {
                 Some(e) => Some(e),
-                None => continue,
+                None => return None,
             },
             None => None,
         };
-        // The comparison runs under the engine's budget: a published form is user input.
-        let zero = |sys: &mut System, a: ExprId, at: &Spanned<String>, errors: &mut Vec<Diagnostic>| {
-            let r = expr::budget::run(CHECK_LIMITS, || {
-                let d = sys.pool.sub(a, derived);
-                sys.pool.is_zero_exact(d)
-            });
-            r.map_err(|ex| {
-                errors.push(
-                    Diagnostic::at(
-                        fid,
-                        at.span(),
-                        format!("comparing this form with the derivation stopped: {ex}"),
-                    )
-                    .label("too large to compare"),
-                )
-            })
-            .ok()
-        };
-        // A numeric item: both sides evaluated at the parameter values (and at each `at`).
-        let numeric = |sys: &mut System, a: ExprId, errors: &mut Vec<Diagnostic>| -> Option<bool> {
-            let tol = *item.tolerance.as_ref()?.get_ref();
-            let mut points = item.at.clone();
-            if points.is_empty() {
-                points.push(indexmap::IndexMap::new());
-            }
-            let mut ok = true;
-            for pt in &points {
-                let over: Vec<(String, f64)> = pt.iter().map(|(k, v)| (k.clone(), *v)).collect();
-                let b = match crate::control::bindings(sys, &over) {
-                    Ok(b) => b,
-                    Err(e) => {
-                        errors.push(Diagnostic::at(fid, item.id.span(), e).label("in this item"));
-                        return None;
-                    }
-                };
-                let (pv, dv) = match (sys.pool.eval(a, &b), sys.pool.eval(derived, &b)) {
-                    (Ok(p), Ok(d)) => (p, d),
-                    (Err(e), _) | (_, Err(e)) => {
-                        errors.push(Diagnostic::at(fid, item.id.span(), e.to_string()).label("in this item"));
-                        return None;
-                    }
-                };
-                // Relative to the entry; for a published zero, to the matrix's largest entry.
-                let scale = if pv != 0.0 {
-                    pv.abs().max(dv.abs())
-                } else {
-                    dv.abs().max(matrix_scale(sys, la, item.quantity.get_ref(), &b))
-                };
-                if !(pv.is_finite() && dv.is_finite()) || (pv - dv).abs() > tol * scale {
-                    ok = false;
-                }
-            }
-            Some(ok)
+        let forms = Forms {
+            derived,
+            published,
+            corrected,
         };
         if let Some(t) = &item.tolerance {
             let t = *t.get_ref();
             if !(t.is_finite() && t > 0.0 && t < 1.0) {
-                errors.push(
+                self.errors.push(
                     Diagnostic::at(
                         fid,
                         item.tolerance.as_ref().expect("set").span(),
@@ -695,21 +671,130 @@ pub fn check_file(
                     )
                     .label("a relative tolerance"),
                 );
-                continue;
+                return None;
             }
         }
         let equal = if item.tolerance.is_some() {
-            match numeric(sys, published, &mut errors) {
-                Some(e) => e,
-                None => continue,
-            }
+            self.numeric(sys, item, derived, published)?
         } else {
-            match zero(sys, published, &item.published, &mut errors) {
-                Some(e) => e,
-                None => continue,
-            }
+            self.zero(sys, derived, published, &item.published)?
         };
-        let (failure, reading_agrees) = match status {
+        let (failure, reading_agrees) = self.verdict(sys, item, status, equal, &forms)?;
+        Some(self.outcome(sys, item, status, (failure, reading_agrees), &forms))
+    }
+
+    /// The derived quantity the item names, computed under the check's budget.
+    fn derived(&mut self, sys: &mut System, item: &Item) -> Option<ExprId> {
+        let (eqs, la, fid) = (self.eqs, self.la, self.fid);
+        match expr::budget::run(CHECK_LIMITS, || quantity(sys, eqs, la, item.quantity.get_ref())) {
+            Ok(Ok(e)) => Some(e),
+            Ok(Err(msg)) => {
+                self.errors.push(Diagnostic::at(fid, item.quantity.span(), msg));
+                None
+            }
+            Err(ex) => {
+                self.errors.push(Diagnostic::at(
+                    fid,
+                    item.quantity.span(),
+                    format!("computing the quantity stopped: {ex}"),
+                ));
+                None
+            }
+        }
+    }
+
+    /// A published form parsed in the known names.
+    fn parse(&mut self, sys: &mut System, s: &Spanned<String>) -> Option<ExprId> {
+        let (text, fid, known) = (self.text, self.fid, &self.known);
+        let r = expr::parse(&mut sys.pool, s.get_ref(), &mut |n| {
+            known.iter().find(|(k, _)| k == n).map(|(_, e)| *e)
+        });
+        match r {
+            Ok(e) => Some(e),
+            Err(pe) => {
+                // Decoded offsets go through the literal's escapes to the file.
+                let span = match crate::span_map::StringMap::new(text, s.span().start, s.get_ref()) {
+                    Some(m) => m.range(pe.span.clone()),
+                    None => s.span(),
+                };
+                self.errors
+                    .push(Diagnostic::at(fid, span, pe.message).label("here"));
+                None
+            }
+        }
+    }
+
+    /// Whether `a` equals the derived form by the exact zero test.
+    fn zero(&mut self, sys: &mut System, derived: ExprId, a: ExprId, at: &Spanned<String>) -> Option<bool> {
+        let (fid, errors) = (self.fid, &mut self.errors);
+        // The comparison runs under the engine's budget: a published form is user input.
+        let r = expr::budget::run(CHECK_LIMITS, || {
+            let d = sys.pool.sub(a, derived);
+            sys.pool.is_zero_exact(d)
+        });
+        r.map_err(|ex| {
+            errors.push(
+                Diagnostic::at(
+                    fid,
+                    at.span(),
+                    format!("comparing this form with the derivation stopped: {ex}"),
+                )
+                .label("too large to compare"),
+            )
+        })
+        .ok()
+    }
+
+    /// A numeric item: both sides evaluated at the parameter values (and at each `at`).
+    fn numeric(&mut self, sys: &mut System, item: &Item, derived: ExprId, a: ExprId) -> Option<bool> {
+        let (la, fid, errors) = (self.la, self.fid, &mut self.errors);
+        let tol = *item.tolerance.as_ref()?.get_ref();
+        let mut points = item.at.clone();
+        if points.is_empty() {
+            points.push(indexmap::IndexMap::new());
+        }
+        let mut ok = true;
+        for pt in &points {
+            let over: Vec<(String, f64)> = pt.iter().map(|(k, v)| (k.clone(), *v)).collect();
+            let b = match crate::control::bindings(sys, &over) {
+                Ok(b) => b,
+                Err(e) => {
+                    errors.push(Diagnostic::at(fid, item.id.span(), e).label("in this item"));
+                    return None;
+                }
+            };
+            let (pv, dv) = match (sys.pool.eval(a, &b), sys.pool.eval(derived, &b)) {
+                (Ok(p), Ok(d)) => (p, d),
+                (Err(e), _) | (_, Err(e)) => {
+                    errors.push(Diagnostic::at(fid, item.id.span(), e.to_string()).label("in this item"));
+                    return None;
+                }
+            };
+            // Relative to the entry; for a published zero, to the matrix's largest entry.
+            let scale = if pv != 0.0 {
+                pv.abs().max(dv.abs())
+            } else {
+                dv.abs().max(matrix_scale(sys, la, item.quantity.get_ref(), &b))
+            };
+            if !(pv.is_finite() && dv.is_finite()) || (pv - dv).abs() > tol * scale {
+                ok = false;
+            }
+        }
+        Some(ok)
+    }
+
+    /// The item's failure (if any) and, for a garbled item, whether our reading agrees;
+    /// `None` when comparing the corrected form stopped.
+    fn verdict(
+        &mut self,
+        sys: &mut System,
+        item: &Item,
+        status: Status,
+        equal: bool,
+        forms: &Forms,
+    ) -> Option<(Option<String>, Option<bool>)> {
+        let (derived, corrected) = (forms.derived, forms.corrected);
+        Some(match status {
             Status::Match => (
                 (!equal).then(|| "the published form differs from the derived one".to_string()),
                 None,
@@ -724,13 +809,11 @@ pub fn check_file(
                     (Some("an erratum needs evidence".to_string()), None)
                 } else if let Some(c) = corrected {
                     let ok = if item.tolerance.is_some() {
-                        numeric(sys, c, &mut errors)
+                        self.numeric(sys, item, derived, c)
                     } else {
-                        zero(sys, c, item.corrected.as_ref().expect("parsed"), &mut errors)
+                        self.zero(sys, derived, c, item.corrected.as_ref().expect("parsed"))
                     };
-                    let Some(ok) = ok else {
-                        continue;
-                    };
+                    let ok = ok?;
                     (
                         (!ok).then(|| "the corrected form differs from the derived one".to_string()),
                         None,
@@ -740,11 +823,23 @@ pub fn check_file(
                 }
             }
             Status::Garbled => (None, Some(equal)),
-        };
-        let (line, col) = crate::diag::line_col(text, item.id.span().start);
-        out.push(Outcome {
-            at: format!("{}:{line}:{col}", path.display()),
-            model: file.model.clone(),
+        })
+    }
+
+    /// The item's outcome, with its forms as text.
+    fn outcome(
+        &self,
+        sys: &mut System,
+        item: &Item,
+        status: Status,
+        (failure, reading_agrees): (Option<String>, Option<bool>),
+        forms: &Forms,
+    ) -> Outcome {
+        let (derived, published, corrected) = (forms.derived, forms.published, forms.corrected);
+        let (line, col) = crate::diag::line_col(self.text, item.id.span().start);
+        Outcome {
+            at: format!("{}:{line}:{col}", self.path.display()),
+            model: self.model.to_string(),
             id: item.id.get_ref().clone(),
             location: item.location.clone(),
             quantity: item.quantity.get_ref().clone(),
@@ -769,12 +864,7 @@ pub fn check_file(
             evidence: item.evidence.clone(),
             note: item.note.clone(),
             ocr: item.ocr.clone(),
-        });
-    }
-    if errors.is_empty() {
-        Ok(out)
-    } else {
-        Err(Diagnostics::new(sources, errors))
+        }
     }
 }
 
