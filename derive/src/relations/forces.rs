@@ -23,8 +23,8 @@ use crate::diag::{Diagnostic, Diagnostics};
 use crate::elimination::tidy;
 use crate::equations::Equations;
 use crate::linear::{generalized_force, input_symbols};
-use crate::system::{Role, System};
-use expr::ExprId;
+use crate::system::{RelationRequest, Role, System};
+use expr::{ExprId, Pool, SymId};
 
 /// One constraint row's multiplier.
 #[derive(Clone, Debug)]
@@ -150,6 +150,31 @@ pub fn relations(sys: &mut System, eqs: &Equations) -> Result<Vec<Relation>, Dia
     }
     let mut errors = Vec::new();
     let forces = constraint_forces(sys, eqs);
+    let force_map = named_force_map(sys, &forces, &mut errors);
+    let subs = dependent_substitution(sys, eqs);
+    // q̈₂ = M̄⁻¹ F
+    let acc = independent_accelerations(sys, eqs);
+    let mut out = Vec::new();
+    for req in sys.relations.clone() {
+        match solve_relation(&mut sys.pool, &req, &force_map, &subs, &acc) {
+            Ok(r) => out.push(r),
+            Err(d) => errors.push(d),
+        }
+    }
+    if errors.is_empty() {
+        Ok(out)
+    } else {
+        Err(Diagnostics::new(sys.sources.clone(), errors))
+    }
+}
+
+/// The multiplier of every named force, or an error for a force whose row the elimination
+/// dropped.
+fn named_force_map(
+    sys: &System,
+    forces: &[ConstraintForce],
+    errors: &mut Vec<Diagnostic>,
+) -> Vec<(ExprId, ExprId)> {
     let mut force_map = Vec::new();
     for f in sys.forces.clone() {
         match forces.iter().find(|c| c.name.as_deref() == Some(f.name.as_str())) {
@@ -164,8 +189,11 @@ pub fn relations(sys: &mut System, eqs: &Equations) -> Result<Vec<Relation>, Dia
             ),
         }
     }
-    let subs = dependent_substitution(sys, eqs);
-    // q̈₂ = M̄⁻¹ F
+    force_map
+}
+
+/// q̈₂ = M̄⁻¹ F, as a substitution of the independent accelerations.
+fn independent_accelerations(sys: &mut System, eqs: &Equations) -> Vec<(ExprId, ExprId)> {
     let input_syms = input_symbols(sys, eqs);
     let force = generalized_force(sys, eqs, &input_syms);
     let p = &mut sys.pool;
@@ -180,76 +208,82 @@ pub fn relations(sys: &mut System, eqs: &Equations) -> Result<Vec<Relation>, Dia
         let s = p.div(s, det);
         acc.push((sys.coords[c.index()].qdd, tidy(p, s)));
     }
-    let mut out = Vec::new();
-    for req in sys.relations.clone() {
-        let p = &mut sys.pool;
-        let e = p.subs(req.expression, &force_map);
-        let e = p.subs(e, &subs);
-        let e = p.subs(e, &acc);
-        let zero = p.zero();
-        let zmap: Vec<(ExprId, ExprId)> = req.zero.iter().map(|z| (*z, zero)).collect();
-        let e = p.subs(e, &zmap);
-        let unknown_text = p.to_text(req.unknown);
-        let x = match p.as_sym(req.unknown) {
-            Some(s) => s,
-            None => {
-                let xe = p.sym(&unknown_text);
-                p.as_sym(xe).unwrap()
-            }
-        };
-        let xe = p.sym_expr(x);
-        let e = p.subs(e, &[(req.unknown, xe)]);
-        let (num, _den) = p.num_den(e);
-        let terms = p.collect(num, &[x]);
-        let deg = terms.iter().map(|(m, _, _)| m[0]).max().unwrap_or(0) as usize;
-        let mut c = vec![zero; deg + 1];
-        let mut free = true;
-        for (m, _, k) in terms {
-            free &= !p.contains_sym(k, x);
-            c[m[0] as usize] = p.cancel(k);
+    acc
+}
+
+/// One relation solved for its unknown, or the error saying why it cannot be.
+fn solve_relation(
+    p: &mut Pool,
+    req: &RelationRequest,
+    force_map: &[(ExprId, ExprId)],
+    subs: &[(ExprId, ExprId)],
+    acc: &[(ExprId, ExprId)],
+) -> Result<Relation, Diagnostic> {
+    let e = p.subs(req.expression, force_map);
+    let e = p.subs(e, subs);
+    let e = p.subs(e, acc);
+    let zero = p.zero();
+    let zmap: Vec<(ExprId, ExprId)> = req.zero.iter().map(|z| (*z, zero)).collect();
+    let e = p.subs(e, &zmap);
+    let unknown_text = p.to_text(req.unknown);
+    let x = match p.as_sym(req.unknown) {
+        Some(s) => s,
+        None => {
+            let xe = p.sym(&unknown_text);
+            p.as_sym(xe).unwrap()
         }
-        let fail = |msg: String| Diagnostic::at(req.at.0, req.at.1.clone(), msg).label("this relation");
-        if !free {
-            errors.push(fail(format!(
-                "relation `{}` is not polynomial in `{unknown_text}`",
-                req.name
-            )));
-            continue;
-        }
-        if deg == 0 {
-            errors.push(fail(format!(
-                "relation `{}` does not depend on `{unknown_text}`",
-                req.name
-            )));
-            continue;
-        }
-        if deg > req.order as usize {
-            errors.push(fail(format!(
-                "relation `{}` has degree {deg} in `{unknown_text}`, more than its order {}",
-                req.name, req.order
-            )));
-            continue;
-        }
-        let mut solutions = small_roots(p, &c).unwrap_or_default();
-        // Put an expression unknown back where the symbol stands in the solutions.
-        if p.as_sym(req.unknown).is_none() {
-            solutions = solutions
-                .iter()
-                .map(|s| p.subs(*s, &[(xe, req.unknown)]))
-                .collect();
-        }
-        out.push(Relation {
-            name: req.name.clone(),
-            source: req.source.clone(),
-            description: req.description.clone(),
-            unknown: unknown_text,
-            coefficients: c,
-            solutions,
-        });
+    };
+    let xe = p.sym_expr(x);
+    let e = p.subs(e, &[(req.unknown, xe)]);
+    let (c, deg, free) = coefficients_in(p, e, x, zero);
+    let fail = |msg: String| Diagnostic::at(req.at.0, req.at.1.clone(), msg).label("this relation");
+    if !free {
+        return Err(fail(format!(
+            "relation `{}` is not polynomial in `{unknown_text}`",
+            req.name
+        )));
     }
-    if errors.is_empty() {
-        Ok(out)
-    } else {
-        Err(Diagnostics::new(sys.sources.clone(), errors))
+    if deg == 0 {
+        return Err(fail(format!(
+            "relation `{}` does not depend on `{unknown_text}`",
+            req.name
+        )));
     }
+    if deg > req.order as usize {
+        return Err(fail(format!(
+            "relation `{}` has degree {deg} in `{unknown_text}`, more than its order {}",
+            req.name, req.order
+        )));
+    }
+    let mut solutions = small_roots(p, &c).unwrap_or_default();
+    // Put an expression unknown back where the symbol stands in the solutions.
+    if p.as_sym(req.unknown).is_none() {
+        solutions = solutions
+            .iter()
+            .map(|s| p.subs(*s, &[(xe, req.unknown)]))
+            .collect();
+    }
+    Ok(Relation {
+        name: req.name.clone(),
+        source: req.source.clone(),
+        description: req.description.clone(),
+        unknown: unknown_text,
+        coefficients: c,
+        solutions,
+    })
+}
+
+/// `c₀, c₁, …` of the numerator of `e` in `x`, its degree, and whether every coefficient is
+/// free of `x`.
+fn coefficients_in(p: &mut Pool, e: ExprId, x: SymId, zero: ExprId) -> (Vec<ExprId>, usize, bool) {
+    let (num, _den) = p.num_den(e);
+    let terms = p.collect(num, &[x]);
+    let deg = terms.iter().map(|(m, _, _)| m[0]).max().unwrap_or(0) as usize;
+    let mut c = vec![zero; deg + 1];
+    let mut free = true;
+    for (m, _, k) in terms {
+        free &= !p.contains_sym(k, x);
+        c[m[0] as usize] = p.cancel(k);
+    }
+    (c, deg, free)
 }
