@@ -167,6 +167,84 @@ fn invariances(
     out
 }
 
+/// The coordinates sorted into shape and cyclic ones, and the variables they give.
+struct Classes {
+    vars: Vec<Var>,
+    cyclic: Vec<String>,
+    indep_shape: Vec<(SymId, SymId)>,
+    dep_shape: Vec<SymId>,
+    /// Kinematic inputs' symbols held at zero (their coordinate is a shape coordinate).
+    held: Vec<SymId>,
+}
+
+/// Classify the spec's coordinates by whether they enter `used` (M̄, F, f), setting in `base`
+/// what a steady motion fixes; an error when a coordinate enters but cannot be steady.
+fn classify(
+    sys: &System,
+    eqs: &Equations,
+    used: &[ExprId],
+    invariant: &[SymId],
+    base: &mut Bindings,
+) -> Result<Classes, String> {
+    let mut vars = Vec::new();
+    let mut cyclic = Vec::new();
+    let (mut indep_shape, mut dep_shape, mut held) = (Vec::new(), Vec::new(), Vec::new());
+    for c in sys.coords.clone() {
+        let q = sys.sym_of(c.q);
+        let enters = used.iter().any(|e| sys.pool.contains_sym(*e, q)) && !invariant.contains(&q);
+        let independent = eqs.independent.iter().any(|i| sys.coord(*i).name == c.name);
+        if !enters {
+            // Its value enters nothing: any will do (a DAG form may still name it).
+            base.set(q, 0.0);
+            cyclic.push(c.name.clone());
+            if independent {
+                vars.push(Var {
+                    name: format!("{}d", c.name),
+                    sym: sys.sym_of(c.qd),
+                    kind: Kind::Rate,
+                });
+            }
+            continue;
+        }
+        vars.push(Var {
+            name: c.name.clone(),
+            sym: q,
+            kind: Kind::Shape,
+        });
+        match c.role {
+            Role::Independent => {
+                let qd = sys.sym_of(c.qd);
+                base.set(qd, 0.0);
+                indep_shape.push((q, qd));
+            }
+            Role::Dependent if eqs.configuration.iter().any(|(f, _)| sys.pool.contains_sym(*f, q)) => {
+                dep_shape.push(q)
+            }
+            Role::Dependent => {
+                return Err(format!(
+                    "`{}` enters the equations of motion but is fixed by no configuration constraint: it moves in every motion, so `{}` has no steady motions",
+                    c.name, sys.name
+                ))
+            }
+            // Its rate is an input, zero when the shape is constant.
+            Role::KinematicInput(u) => held.push(sys.sym_of(u)),
+            Role::Prescribed(_) => {
+                return Err(format!(
+                    "`{}` turns at a prescribed rate and enters the equations of motion: `{}` has no steady motions",
+                    c.name, sys.name
+                ))
+            }
+        }
+    }
+    Ok(Classes {
+        vars,
+        cyclic,
+        indep_shape,
+        dep_shape,
+        held,
+    })
+}
+
 impl<'a> Problem<'a> {
     /// Classify the spec's coordinates and collect the variables and equations.
     pub fn new(sys: &'a mut System, eqs: &'a Equations) -> Result<Problem<'a>, String> {
@@ -175,58 +253,15 @@ impl<'a> Problem<'a> {
         let mut used: Vec<ExprId> = force.clone();
         used.extend(eqs.mass.data.iter().copied());
         used.extend(eqs.configuration.iter().map(|(f, _)| *f));
-        let mut vars = Vec::new();
-        let mut cyclic = Vec::new();
-        let (mut indep_shape, mut dep_shape, mut held) = (Vec::new(), Vec::new(), Vec::new());
         let mut base = crate::control::bindings(sys, &[])?;
         let invariant = invariances(sys, eqs, &used, &input_syms, &base);
-        for c in sys.coords.clone() {
-            let q = sys.sym_of(c.q);
-            let enters = used.iter().any(|e| sys.pool.contains_sym(*e, q)) && !invariant.contains(&q);
-            let independent = eqs.independent.iter().any(|i| sys.coord(*i).name == c.name);
-            if !enters {
-                // Its value enters nothing: any will do (a DAG form may still name it).
-                base.set(q, 0.0);
-                cyclic.push(c.name.clone());
-                if independent {
-                    vars.push(Var {
-                        name: format!("{}d", c.name),
-                        sym: sys.sym_of(c.qd),
-                        kind: Kind::Rate,
-                    });
-                }
-                continue;
-            }
-            vars.push(Var {
-                name: c.name.clone(),
-                sym: q,
-                kind: Kind::Shape,
-            });
-            match c.role {
-                Role::Independent => {
-                    let qd = sys.sym_of(c.qd);
-                    base.set(qd, 0.0);
-                    indep_shape.push((q, qd));
-                }
-                Role::Dependent if eqs.configuration.iter().any(|(f, _)| sys.pool.contains_sym(*f, q)) => {
-                    dep_shape.push(q)
-                }
-                Role::Dependent => {
-                    return Err(format!(
-                        "`{}` enters the equations of motion but is fixed by no configuration constraint: it moves in every motion, so `{}` has no steady motions",
-                        c.name, sys.name
-                    ))
-                }
-                // Its rate is an input, zero when the shape is constant.
-                Role::KinematicInput(u) => held.push(sys.sym_of(u)),
-                Role::Prescribed(_) => {
-                    return Err(format!(
-                        "`{}` turns at a prescribed rate and enters the equations of motion: `{}` has no steady motions",
-                        c.name, sys.name
-                    ))
-                }
-            }
-        }
+        let Classes {
+            mut vars,
+            cyclic,
+            indep_shape,
+            dep_shape,
+            held,
+        } = classify(sys, eqs, &used, &invariant, &mut base)?;
         for (name, u) in eqs.input_names.iter().zip(&input_syms) {
             let s = sys.sym_of(*u);
             if let Some(ud) = sys.pool.existing_dt(s) {
