@@ -175,213 +175,342 @@ impl Dop853 {
         events: &mut [Event<'_>],
         progress: &mut dyn FnMut(f64),
     ) -> Result<Solution, IntegrationError> {
-        let d = x0.len();
-        let mut sol = Solution::default();
         if !finite(x0) {
             return Err(IntegrationError::NonFinite {
                 t: t0,
                 x: x0.to_vec(),
             });
         }
+        let mut run = Run::start(self, f, t0, x0, t_end, times, events)?;
+        while run.t < t_end {
+            // Attempt steps until one is accepted.
+            let (t_new, hs) = run.attempt(t_end)?;
+            run.sol.steps += 1;
+            let d = run.d;
+            if !finite(&run.x_new[..d]) {
+                return Err(IntegrationError::NonFinite {
+                    t: t_new,
+                    x: run.x_new[..d].to_vec(),
+                });
+            }
+            // Events, then samples: both need the dense output, built (into the buffers kept
+            // between steps) only when asked.
+            run.built = false;
+            let stop = run.step_events(events, t_new, hs)?;
+            let t_stop = stop.map_or(t_new, |(ts, _)| ts);
+            run.step_samples(times, t_new, hs, t_stop)?;
+            if let Some((ts, _)) = stop {
+                return Ok(run.stop_at(ts));
+            }
+            run.advance(t_new);
+            progress(run.t);
+        }
+        Ok(run.finish())
+    }
+}
+
+/// The state of one [`Dop853::solve`], shared by its phases: the current point, the step,
+/// the stages and the buffers kept between steps, and the solution so far.
+struct Run<'a> {
+    opts: &'a Dop853,
+    f: &'a mut dyn Rhs,
+    tab: &'static Tableau,
+    d: usize,
+    t: f64,
+    h: f64,
+    x: Vec<f64>,
+    k: Vec<Vec<f64>>,
+    sol: Solution,
+    next_sample: usize,
+    g_prev: Vec<f64>,
+    ys: Vec<f64>,
+    x_new: Vec<f64>,
+    acc: Vec<f64>,
+    acc3: Vec<f64>,
+    buf: Vec<f64>,
+    dense: Dense,
+    /// Whether `dense` holds the current step's interpolant.
+    built: bool,
+}
+
+impl<'a> Run<'a> {
+    /// The first stage, the initial step, the events' initial values and the samples at `t0`.
+    fn start(
+        opts: &'a Dop853,
+        f: &'a mut dyn Rhs,
+        t0: f64,
+        x0: &[f64],
+        t_end: f64,
+        times: &[f64],
+        events: &mut [Event<'_>],
+    ) -> Result<Run<'a>, IntegrationError> {
+        let d = x0.len();
+        let mut sol = Solution::default();
         // Stages and states padded with zeros to whole blocks of `lincomb` (as in Dopri5).
         let dp = super::padded(d);
         let tab = tableau();
         let mut x = x0.to_vec();
         x.resize(dp, 0.0);
-        let mut t = t0;
+        let t = t0;
         let mut k: Vec<Vec<f64>> = vec![vec![0.0; dp]; N_STAGES_EXTENDED];
         call(f, t, &x[..d], &mut k[0][..d])?;
         sol.evaluations += 1;
-        let mut h = if self.h0 > 0.0 {
-            self.h0.min(t_end - t0)
+        let h = if opts.h0 > 0.0 {
+            opts.h0.min(t_end - t0)
         } else {
-            self.initial_step(f, t0, &x[..d], &k[0][..d], t_end, &mut sol.evaluations)?
+            opts.initial_step(f, t0, &x[..d], &k[0][..d], t_end, &mut sol.evaluations)?
         };
         let mut next_sample = 0usize;
-        let mut g_prev: Vec<f64> = events.iter_mut().map(|e| (e.g)(t, &x[..d])).collect();
+        let g_prev: Vec<f64> = events.iter_mut().map(|e| (e.g)(t, &x[..d])).collect();
         while next_sample < times.len() && times[next_sample] <= t0 {
             sol.t.push(times[next_sample]);
             sol.x.push(x[..d].to_vec());
             next_sample += 1;
         }
-        let mut ys = vec![0.0; dp];
-        let mut x_new = vec![0.0; dp];
-        let (mut acc, mut acc3, mut buf) = (vec![0.0; dp], vec![0.0; dp], vec![0.0; d]);
-        let mut dense = Dense {
+        let ys = vec![0.0; dp];
+        let x_new = vec![0.0; dp];
+        let (acc, acc3, buf) = (vec![0.0; dp], vec![0.0; dp], vec![0.0; d]);
+        let dense = Dense {
             t_old: t,
             h: 0.0,
             y_old: vec![0.0; dp],
             f: std::array::from_fn(|_| vec![0.0; dp]),
         };
-        while t < t_end {
-            let mut rejected = false;
-            // Attempt steps until one is accepted.
-            let (t_new, hs) = loop {
-                if sol.steps + sol.rejected >= self.max_steps {
-                    return Err(IntegrationError::TooManySteps {
-                        t,
-                        steps: sol.steps,
-                        x: x[..d].to_vec(),
-                    });
-                }
-                h = h.min(self.hmax);
-                let hmin = self.hmin_rel * t.abs().max(1.0);
-                if h < hmin {
-                    return Err(IntegrationError::StepSizeUnderflow {
-                        t,
-                        h,
-                        x: x[..d].to_vec(),
-                    });
-                }
-                let mut t_new = t + h;
-                if t_new > t_end {
-                    t_new = t_end;
-                }
-                let hs = t_new - t;
-                for s in 1..N_STAGES {
-                    stage_state(&mut ys, &mut acc, &x, &k[..s], &tab.a[s], hs);
-                    let (_, rest) = k.split_at_mut(s);
-                    call(f, t + C[s] * hs, &ys[..d], &mut rest[0][..d])?;
-                    sol.evaluations += 1;
-                }
-                combine(&mut acc, &k[..N_STAGES], &tab.b);
-                for i in 0..d {
-                    x_new[i] = x[i] + hs * acc[i];
-                }
-                // The FSAL stage, f(t + h, y_new).
-                {
-                    let (_, rest) = k.split_at_mut(N_STAGES);
-                    call(f, t + hs, &x_new[..d], &mut rest[0][..d])?;
-                    sol.evaluations += 1;
-                }
-                // The error: the 5th-order estimate, tempered by the 3rd-order one.
-                combine(&mut acc, &k[..=N_STAGES], &tab.e5);
-                combine(&mut acc3, &k[..=N_STAGES], &tab.e3);
-                let (mut e5, mut e3) = (0.0, 0.0);
-                for i in 0..d {
-                    let sc = self.atol + x[i].abs().max(x_new[i].abs()) * self.rtol;
-                    let (a5, a3) = (acc[i], acc3[i]);
-                    e5 += (a5 / sc) * (a5 / sc);
-                    e3 += (a3 / sc) * (a3 / sc);
-                }
-                let err = if e5 == 0.0 && e3 == 0.0 {
-                    0.0
-                } else {
-                    hs.abs() * e5 / ((e5 + 0.01 * e3) * d as f64).sqrt()
-                };
-                if !err.is_finite() {
-                    // A NaN in a stage: shrink hard and retry.
-                    sol.rejected += 1;
-                    h = hs * 0.1;
-                    rejected = true;
-                    continue;
-                }
-                if err < 1.0 {
-                    let mut factor = if err == 0.0 {
-                        MAX_FACTOR
-                    } else {
-                        MAX_FACTOR.min(SAFETY * err.powf(ERROR_EXPONENT))
-                    };
-                    if rejected {
-                        factor = factor.min(1.0);
-                    }
-                    h = hs * factor;
-                    break (t_new, hs);
-                }
-                sol.rejected += 1;
-                h = hs * MIN_FACTOR.max(SAFETY * err.powf(ERROR_EXPONENT));
+        Ok(Run {
+            opts,
+            f,
+            tab,
+            d,
+            t,
+            h,
+            x,
+            k,
+            sol,
+            next_sample,
+            g_prev,
+            ys,
+            x_new,
+            acc,
+            acc3,
+            buf,
+            dense,
+            built: false,
+        })
+    }
+
+    /// Attempt steps from `t` until one is accepted; returns its end and its size, with `h`
+    /// set for the next step.
+    fn attempt(&mut self, t_end: f64) -> Result<(f64, f64), IntegrationError> {
+        let mut rejected = false;
+        loop {
+            self.check_step()?;
+            let mut t_new = self.t + self.h;
+            if t_new > t_end {
+                t_new = t_end;
+            }
+            let hs = t_new - self.t;
+            self.stages(hs)?;
+            let err = self.error(hs);
+            if !err.is_finite() {
+                // A NaN in a stage: shrink hard and retry.
+                self.sol.rejected += 1;
+                self.h = hs * 0.1;
                 rejected = true;
-            };
-            sol.steps += 1;
-            if !finite(&x_new[..d]) {
-                return Err(IntegrationError::NonFinite {
-                    t: t_new,
-                    x: x_new[..d].to_vec(),
-                });
+                continue;
             }
-            // Events, then samples: both need the dense output, built (into the buffers kept
-            // between steps) only when asked.
-            let mut built = false;
-            let mut build = |k: &mut Vec<Vec<f64>>,
-                             dense: &mut Dense,
-                             evaluations: &mut usize|
-             -> Result<(), IntegrationError> {
-                for s in N_STAGES + 1..N_STAGES_EXTENDED {
-                    stage_state(&mut ys, &mut acc, &x, &k[..s], &tab.a[s], hs);
-                    let (_, rest) = k.split_at_mut(s);
-                    call(f, t + C[s] * hs, &ys[..d], &mut rest[0][..d])?;
-                    *evaluations += 1;
-                }
-                let fv = &mut dense.f;
-                for i in 0..d {
-                    let dy = x_new[i] - x[i];
-                    fv[0][i] = dy;
-                    fv[1][i] = hs * k[0][i] - dy;
-                    fv[2][i] = 2.0 * dy - hs * (k[N_STAGES][i] + k[0][i]);
-                }
-                for r in 0..4 {
-                    combine(&mut fv[3 + r], k, &tab.d[r]);
-                    for v in fv[3 + r].iter_mut() {
-                        *v *= hs;
-                    }
-                }
-                dense.t_old = t;
-                dense.h = hs;
-                dense.y_old.copy_from_slice(&x);
-                Ok(())
-            };
-            let mut stop: Option<(f64, usize)> = None;
-            for (ie, ev) in events.iter_mut().enumerate() {
-                let g1 = (ev.g)(t_new, &x_new[..d]);
-                let g0 = g_prev[ie];
-                if (g0 < 0.0 && g1 >= 0.0) || (g0 > 0.0 && g1 <= 0.0) {
-                    if !built {
-                        build(&mut k, &mut dense, &mut sol.evaluations)?;
-                        built = true;
-                    }
-                    let dn = &dense;
-                    let b = super::locate_event(ev, t, t_new, g0, &mut buf, &mut |m, y| dn.eval(m, y));
-                    sol.events.push((ev.name.clone(), b, buf.clone()));
-                    if ev.terminal && stop.is_none_or(|(ts, _)| b < ts) {
-                        stop = Some((b, ie));
-                    }
-                }
-                g_prev[ie] = g1;
-            }
-            let t_stop = stop.map_or(t_new, |(ts, _)| ts);
-            while next_sample < times.len() && times[next_sample] <= t_stop {
-                let ts = times[next_sample];
-                if ts == t_new {
-                    buf.copy_from_slice(&x_new[..d]);
+            if err < 1.0 {
+                let mut factor = if err == 0.0 {
+                    MAX_FACTOR
                 } else {
-                    if !built {
-                        build(&mut k, &mut dense, &mut sol.evaluations)?;
-                        built = true;
-                    }
-                    dense.eval(ts, &mut buf);
+                    MAX_FACTOR.min(SAFETY * err.powf(ERROR_EXPONENT))
+                };
+                if rejected {
+                    factor = factor.min(1.0);
                 }
-                sol.t.push(ts);
-                sol.x.push(buf.clone());
-                next_sample += 1;
+                self.h = hs * factor;
+                break Ok((t_new, hs));
             }
-            if let Some((ts, _)) = stop {
-                debug_assert!(built, "an event built it");
-                dense.eval(ts, &mut buf);
-                sol.t_end = ts;
-                sol.x_end = buf;
-                return Ok(sol);
-            }
-            t = t_new;
-            x.copy_from_slice(&x_new);
-            // First same as last: the last stage is the next step's first (a swap, no copy; the
-            // slot swapped out is recomputed before it is read).
-            k.swap(0, N_STAGES);
-            progress(t);
+            self.sol.rejected += 1;
+            self.h = hs * MIN_FACTOR.max(SAFETY * err.powf(ERROR_EXPONENT));
+            rejected = true;
         }
-        sol.t_end = t;
-        x.truncate(d);
-        sol.x_end = x;
-        Ok(sol)
+    }
+
+    /// The step limit, then `h` capped at `hmax` and checked against the minimum step.
+    fn check_step(&mut self) -> Result<(), IntegrationError> {
+        let (t, d) = (self.t, self.d);
+        if self.sol.steps + self.sol.rejected >= self.opts.max_steps {
+            return Err(IntegrationError::TooManySteps {
+                t,
+                steps: self.sol.steps,
+                x: self.x[..d].to_vec(),
+            });
+        }
+        self.h = self.h.min(self.opts.hmax);
+        let hmin = self.opts.hmin_rel * t.abs().max(1.0);
+        if self.h < hmin {
+            return Err(IntegrationError::StepSizeUnderflow {
+                t,
+                h: self.h,
+                x: self.x[..d].to_vec(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The stages of a step of size `hs`, the 8th-order solution `x_new` and the FSAL stage.
+    fn stages(&mut self, hs: f64) -> Result<(), IntegrationError> {
+        let (t, d, tab) = (self.t, self.d, self.tab);
+        let k = &mut self.k;
+        for s in 1..N_STAGES {
+            stage_state(&mut self.ys, &mut self.acc, &self.x, &k[..s], &tab.a[s], hs);
+            let (_, rest) = k.split_at_mut(s);
+            call(self.f, t + C[s] * hs, &self.ys[..d], &mut rest[0][..d])?;
+            self.sol.evaluations += 1;
+        }
+        combine(&mut self.acc, &k[..N_STAGES], &tab.b);
+        for i in 0..d {
+            self.x_new[i] = self.x[i] + hs * self.acc[i];
+        }
+        // The FSAL stage, f(t + h, y_new).
+        {
+            let (_, rest) = k.split_at_mut(N_STAGES);
+            call(self.f, t + hs, &self.x_new[..d], &mut rest[0][..d])?;
+            self.sol.evaluations += 1;
+        }
+        Ok(())
+    }
+
+    /// The error: the 5th-order estimate, tempered by the 3rd-order one.
+    fn error(&mut self, hs: f64) -> f64 {
+        let (d, tab, k) = (self.d, self.tab, &self.k);
+        let (acc, acc3) = (&mut self.acc, &mut self.acc3);
+        let (x, x_new) = (&self.x, &self.x_new);
+        combine(acc, &k[..=N_STAGES], &tab.e5);
+        combine(acc3, &k[..=N_STAGES], &tab.e3);
+        let (mut e5, mut e3) = (0.0, 0.0);
+        for i in 0..d {
+            let sc = self.opts.atol + x[i].abs().max(x_new[i].abs()) * self.opts.rtol;
+            let (a5, a3) = (acc[i], acc3[i]);
+            e5 += (a5 / sc) * (a5 / sc);
+            e3 += (a3 / sc) * (a3 / sc);
+        }
+        if e5 == 0.0 && e3 == 0.0 {
+            0.0
+        } else {
+            hs.abs() * e5 / ((e5 + 0.01 * e3) * d as f64).sqrt()
+        }
+    }
+
+    /// The dense output of the accepted step of size `hs` (its three extra stages and the
+    /// interpolant's coefficients), built once per step.
+    fn ensure_dense(&mut self, hs: f64) -> Result<(), IntegrationError> {
+        if self.built {
+            return Ok(());
+        }
+        let (t, d, tab) = (self.t, self.d, self.tab);
+        let (k, x, x_new) = (&mut self.k, &self.x, &self.x_new);
+        for s in N_STAGES + 1..N_STAGES_EXTENDED {
+            stage_state(&mut self.ys, &mut self.acc, x, &k[..s], &tab.a[s], hs);
+            let (_, rest) = k.split_at_mut(s);
+            call(self.f, t + C[s] * hs, &self.ys[..d], &mut rest[0][..d])?;
+            self.sol.evaluations += 1;
+        }
+        let fv = &mut self.dense.f;
+        for i in 0..d {
+            let dy = x_new[i] - x[i];
+            fv[0][i] = dy;
+            fv[1][i] = hs * k[0][i] - dy;
+            fv[2][i] = 2.0 * dy - hs * (k[N_STAGES][i] + k[0][i]);
+        }
+        for r in 0..4 {
+            combine(&mut fv[3 + r], k, &tab.d[r]);
+            for v in fv[3 + r].iter_mut() {
+                *v *= hs;
+            }
+        }
+        self.dense.t_old = t;
+        self.dense.h = hs;
+        self.dense.y_old.copy_from_slice(x);
+        self.built = true;
+        Ok(())
+    }
+
+    /// Locate the events of the accepted step ending at `t_new`; returns the earliest
+    /// terminal one (time, index).
+    fn step_events(
+        &mut self,
+        events: &mut [Event<'_>],
+        t_new: f64,
+        hs: f64,
+    ) -> Result<Option<(f64, usize)>, IntegrationError> {
+        let d = self.d;
+        let mut stop: Option<(f64, usize)> = None;
+        for (ie, ev) in events.iter_mut().enumerate() {
+            let g1 = (ev.g)(t_new, &self.x_new[..d]);
+            let g0 = self.g_prev[ie];
+            if (g0 < 0.0 && g1 >= 0.0) || (g0 > 0.0 && g1 <= 0.0) {
+                self.ensure_dense(hs)?;
+                let dn = &self.dense;
+                let b = super::locate_event(ev, self.t, t_new, g0, &mut self.buf, &mut |m, y| dn.eval(m, y));
+                self.sol.events.push((ev.name.clone(), b, self.buf.clone()));
+                if ev.terminal && stop.is_none_or(|(ts, _)| b < ts) {
+                    stop = Some((b, ie));
+                }
+            }
+            self.g_prev[ie] = g1;
+        }
+        Ok(stop)
+    }
+
+    /// The samples of the accepted step ending at `t_new`, up to `t_stop`.
+    fn step_samples(
+        &mut self,
+        times: &[f64],
+        t_new: f64,
+        hs: f64,
+        t_stop: f64,
+    ) -> Result<(), IntegrationError> {
+        let d = self.d;
+        while self.next_sample < times.len() && times[self.next_sample] <= t_stop {
+            let ts = times[self.next_sample];
+            if ts == t_new {
+                self.buf.copy_from_slice(&self.x_new[..d]);
+            } else {
+                self.ensure_dense(hs)?;
+                self.dense.eval(ts, &mut self.buf);
+            }
+            self.sol.t.push(ts);
+            self.sol.x.push(self.buf.clone());
+            self.next_sample += 1;
+        }
+        Ok(())
+    }
+
+    /// The solution ending at the terminal event at `ts`.
+    fn stop_at(mut self, ts: f64) -> Solution {
+        debug_assert!(self.built, "an event built it");
+        self.dense.eval(ts, &mut self.buf);
+        self.sol.t_end = ts;
+        self.sol.x_end = self.buf;
+        self.sol
+    }
+
+    /// Move to the accepted step's end `t_new`.
+    fn advance(&mut self, t_new: f64) {
+        self.t = t_new;
+        self.x.copy_from_slice(&self.x_new);
+        // First same as last: the last stage is the next step's first (a swap, no copy; the
+        // slot swapped out is recomputed before it is read).
+        self.k.swap(0, N_STAGES);
+    }
+
+    /// The solution ending at `t_end`, reached.
+    fn finish(mut self) -> Solution {
+        self.sol.t_end = self.t;
+        self.x.truncate(self.d);
+        self.sol.x_end = self.x;
+        self.sol
     }
 }
 
