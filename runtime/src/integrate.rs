@@ -420,165 +420,272 @@ impl Dopri5 {
         events: &mut [Event<'_>],
         progress: &mut dyn FnMut(f64),
     ) -> Result<Solution, IntegrationError> {
-        let d = x0.len();
-        let mut sol = Solution::default();
         if !finite(x0) {
             return Err(IntegrationError::NonFinite {
                 t: t0,
                 x: x0.to_vec(),
             });
         }
+        let mut run = Dopri5Run::start(self, f, t0, x0, t_end, times, events)?;
+        while run.t < t_end {
+            run.check_step(t_end)?;
+            run.stages()?;
+            let err = run.error();
+            if !err.is_finite() {
+                // A NaN in a stage: shrink hard and retry.
+                run.sol.rejected += 1;
+                run.h *= 0.1;
+                run.err_fail = true;
+                continue;
+            }
+            if err > 1.0 {
+                run.sol.rejected += 1;
+                run.h *= (0.9 * err.powf(-0.2)).max(0.2);
+                run.err_fail = true;
+                continue;
+            }
+            // Accepted.
+            run.sol.steps += 1;
+            let t_new = run.t + run.h;
+            let stop = run.step_events(events, t_new);
+            let t_stop = stop.map_or(t_new, |(ts, _)| ts);
+            run.step_samples(times, t_stop);
+            if let Some((ts, _)) = stop {
+                return Ok(run.stop_at(ts));
+            }
+            let d = run.d;
+            if !finite(&run.x_new[..d]) {
+                return Err(IntegrationError::NonFinite {
+                    t: t_new,
+                    x: run.x_new[..d].to_vec(),
+                });
+            }
+            run.advance(t_new);
+            progress(run.t);
+            run.next_h(err);
+        }
+        Ok(run.finish())
+    }
+
+    /// The initial step (Hairer's heuristic, simplified) from the state `x` and its rate `k0`.
+    fn initial_step(&self, t0: f64, t_end: f64, x: &[f64], k0: &[f64]) -> f64 {
+        let d = k0.len();
+        let scale = |x: &[f64], i: usize| self.atol + self.rtol * x[i].abs();
+        let d0 = (0..d).map(|i| (x[i] / scale(x, i)).powi(2)).sum::<f64>().sqrt() / (d as f64).sqrt();
+        let d1 = (0..d).map(|i| (k0[i] / scale(x, i)).powi(2)).sum::<f64>().sqrt() / (d as f64).sqrt();
+        let h = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
+        h.min(t_end - t0).min(self.hmax)
+    }
+}
+
+/// The state of one [`Dopri5::solve`], shared by its phases: the current point, the step,
+/// the stages and buffers, and the solution so far.
+struct Dopri5Run<'a> {
+    opts: &'a Dopri5,
+    f: &'a mut dyn Rhs,
+    d: usize,
+    t: f64,
+    h: f64,
+    x: Vec<f64>,
+    k: [Vec<f64>; 7],
+    sol: Solution,
+    next_sample: usize,
+    g_prev: Vec<f64>,
+    xs: Vec<f64>,
+    x_new: Vec<f64>,
+    es: Vec<f64>,
+    /// Whether the last attempt was rejected (no increase of the step right after).
+    err_fail: bool,
+}
+
+impl<'a> Dopri5Run<'a> {
+    /// The first stage, the initial step, the events' initial values and the samples at `t0`.
+    fn start(
+        opts: &'a Dopri5,
+        f: &'a mut dyn Rhs,
+        t0: f64,
+        x0: &[f64],
+        t_end: f64,
+        times: &[f64],
+        events: &mut [Event<'_>],
+    ) -> Result<Dopri5Run<'a>, IntegrationError> {
+        let d = x0.len();
+        let mut sol = Solution::default();
         // The stages and states are kept padded with zeros to whole blocks of `lincomb`; the
         // right-hand side, the error norm, events and samples see the first `d` entries.
         let dp = padded(d);
         let mut x = x0.to_vec();
         x.resize(dp, 0.0);
-        let mut t = t0;
+        let t = t0;
         let mut k: [Vec<f64>; 7] = std::array::from_fn(|_| vec![0.0; dp]);
         call(f, t, &x[..d], &mut k[0][..d])?;
         sol.evaluations += 1;
-        let scale = |x: &[f64], i: usize| self.atol + self.rtol * x[i].abs();
-        // Initial step (Hairer's heuristic, simplified).
-        let mut h = if self.h0 > 0.0 {
-            self.h0
+        let h = if opts.h0 > 0.0 {
+            opts.h0
         } else {
-            let d0 = (0..d).map(|i| (x[i] / scale(&x, i)).powi(2)).sum::<f64>().sqrt() / (d as f64).sqrt();
-            let d1 = (0..d)
-                .map(|i| (k[0][i] / scale(&x, i)).powi(2))
-                .sum::<f64>()
-                .sqrt()
-                / (d as f64).sqrt();
-            let h = if d0 < 1e-5 || d1 < 1e-5 {
-                1e-6
-            } else {
-                0.01 * d0 / d1
-            };
-            h.min(t_end - t0).min(self.hmax)
+            opts.initial_step(t0, t_end, &x[..d], &k[0][..d])
         };
         let mut next_sample = 0usize;
-        let mut g_prev: Vec<f64> = events.iter_mut().map(|e| (e.g)(t, &x[..d])).collect();
+        let g_prev: Vec<f64> = events.iter_mut().map(|e| (e.g)(t, &x[..d])).collect();
         while next_sample < times.len() && times[next_sample] <= t0 {
             sol.t.push(times[next_sample]);
             sol.x.push(x[..d].to_vec());
             next_sample += 1;
         }
-        let mut xs = vec![0.0; dp];
-        let mut x_new = vec![0.0; dp];
-        let mut es = vec![0.0; dp];
-        let mut err_fail = false;
-        while t < t_end {
-            if sol.steps + sol.rejected >= self.max_steps {
-                return Err(IntegrationError::TooManySteps {
-                    t,
-                    steps: sol.steps,
-                    x: x[..d].to_vec(),
-                });
-            }
-            h = h.min(t_end - t).min(self.hmax);
-            let hmin = self.hmin_rel * t.abs().max(1.0);
-            if h < hmin {
-                return Err(IntegrationError::StepSizeUnderflow {
-                    t,
-                    h,
-                    x: x[..d].to_vec(),
-                });
-            }
-            // Each stage state x + Σ (h a_sr) k_r: `lincomb` does per component exactly the
-            // scalar loop's operations, in its order.
-            for s in 1..7 {
-                let mut terms = [(0, 0.0); 6];
-                for (r, a) in A[s].iter().take(s).enumerate() {
-                    terms[r] = (r, h * a);
-                }
-                lincomb(&mut xs, Some(&x), &k, &terms[..s]);
-                call(f, t + C[s] * h, &xs[..d], &mut k[s][..d])?;
-                sol.evaluations += 1;
-            }
-            // The 7th stage is evaluated at the 5th-order solution (FSAL).
-            x_new.copy_from_slice(&xs);
-            lincomb(&mut es, None, &k, &E_TERMS);
-            let mut err = 0.0;
-            for j in 0..d {
-                let sc = self.atol + self.rtol * x[j].abs().max(x_new[j].abs());
-                err += (h * es[j] / sc).powi(2);
-            }
-            let err = (err / d as f64).sqrt();
-            if !err.is_finite() {
-                // A NaN in a stage: shrink hard and retry.
-                sol.rejected += 1;
-                h *= 0.1;
-                err_fail = true;
-                continue;
-            }
-            if err > 1.0 {
-                sol.rejected += 1;
-                h *= (0.9 * err.powf(-0.2)).max(0.2);
-                err_fail = true;
-                continue;
-            }
-            // Accepted.
-            sol.steps += 1;
-            let step = Step {
+        Ok(Dopri5Run {
+            opts,
+            f,
+            d,
+            t,
+            h,
+            x,
+            k,
+            sol,
+            next_sample,
+            g_prev,
+            xs: vec![0.0; dp],
+            x_new: vec![0.0; dp],
+            es: vec![0.0; dp],
+            err_fail: false,
+        })
+    }
+
+    /// The step limit, then `h` cut to the end and to `hmax` and checked against the
+    /// minimum step.
+    fn check_step(&mut self, t_end: f64) -> Result<(), IntegrationError> {
+        let (t, d) = (self.t, self.d);
+        if self.sol.steps + self.sol.rejected >= self.opts.max_steps {
+            return Err(IntegrationError::TooManySteps {
                 t,
-                h,
-                x: &x[..d],
-                k: &k,
-            };
-            let t_new = t + h;
-            // Events on the dense output.
-            let mut stop: Option<(f64, usize)> = None;
-            for (ie, ev) in events.iter_mut().enumerate() {
-                let g1 = (ev.g)(t_new, &x_new[..d]);
-                let g0 = g_prev[ie];
-                if (g0 < 0.0 && g1 >= 0.0) || (g0 > 0.0 && g1 <= 0.0) {
-                    let mut buf = vec![0.0; d];
-                    let b = locate_event(ev, t, t_new, g0, &mut buf, &mut |m, y| step.dense(m, y));
-                    sol.events.push((ev.name.clone(), b, buf.clone()));
-                    if ev.terminal && stop.is_none_or(|(ts, _)| b < ts) {
-                        stop = Some((b, ie));
-                    }
-                }
-                g_prev[ie] = g1;
-            }
-            let t_stop = stop.map_or(t_new, |(ts, _)| ts);
-            while next_sample < times.len() && times[next_sample] <= t_stop {
-                let mut row = vec![0.0; d];
-                step.dense(times[next_sample], &mut row);
-                sol.t.push(times[next_sample]);
-                sol.x.push(row);
-                next_sample += 1;
-            }
-            if let Some((ts, _)) = stop {
-                let mut end = vec![0.0; d];
-                step.dense(ts, &mut end);
-                sol.t_end = ts;
-                sol.x_end = end;
-                return Ok(sol);
-            }
-            if !finite(&x_new[..d]) {
-                return Err(IntegrationError::NonFinite {
-                    t: t_new,
-                    x: x_new[..d].to_vec(),
-                });
-            }
-            t = t_new;
-            x.copy_from_slice(&x_new);
-            // First same as last: the last stage is the next step's first.
-            k.swap(0, 6);
-            progress(t);
-            // Step size for the next step (no increase right after a rejection).
-            let fac = if err == 0.0 {
-                5.0
-            } else {
-                (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
-            };
-            h *= if err_fail { fac.min(1.0) } else { fac };
-            err_fail = false;
+                steps: self.sol.steps,
+                x: self.x[..d].to_vec(),
+            });
         }
-        sol.t_end = t;
-        x.truncate(d);
-        sol.x_end = x;
-        Ok(sol)
+        self.h = self.h.min(t_end - t).min(self.opts.hmax);
+        let hmin = self.opts.hmin_rel * t.abs().max(1.0);
+        if self.h < hmin {
+            return Err(IntegrationError::StepSizeUnderflow {
+                t,
+                h: self.h,
+                x: self.x[..d].to_vec(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The six stages after the first, the last at the 5th-order solution.
+    fn stages(&mut self) -> Result<(), IntegrationError> {
+        let (t, h, d) = (self.t, self.h, self.d);
+        // Each stage state x + Σ (h a_sr) k_r: `lincomb` does per component exactly the
+        // scalar loop's operations, in its order.
+        for s in 1..7 {
+            let mut terms = [(0, 0.0); 6];
+            for (r, a) in A[s].iter().take(s).enumerate() {
+                terms[r] = (r, h * a);
+            }
+            lincomb(&mut self.xs, Some(&self.x), &self.k, &terms[..s]);
+            call(self.f, t + C[s] * h, &self.xs[..d], &mut self.k[s][..d])?;
+            self.sol.evaluations += 1;
+        }
+        Ok(())
+    }
+
+    /// The new state and the RMS norm of the error estimate.
+    fn error(&mut self) -> f64 {
+        let (h, d) = (self.h, self.d);
+        // The 7th stage is evaluated at the 5th-order solution (FSAL).
+        self.x_new.copy_from_slice(&self.xs);
+        lincomb(&mut self.es, None, &self.k, &E_TERMS);
+        let (x, x_new, es) = (&self.x, &self.x_new, &self.es);
+        let mut err = 0.0;
+        for j in 0..d {
+            let sc = self.opts.atol + self.opts.rtol * x[j].abs().max(x_new[j].abs());
+            err += (h * es[j] / sc).powi(2);
+        }
+        (err / d as f64).sqrt()
+    }
+
+    /// The accepted step's dense output.
+    fn step(&self) -> Step<'_> {
+        Step {
+            t: self.t,
+            h: self.h,
+            x: &self.x[..self.d],
+            k: &self.k,
+        }
+    }
+
+    /// Events on the dense output of the accepted step ending at `t_new`; returns the earliest
+    /// terminal one (time, index).
+    fn step_events(&mut self, events: &mut [Event<'_>], t_new: f64) -> Option<(f64, usize)> {
+        let d = self.d;
+        let mut stop: Option<(f64, usize)> = None;
+        for (ie, ev) in events.iter_mut().enumerate() {
+            let g1 = (ev.g)(t_new, &self.x_new[..d]);
+            let g0 = self.g_prev[ie];
+            if (g0 < 0.0 && g1 >= 0.0) || (g0 > 0.0 && g1 <= 0.0) {
+                let mut buf = vec![0.0; d];
+                let step = self.step();
+                let b = locate_event(ev, self.t, t_new, g0, &mut buf, &mut |m, y| step.dense(m, y));
+                self.sol.events.push((ev.name.clone(), b, buf.clone()));
+                if ev.terminal && stop.is_none_or(|(ts, _)| b < ts) {
+                    stop = Some((b, ie));
+                }
+            }
+            self.g_prev[ie] = g1;
+        }
+        stop
+    }
+
+    /// The samples of the accepted step up to `t_stop`.
+    fn step_samples(&mut self, times: &[f64], t_stop: f64) {
+        while self.next_sample < times.len() && times[self.next_sample] <= t_stop {
+            let mut row = vec![0.0; self.d];
+            self.step().dense(times[self.next_sample], &mut row);
+            self.sol.t.push(times[self.next_sample]);
+            self.sol.x.push(row);
+            self.next_sample += 1;
+        }
+    }
+
+    /// The solution ending at the terminal event at `ts`.
+    fn stop_at(mut self, ts: f64) -> Solution {
+        let mut end = vec![0.0; self.d];
+        self.step().dense(ts, &mut end);
+        self.sol.t_end = ts;
+        self.sol.x_end = end;
+        self.sol
+    }
+
+    /// Move to the accepted step's end `t_new`.
+    fn advance(&mut self, t_new: f64) {
+        self.t = t_new;
+        self.x.copy_from_slice(&self.x_new);
+        // First same as last: the last stage is the next step's first.
+        self.k.swap(0, 6);
+    }
+
+    /// Step size for the next step (no increase right after a rejection).
+    fn next_h(&mut self, err: f64) {
+        let fac = if err == 0.0 {
+            5.0
+        } else {
+            (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+        };
+        self.h *= if self.err_fail { fac.min(1.0) } else { fac };
+        self.err_fail = false;
+    }
+
+    /// The solution ending at `t_end`, reached.
+    fn finish(mut self) -> Solution {
+        self.sol.t_end = self.t;
+        self.x.truncate(self.d);
+        self.sol.x_end = self.x;
+        self.sol
     }
 }
 
