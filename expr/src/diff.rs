@@ -149,6 +149,43 @@ impl Pool {
         map: &[(ExprId, ExprId)],
     ) -> (Vec<ExprId>, Vec<Vec<ExprId>>) {
         let n = outputs.iter().map(|e| e.index() + 1).max().unwrap_or(0);
+        let reach = self.reached_from(outputs, n);
+        let values: FxHashMap<ExprId, ExprId> = map.iter().copied().collect();
+        let nv = vars.len();
+        let zero = self.zero();
+        let one = self.one();
+        let mut p = AtPoint {
+            vars,
+            values,
+            nv,
+            zero,
+            one,
+            val: vec![zero; n],
+            der: vec![None; n],
+        };
+        for i in 0..n {
+            if !reach[i] {
+                continue;
+            }
+            let e = ExprId(i as u32);
+            let (v, d) = self.forward_node(&p, e);
+            p.val[i] = v;
+            p.der[i] = d;
+        }
+        let (val, der) = (&p.val, &p.der);
+        let values = outputs.iter().map(|o| val[o.index()]).collect();
+        let jac = outputs
+            .iter()
+            .map(|o| match &der[o.index()] {
+                Some(d) => d.to_vec(),
+                None => vec![zero; nv],
+            })
+            .collect();
+        (values, jac)
+    }
+
+    /// Which of the first `n` nodes the `outputs` reach (themselves included).
+    fn reached_from(&self, outputs: &[ExprId], n: usize) -> Vec<bool> {
         let mut reach = vec![false; n];
         for &o in outputs {
             reach[o.index()] = true;
@@ -160,146 +197,156 @@ impl Pool {
                 }
             }
         }
-        let values: FxHashMap<ExprId, ExprId> = map.iter().copied().collect();
-        let nv = vars.len();
-        let zero = self.zero();
-        let one = self.one();
-        let mut val: Vec<ExprId> = vec![zero; n];
-        // None: every derivative zero.
-        let mut der: Vec<Option<Box<[ExprId]>>> = vec![None; n];
-        for i in 0..n {
-            if !reach[i] {
-                continue;
-            }
-            let e = ExprId(i as u32);
-            let (v, d): (ExprId, Option<Box<[ExprId]>>) = match self.node(e).clone() {
-                Node::Num(_) | Node::Pi => (e, None),
-                Node::Sym(s) => {
-                    let v = values.get(&e).copied().unwrap_or(e);
-                    let d = vars.iter().position(|x| *x == s).map(|j| {
-                        let mut d = vec![zero; nv];
-                        d[j] = one;
-                        d.into_boxed_slice()
-                    });
-                    (v, d)
-                }
-                Node::Add { constant, terms } => {
-                    let mut parts = Vec::with_capacity(terms.len() + 1);
-                    parts.push(self.num(constant));
-                    for (t, c) in terms.iter() {
-                        parts.push(self.scale(val[t.index()], c));
-                    }
-                    let v = self.add(&parts);
-                    let d = if terms.iter().any(|(t, _)| der[t.index()].is_some()) {
-                        let mut d = vec![zero; nv];
-                        for (j, dj) in d.iter_mut().enumerate() {
-                            let mut parts = Vec::new();
-                            for (t, c) in terms.iter() {
-                                if let Some(x) = &der[t.index()] {
-                                    if !self.is_zero(x[j]) {
-                                        parts.push(self.scale(x[j], c));
-                                    }
-                                }
-                            }
-                            *dj = self.add(&parts);
-                        }
-                        Some(d.into_boxed_slice())
-                    } else {
-                        None
-                    };
-                    (v, d)
-                }
-                Node::Mul { coeff, factors } => {
-                    let mut parts = Vec::with_capacity(factors.len() + 1);
-                    parts.push(self.num(coeff.clone()));
-                    let pw: Vec<ExprId> = factors
-                        .iter()
-                        .map(|(b, k)| self.pow(val[b.index()], k.clone()))
-                        .collect();
-                    parts.extend(&pw);
-                    let v = self.mul(&parts);
-                    let d = if factors.iter().any(|(b, _)| der[b.index()].is_some()) {
-                        let mut d = vec![zero; nv];
-                        for (i, (b, k)) in factors.iter().enumerate() {
-                            let Some(db) = der[b.index()].clone() else {
-                                continue;
-                            };
-                            // coeff · k · b^(k−1) · Π_{l≠i} b_l^k_l, times ∂b.
-                            let mut args = Vec::with_capacity(factors.len() + 1);
-                            args.push(self.num(&coeff * k));
-                            args.push(self.pow(val[b.index()], k - &Q::one()));
-                            for (l, p) in pw.iter().enumerate() {
-                                if l != i {
-                                    args.push(*p);
-                                }
-                            }
-                            let outer = self.mul(&args);
-                            if self.is_zero(outer) {
-                                continue;
-                            }
-                            for j in 0..nv {
-                                if self.is_zero(db[j]) {
-                                    continue;
-                                }
-                                let t = self.mul2(outer, db[j]);
-                                d[j] = self.add2(d[j], t);
-                            }
-                        }
-                        Some(d.into_boxed_slice())
-                    } else {
-                        None
-                    };
-                    (v, d)
-                }
-                Node::Func(f, a) => {
-                    let va = val[a.index()];
-                    let v = self.func(f, va);
-                    let d = match der[a.index()].clone() {
-                        None => None,
-                        Some(da) => {
-                            let outer = self.outer_derivative(f, va, v);
-                            let d: Vec<ExprId> = da.iter().map(|x| self.mul2(outer, *x)).collect();
-                            Some(d.into_boxed_slice())
-                        }
-                    };
-                    (v, d)
-                }
-                Node::Atan2(y, x) => {
-                    let (vy, vx) = (val[y.index()], val[x.index()]);
-                    let v = self.atan2(vy, vx);
-                    let d = if der[y.index()].is_some() || der[x.index()].is_some() {
-                        let x2 = self.powi(vx, 2);
-                        let y2 = self.powi(vy, 2);
-                        let den = self.add2(x2, y2);
-                        let mut d = vec![zero; nv];
-                        for (j, dj) in d.iter_mut().enumerate() {
-                            let dy = der[y.index()].as_ref().map_or(zero, |a| a[j]);
-                            let dx = der[x.index()].as_ref().map_or(zero, |a| a[j]);
-                            let a = self.mul2(vx, dy);
-                            let b = self.mul2(vy, dx);
-                            let num = self.sub(a, b);
-                            *dj = self.div(num, den);
-                        }
-                        Some(d.into_boxed_slice())
-                    } else {
-                        None
-                    };
-                    (v, d)
-                }
-            };
-            val[i] = v;
-            der[i] = d;
-        }
-        let values = outputs.iter().map(|o| val[o.index()]).collect();
-        let jac = outputs
-            .iter()
-            .map(|o| match &der[o.index()] {
-                Some(d) => d.to_vec(),
-                None => vec![zero; nv],
-            })
-            .collect();
-        (values, jac)
+        reach
     }
+
+    /// The value and derivatives at the point of node `e`, from its children's in `p`.
+    fn forward_node(&mut self, p: &AtPoint<'_>, e: ExprId) -> (ExprId, Derivs) {
+        let (val, der, zero, one, nv) = (&p.val, &p.der, p.zero, p.one, p.nv);
+        match self.node(e).clone() {
+            Node::Num(_) | Node::Pi => (e, None),
+            Node::Sym(s) => {
+                let v = p.values.get(&e).copied().unwrap_or(e);
+                let d = p.vars.iter().position(|x| *x == s).map(|j| {
+                    let mut d = vec![zero; nv];
+                    d[j] = one;
+                    d.into_boxed_slice()
+                });
+                (v, d)
+            }
+            Node::Add { constant, terms } => self.forward_add(p, constant, terms),
+            Node::Mul { coeff, factors } => self.forward_mul(p, coeff, factors),
+            Node::Func(f, a) => {
+                let va = val[a.index()];
+                let v = self.func(f, va);
+                let d = match der[a.index()].clone() {
+                    None => None,
+                    Some(da) => {
+                        let outer = self.outer_derivative(f, va, v);
+                        let d: Vec<ExprId> = da.iter().map(|x| self.mul2(outer, *x)).collect();
+                        Some(d.into_boxed_slice())
+                    }
+                };
+                (v, d)
+            }
+            Node::Atan2(y, x) => self.forward_atan2(p, y, x),
+        }
+    }
+
+    /// A sum's value and derivatives at the point.
+    fn forward_add(&mut self, p: &AtPoint<'_>, constant: Q, terms: Box<[(ExprId, Q)]>) -> (ExprId, Derivs) {
+        let (val, der, zero, nv) = (&p.val, &p.der, p.zero, p.nv);
+        let mut parts = Vec::with_capacity(terms.len() + 1);
+        parts.push(self.num(constant));
+        for (t, c) in terms.iter() {
+            parts.push(self.scale(val[t.index()], c));
+        }
+        let v = self.add(&parts);
+        let d = if terms.iter().any(|(t, _)| der[t.index()].is_some()) {
+            let mut d = vec![zero; nv];
+            for (j, dj) in d.iter_mut().enumerate() {
+                let mut parts = Vec::new();
+                for (t, c) in terms.iter() {
+                    if let Some(x) = &der[t.index()] {
+                        if !self.is_zero(x[j]) {
+                            parts.push(self.scale(x[j], c));
+                        }
+                    }
+                }
+                *dj = self.add(&parts);
+            }
+            Some(d.into_boxed_slice())
+        } else {
+            None
+        };
+        (v, d)
+    }
+
+    /// A product's value and derivatives at the point.
+    fn forward_mul(&mut self, p: &AtPoint<'_>, coeff: Q, factors: Box<[(ExprId, Q)]>) -> (ExprId, Derivs) {
+        let (val, der, zero, nv) = (&p.val, &p.der, p.zero, p.nv);
+        let mut parts = Vec::with_capacity(factors.len() + 1);
+        parts.push(self.num(coeff.clone()));
+        let pw: Vec<ExprId> = factors
+            .iter()
+            .map(|(b, k)| self.pow(val[b.index()], k.clone()))
+            .collect();
+        parts.extend(&pw);
+        let v = self.mul(&parts);
+        let d = if factors.iter().any(|(b, _)| der[b.index()].is_some()) {
+            let mut d = vec![zero; nv];
+            for (i, (b, k)) in factors.iter().enumerate() {
+                let Some(db) = der[b.index()].clone() else {
+                    continue;
+                };
+                // coeff · k · b^(k−1) · Π_{l≠i} b_l^k_l, times ∂b.
+                let mut args = Vec::with_capacity(factors.len() + 1);
+                args.push(self.num(&coeff * k));
+                args.push(self.pow(val[b.index()], k - &Q::one()));
+                for (l, p) in pw.iter().enumerate() {
+                    if l != i {
+                        args.push(*p);
+                    }
+                }
+                let outer = self.mul(&args);
+                if self.is_zero(outer) {
+                    continue;
+                }
+                for j in 0..nv {
+                    if self.is_zero(db[j]) {
+                        continue;
+                    }
+                    let t = self.mul2(outer, db[j]);
+                    d[j] = self.add2(d[j], t);
+                }
+            }
+            Some(d.into_boxed_slice())
+        } else {
+            None
+        };
+        (v, d)
+    }
+
+    /// `atan2(y, x)`'s value and derivatives at the point.
+    fn forward_atan2(&mut self, p: &AtPoint<'_>, y: ExprId, x: ExprId) -> (ExprId, Derivs) {
+        let (val, der, zero, nv) = (&p.val, &p.der, p.zero, p.nv);
+        let (vy, vx) = (val[y.index()], val[x.index()]);
+        let v = self.atan2(vy, vx);
+        let d = if der[y.index()].is_some() || der[x.index()].is_some() {
+            let x2 = self.powi(vx, 2);
+            let y2 = self.powi(vy, 2);
+            let den = self.add2(x2, y2);
+            let mut d = vec![zero; nv];
+            for (j, dj) in d.iter_mut().enumerate() {
+                let dy = der[y.index()].as_ref().map_or(zero, |a| a[j]);
+                let dx = der[x.index()].as_ref().map_or(zero, |a| a[j]);
+                let a = self.mul2(vx, dy);
+                let b = self.mul2(vy, dx);
+                let num = self.sub(a, b);
+                *dj = self.div(num, den);
+            }
+            Some(d.into_boxed_slice())
+        } else {
+            None
+        };
+        (v, d)
+    }
+}
+
+/// A node's derivatives at the point, one per variable (None: every derivative zero).
+type Derivs = Option<Box<[ExprId]>>;
+
+/// The forward pass of [`Pool::jacobian_at`]: the variables, the point, and the values and
+/// derivatives of the nodes visited so far (indexed by node).
+struct AtPoint<'a> {
+    vars: &'a [SymId],
+    values: FxHashMap<ExprId, ExprId>,
+    nv: usize,
+    zero: ExprId,
+    one: ExprId,
+    val: Vec<ExprId>,
+    // None: every derivative zero.
+    der: Vec<Derivs>,
 }
 
 #[cfg(test)]
