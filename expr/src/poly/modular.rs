@@ -257,95 +257,174 @@ pub(super) fn zippel_gcd(pa: &Poly, pb: &Poly, v: usize) -> Option<Poly> {
     let dgam = gamma.degrees();
     let (am, bm, gm) = (to_mod(pa)?, to_mod(pb)?, to_mod(&gamma)?);
     let (dav, dbv) = (da[v] as usize, db[v] as usize);
-    let image = |pt: &[u64]| -> Option<Vec<u64>> {
-        let ia = image_mod(&am, v, pt, dav);
-        let ib = image_mod(&bm, v, pt, dbv);
-        let gv = eval_mod(&gm, pt);
+    let z = Zippel {
+        pa,
+        pb,
+        v,
+        n,
+        ys,
+        da,
+        db,
+        dgam,
+        am,
+        bm,
+        gm,
+        dav,
+        dbv,
+    };
+    let mut rng = ModRng(0x9e37_79b9_7f4a_7c15);
+    for _ in 0..ZIPPEL_ATTEMPTS {
+        if let Some(g) = z.attempt(&mut rng) {
+            return Some(g);
+        }
+    }
+    None
+}
+
+/// A term of the gcd being lifted: (degree in x_v, exponents of the ys lifted so far,
+/// coefficient mod p).
+type Term = (usize, Vec<u32>, u64);
+
+/// The problem of [`zippel_gcd`] reduced mod p, shared by its attempts.
+struct Zippel<'a> {
+    pa: &'a Poly,
+    pb: &'a Poly,
+    v: usize,
+    n: usize,
+    /// The variables other than x_v that occur.
+    ys: Vec<usize>,
+    da: Vec<u32>,
+    db: Vec<u32>,
+    dgam: Vec<u32>,
+    am: ModTerms<'a>,
+    bm: ModTerms<'a>,
+    gm: ModTerms<'a>,
+    dav: usize,
+    dbv: usize,
+}
+
+impl Zippel<'_> {
+    /// The gcd's image in `F_p[x_v]` at `pt`, scaled by γ(pt); `None` at an unlucky point.
+    fn image(&self, pt: &[u64]) -> Option<Vec<u64>> {
+        let (v, dav, dbv) = (self.v, self.dav, self.dbv);
+        let ia = image_mod(&self.am, v, pt, dav);
+        let ib = image_mod(&self.bm, v, pt, dbv);
+        let gv = eval_mod(&self.gm, pt);
         if ia.len() != dav + 1 || ib.len() != dbv + 1 || gv == 0 {
             return None;
         }
         Some(gcd_mod(ia, ib).into_iter().map(|c| mulm(c, gv)).collect())
-    };
-    let mut rng = ModRng(0x9e37_79b9_7f4a_7c15);
-    'attempt: for _ in 0..ZIPPEL_ATTEMPTS {
+    }
+
+    /// One attempt from a random point: the gcd, or `None` to try again.
+    fn attempt(&self, rng: &mut ModRng) -> Option<Poly> {
+        let (n, v) = (self.n, self.v);
         let beta: Vec<u64> = (0..n).map(|_| rng.next()).collect();
-        let Some(u0) = image(&beta) else { continue };
+        let u0 = self.image(&beta)?;
         let d = u0.len() - 1;
         if d == 0 {
             // Both leading coefficients survived, so the gcd has degree zero in x_v.
             return Some(Poly::one(n));
         }
         // Terms (degree in x_v, exponents of ys[..j], coefficient mod p).
-        let mut h: Vec<(usize, Vec<u32>, u64)> = u0
+        let mut h: Vec<Term> = u0
             .iter()
             .enumerate()
             .filter(|(_, &c)| c != 0)
             .map(|(k, &c)| (k, Vec::new(), c))
             .collect();
-        for (j, &y) in ys.iter().enumerate() {
-            let dj = (dgam[y] + da[y].min(db[y])) as usize;
-            let mut groups: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
-            for (i, t) in h.iter().enumerate() {
-                groups.entry(t.0).or_default().push(i);
-            }
-            let tmax = groups.values().map(Vec::len).max().unwrap_or(0);
-            let alphas: Vec<u64> = (0..j).map(|_| rng.next()).collect();
-            let nodes: Vec<u64> = h
-                .iter()
-                .map(|(_, m, _)| {
-                    m.iter()
-                        .zip(&alphas)
-                        .fold(1, |acc, (&e, &a)| mulm(acc, powm(a, u64::from(e))))
-                })
-                .collect();
-            for idx in groups.values() {
-                let mut xs: Vec<u64> = idx.iter().map(|&i| nodes[i]).collect();
-                xs.sort_unstable();
-                if xs.windows(2).any(|w| w[0] == w[1]) {
-                    continue 'attempt;
-                }
-            }
-            let ts: Vec<u64> = (0..=dj).map(|_| rng.next()).collect();
-            let mut vals: Vec<Vec<u64>> = vec![Vec::with_capacity(dj + 1); h.len()];
-            for &t in &ts {
-                let mut imgs = Vec::with_capacity(tmax);
-                for r in 1..=tmax as u64 {
-                    let mut pt = beta.clone();
-                    for (l, &a) in alphas.iter().enumerate() {
-                        pt[ys[l]] = powm(a, r);
-                    }
-                    pt[y] = t;
-                    match image(&pt) {
-                        Some(u) if u.len() == d + 1 => imgs.push(u),
-                        _ => continue 'attempt,
-                    }
-                }
-                for (&k, idx) in &groups {
-                    let xs: Vec<u64> = idx.iter().map(|&i| nodes[i]).collect();
-                    let ws: Vec<u64> = imgs[..idx.len()].iter().map(|u| u[k]).collect();
-                    let Some(cs) = solve_vandermonde(&xs, &ws) else {
-                        continue 'attempt;
-                    };
-                    for (&i, c) in idx.iter().zip(cs) {
-                        vals[i].push(c);
-                    }
-                }
-            }
-            let mut next = Vec::new();
-            for (i, (k, m, _)) in h.iter().enumerate() {
-                let Some(coeffs) = interp_mod(&ts, &vals[i]) else {
-                    continue 'attempt;
-                };
-                for (e, &c) in coeffs.iter().enumerate() {
-                    if c != 0 {
-                        let mut mm = m.clone();
-                        mm.push(e as u32);
-                        next.push((*k, mm, c));
-                    }
-                }
-            }
-            h = next;
+        for (j, &y) in self.ys.iter().enumerate() {
+            h = self.lift(rng, &beta, &h, j, y, d)?;
         }
+        let ghat = self.assemble(&h);
+        if ghat.degree(v) as usize != d {
+            return None;
+        }
+        let cand = ghat.primitive_in(v);
+        if self.pa.div_exact(&cand).is_some() && self.pb.div_exact(&cand).is_some() {
+            return Some(cand);
+        }
+        None
+    }
+
+    /// The terms `h` (in `ys[..j]`) lifted to `ys[..=j]` by interpolating in `y = ys[j]`;
+    /// `None` when the attempt fails.
+    fn lift(
+        &self,
+        rng: &mut ModRng,
+        beta: &[u64],
+        h: &[Term],
+        j: usize,
+        y: usize,
+        d: usize,
+    ) -> Option<Vec<Term>> {
+        let dj = (self.dgam[y] + self.da[y].min(self.db[y])) as usize;
+        let mut groups: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+        for (i, t) in h.iter().enumerate() {
+            groups.entry(t.0).or_default().push(i);
+        }
+        let tmax = groups.values().map(Vec::len).max().unwrap_or(0);
+        let alphas: Vec<u64> = (0..j).map(|_| rng.next()).collect();
+        let nodes: Vec<u64> = h
+            .iter()
+            .map(|(_, m, _)| {
+                m.iter()
+                    .zip(&alphas)
+                    .fold(1, |acc, (&e, &a)| mulm(acc, powm(a, u64::from(e))))
+            })
+            .collect();
+        for idx in groups.values() {
+            let mut xs: Vec<u64> = idx.iter().map(|&i| nodes[i]).collect();
+            xs.sort_unstable();
+            if xs.windows(2).any(|w| w[0] == w[1]) {
+                return None;
+            }
+        }
+        let ts: Vec<u64> = (0..=dj).map(|_| rng.next()).collect();
+        let mut vals: Vec<Vec<u64>> = vec![Vec::with_capacity(dj + 1); h.len()];
+        for &t in &ts {
+            let imgs = self.images_at(beta, &alphas, y, t, tmax, d)?;
+            for (&k, idx) in &groups {
+                let xs: Vec<u64> = idx.iter().map(|&i| nodes[i]).collect();
+                let ws: Vec<u64> = imgs[..idx.len()].iter().map(|u| u[k]).collect();
+                let cs = solve_vandermonde(&xs, &ws)?;
+                for (&i, c) in idx.iter().zip(cs) {
+                    vals[i].push(c);
+                }
+            }
+        }
+        interpolate_terms(h, &ts, &vals)
+    }
+
+    /// The images at `y = t` and the other lifted variables at the powers `alphas^r`,
+    /// `r = 1..=tmax`; `None` when one is unlucky (not of degree `d`).
+    fn images_at(
+        &self,
+        beta: &[u64],
+        alphas: &[u64],
+        y: usize,
+        t: u64,
+        tmax: usize,
+        d: usize,
+    ) -> Option<Vec<Vec<u64>>> {
+        let mut imgs = Vec::with_capacity(tmax);
+        for r in 1..=tmax as u64 {
+            let mut pt = beta.to_vec();
+            for (l, &a) in alphas.iter().enumerate() {
+                pt[self.ys[l]] = powm(a, r);
+            }
+            pt[y] = t;
+            match self.image(&pt) {
+                Some(u) if u.len() == d + 1 => imgs.push(u),
+                _ => return None,
+            }
+        }
+        Some(imgs)
+    }
+
+    /// The lifted terms as a polynomial over ℚ, coefficients in the symmetric range.
+    fn assemble(&self, h: &[Term]) -> Poly {
+        let (n, v, ys) = (self.n, self.v, &self.ys);
         let terms = h
             .iter()
             .map(|(k, m, c)| {
@@ -363,14 +442,23 @@ pub(super) fn zippel_gcd(pa: &Poly, pb: &Poly, v: usize) -> Option<Poly> {
                 (mono, Q::from_bigint(BigInt::from(c)))
             })
             .collect();
-        let ghat = Poly::from_terms(n, terms);
-        if ghat.degree(v) as usize != d {
-            continue;
-        }
-        let cand = ghat.primitive_in(v);
-        if pa.div_exact(&cand).is_some() && pb.div_exact(&cand).is_some() {
-            return Some(cand);
+        Poly::from_terms(n, terms)
+    }
+}
+
+/// Each term's coefficient interpolated through its values `vals[i]` at `ts`, split into
+/// terms one degree higher; `None` when the interpolation fails.
+fn interpolate_terms(h: &[Term], ts: &[u64], vals: &[Vec<u64>]) -> Option<Vec<Term>> {
+    let mut next = Vec::new();
+    for (i, (k, m, _)) in h.iter().enumerate() {
+        let coeffs = interp_mod(ts, &vals[i])?;
+        for (e, &c) in coeffs.iter().enumerate() {
+            if c != 0 {
+                let mut mm = m.clone();
+                mm.push(e as u32);
+                next.push((*k, mm, c));
+            }
         }
     }
-    None
+    Some(next)
 }
