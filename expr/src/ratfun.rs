@@ -552,87 +552,96 @@ impl<'a> Conv<'a> {
         let pool = self.pool;
         let f = match pool.node(e) {
             Node::Num(q) => (Poly::constant(self.n, q.clone()), self.one()),
-            Node::Add { constant, terms } => {
-                let mut poly_terms: Vec<(Mono, Q)> = Vec::new();
-                if !constant.is_zero() {
-                    poly_terms.push((vec![0; self.n], constant.clone()));
-                }
-                // Numerators over equal denominators are summed before any gcd is taken.
-                let mut buckets: BTreeMap<Poly, Vec<(Mono, Q)>> = BTreeMap::new();
-                for (t, k) in terms.iter() {
-                    let (num, den) = self.convert(*t)?;
-                    let scaled = num.terms().iter().map(|(m, c)| (m.clone(), c * k));
-                    if den.is_one() {
-                        poly_terms.extend(scaled);
-                    } else {
-                        buckets.entry(den).or_default().extend(scaled);
-                    }
-                }
-                let mut acc = (self.reduce(Poly::from_terms(self.n, poly_terms)), self.one());
-                for (den, num) in buckets {
-                    let f = self.normalize(Poly::from_terms(self.n, num), den);
-                    acc = self.add_frac(acc, f);
-                }
-                acc
-            }
-            Node::Mul { coeff, factors } => {
-                let mut c = coeff.clone();
-                let mut up = vec![0u32; self.n];
-                let mut down = vec![0u32; self.n];
-                let mut fracs: Vec<Frac> = Vec::new();
-                for (b, k) in factors.iter() {
-                    if k.is_integer() {
-                        let k = k.to_i64().expect("integer exponent out of range");
-                        let mag = u32::try_from(k.unsigned_abs()).expect("exponent out of range");
-                        let slot = if k > 0 { &mut up } else { &mut down };
-                        let inverse = if k < 0 { self.atoms.inverses.get(b) } else { None };
-                        if let Some(&i) = self.atoms.index.get(b) {
-                            slot[i] += mag;
-                        } else if let Some(&i) = inverse {
-                            // b^k with b zero and k < 0 is (b^-1)^|k|.
-                            up[i] += mag;
-                        } else if let Node::Num(q) = pool.node(*b) {
-                            c *= &q.powi(k);
-                        } else {
-                            let (num, den) = self.convert(*b)?;
-                            if k < 0 && num.is_zero() {
-                                return Err(*b);
-                            }
-                            fracs.push(self.pow_frac(num, den, k));
-                        }
-                    } else {
-                        let Root { var, q } = self.atoms.roots[b];
-                        let e = k * &Q::int(i64::from(q));
-                        let e = e.to_i64().expect("root exponent out of range");
-                        let mag = u32::try_from(e.unsigned_abs()).expect("exponent out of range");
-                        if e > 0 {
-                            up[var] += mag;
-                        } else {
-                            down[var] += mag;
-                        }
-                    }
-                }
-                for (u, d) in up.iter_mut().zip(down.iter_mut()) {
-                    let m = (*u).min(*d);
-                    *u -= m;
-                    *d -= m;
-                }
-                let num = self.reduce(Poly::monomial(self.n, up, c));
-                let mut acc = (num, self.reduce(Poly::monomial(self.n, down, Q::one())));
-                if !self.rels.is_empty() {
-                    acc = self.normalize(acc.0, acc.1);
-                }
-                for f in fracs {
-                    acc = self.mul_frac(acc, f);
-                }
-                acc
-            }
+            Node::Add { constant, terms } => self.convert_add(constant, terms)?,
+            Node::Mul { coeff, factors } => self.convert_mul(coeff, factors)?,
             Node::Sym(_) | Node::Pi | Node::Func(..) | Node::Atan2(..) => {
                 unreachable!("atoms are collected before conversion")
             }
         };
         self.memo.insert(e, f.clone());
         Ok(f)
+    }
+
+    /// The rational function of a sum: the polynomial terms together, the others grouped by
+    /// denominator.
+    fn convert_add(&mut self, constant: &Q, terms: &[(ExprId, Q)]) -> Result<Frac, ExprId> {
+        let mut poly_terms: Vec<(Mono, Q)> = Vec::new();
+        if !constant.is_zero() {
+            poly_terms.push((vec![0; self.n], constant.clone()));
+        }
+        // Numerators over equal denominators are summed before any gcd is taken.
+        let mut buckets: BTreeMap<Poly, Vec<(Mono, Q)>> = BTreeMap::new();
+        for (t, k) in terms.iter() {
+            let (num, den) = self.convert(*t)?;
+            let scaled = num.terms().iter().map(|(m, c)| (m.clone(), c * k));
+            if den.is_one() {
+                poly_terms.extend(scaled);
+            } else {
+                buckets.entry(den).or_default().extend(scaled);
+            }
+        }
+        let mut acc = (self.reduce(Poly::from_terms(self.n, poly_terms)), self.one());
+        for (den, num) in buckets {
+            let f = self.normalize(Poly::from_terms(self.n, num), den);
+            acc = self.add_frac(acc, f);
+        }
+        Ok(acc)
+    }
+
+    /// The rational function of a product: the atoms' powers as one monomial over another,
+    /// times the other factors' rational functions.
+    fn convert_mul(&mut self, coeff: &Q, factors: &[(ExprId, Q)]) -> Result<Frac, ExprId> {
+        let pool = self.pool;
+        let mut c = coeff.clone();
+        let mut up = vec![0u32; self.n];
+        let mut down = vec![0u32; self.n];
+        let mut fracs: Vec<Frac> = Vec::new();
+        for (b, k) in factors.iter() {
+            if k.is_integer() {
+                let k = k.to_i64().expect("integer exponent out of range");
+                let mag = u32::try_from(k.unsigned_abs()).expect("exponent out of range");
+                let slot = if k > 0 { &mut up } else { &mut down };
+                let inverse = if k < 0 { self.atoms.inverses.get(b) } else { None };
+                if let Some(&i) = self.atoms.index.get(b) {
+                    slot[i] += mag;
+                } else if let Some(&i) = inverse {
+                    // b^k with b zero and k < 0 is (b^-1)^|k|.
+                    up[i] += mag;
+                } else if let Node::Num(q) = pool.node(*b) {
+                    c *= &q.powi(k);
+                } else {
+                    let (num, den) = self.convert(*b)?;
+                    if k < 0 && num.is_zero() {
+                        return Err(*b);
+                    }
+                    fracs.push(self.pow_frac(num, den, k));
+                }
+            } else {
+                let Root { var, q } = self.atoms.roots[b];
+                let e = k * &Q::int(i64::from(q));
+                let e = e.to_i64().expect("root exponent out of range");
+                let mag = u32::try_from(e.unsigned_abs()).expect("exponent out of range");
+                if e > 0 {
+                    up[var] += mag;
+                } else {
+                    down[var] += mag;
+                }
+            }
+        }
+        for (u, d) in up.iter_mut().zip(down.iter_mut()) {
+            let m = (*u).min(*d);
+            *u -= m;
+            *d -= m;
+        }
+        let num = self.reduce(Poly::monomial(self.n, up, c));
+        let mut acc = (num, self.reduce(Poly::monomial(self.n, down, Q::one())));
+        if !self.rels.is_empty() {
+            acc = self.normalize(acc.0, acc.1);
+        }
+        for f in fracs {
+            acc = self.mul_frac(acc, f);
+        }
+        Ok(acc)
     }
 
     /// `p` reduced by the root relations.
