@@ -21,6 +21,7 @@ use cranelift_jit::{JITBuilder, JITModule};
 use cranelift_module::{default_libcall_names, FuncId, Linkage, Module};
 use runtime::dynamic::{Kernel, Kernels, Programs};
 use runtime::tape::{Func, Op, Slot, Tape};
+use std::collections::HashMap;
 use std::sync::Arc;
 
 /// A kernel function: `(p, x, u, ud, out)`.
@@ -139,6 +140,24 @@ fn func_symbol(f: Func) -> &'static str {
 /// Compile every program of a model; an error (an unsupported host, a Cranelift failure)
 /// leaves the caller to interpret the tapes instead.
 pub fn compile(p: &Programs) -> Result<Kernels, String> {
+    let isa = host_isa()?;
+    let mut builder = JITBuilder::with_isa(isa, default_libcall_names());
+    for (name, addr, _, _) in shims() {
+        builder.symbol(name, addr);
+    }
+    let mut module = JITModule::new(builder);
+    let imports = import_shims(&mut module)?;
+    let tapes: Vec<&Tape> = [&p.mass, &p.forcing, &p.velocities, &p.energy, &p.rhs]
+        .into_iter()
+        .chain(p.linear.iter())
+        .collect();
+    let ids = define_kernels(&mut module, &imports, &tapes)?;
+    module.finalize_definitions().map_err(|e| e.to_string())?;
+    Ok(kernels(module, &ids, tapes))
+}
+
+/// The host's instruction set with the JIT's settings (64-bit machines only).
+fn host_isa() -> Result<cranelift_codegen::isa::OwnedTargetIsa, String> {
     let mut flags = settings::builder();
     flags.set("opt_level", "speed").map_err(|e| e.to_string())?;
     flags
@@ -152,11 +171,11 @@ pub fn compile(p: &Programs) -> Result<Kernels, String> {
     if isa.pointer_type() != types::I64 {
         return Err("the JIT supports 64-bit machines only".into());
     }
-    let mut builder = JITBuilder::with_isa(isa, default_libcall_names());
-    for (name, addr, _, _) in shims() {
-        builder.symbol(name, addr);
-    }
-    let mut module = JITModule::new(builder);
+    Ok(isa)
+}
+
+/// The shims declared as imports of `module`, by name.
+fn import_shims(module: &mut JITModule) -> Result<HashMap<&'static str, FuncId>, String> {
     let mut imports = std::collections::HashMap::new();
     for (name, _, params, ret) in shims() {
         let mut sig = module.make_signature();
@@ -169,10 +188,15 @@ pub fn compile(p: &Programs) -> Result<Kernels, String> {
             .map_err(|e| e.to_string())?;
         imports.insert(name, id);
     }
-    let tapes: Vec<&Tape> = [&p.mass, &p.forcing, &p.velocities, &p.energy, &p.rhs]
-        .into_iter()
-        .chain(p.linear.iter())
-        .collect();
+    Ok(imports)
+}
+
+/// One function `kernel{k}` defined in `module` per tape, in order.
+fn define_kernels(
+    module: &mut JITModule,
+    imports: &HashMap<&'static str, FuncId>,
+    tapes: &[&Tape],
+) -> Result<Vec<FuncId>, String> {
     let mut ids = Vec::new();
     let mut ctx = module.make_context();
     let mut fctx = FunctionBuilderContext::new();
@@ -186,12 +210,16 @@ pub fn compile(p: &Programs) -> Result<Kernels, String> {
             .map_err(|e| e.to_string())?;
         ctx.func.signature = sig;
         ctx.func.name = ir::UserFuncName::user(0, id.as_u32());
-        build(&mut module, &imports, &mut ctx.func, &mut fctx, tape)?;
+        build(module, imports, &mut ctx.func, &mut fctx, tape)?;
         module.define_function(id, &mut ctx).map_err(|e| e.to_string())?;
         module.clear_context(&mut ctx);
         ids.push(id);
     }
-    module.finalize_definitions().map_err(|e| e.to_string())?;
+    Ok(ids)
+}
+
+/// The finalised functions `ids` of `module` as the model's kernels, one per tape.
+fn kernels(module: JITModule, ids: &[FuncId], tapes: Vec<&Tape>) -> Kernels {
     let entries: Vec<Entry> = ids
         .iter()
         .map(|id| {
@@ -212,14 +240,14 @@ pub fn compile(p: &Programs) -> Result<Kernels, String> {
     });
     let mut next = || natives.next().expect("one kernel per tape");
     let (mass, forcing, velocities, energy, rhs) = (next(), next(), next(), next(), next());
-    Ok(Kernels {
+    Kernels {
         mass,
         forcing,
         velocities,
         energy,
         rhs,
         linear: natives.collect(),
-    })
+    }
 }
 
 /// The body of one kernel.
@@ -237,30 +265,74 @@ fn build(
     let args: Vec<ir::Value> = b.block_params(block).to_vec();
     let (pp, xp, up, udp, outp) = (args[0], args[1], args[2], args[3], args[4]);
     let mem = MemFlagsData::trusted();
-    let mut refs = std::collections::HashMap::new();
-    let mut callee = |b: &mut FunctionBuilder, name: &'static str| -> ir::FuncRef {
-        *refs
-            .entry(name)
-            .or_insert_with(|| module.declare_func_in_func(imports[name], b.func))
-    };
     let slot = b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 16, 3));
-    let mut regs: Vec<ir::Value> = Vec::with_capacity(tape.ops.len());
-    let off = |i: u32| -> Result<i32, String> {
-        i32::try_from(u64::from(i) * 8).map_err(|_| "an offset beyond 2 GB".to_string())
+    let mut body = Body {
+        module,
+        imports,
+        b,
+        refs: std::collections::HashMap::new(),
+        tape,
+        inputs: [pp, xp, up, udp],
+        mem,
+        slot,
+        regs: Vec::with_capacity(tape.ops.len()),
     };
     let mut k = 0;
     while k < tape.ops.len() {
+        k += body.op(k)?;
+    }
+    body.finish(outp)
+}
+
+/// The byte offset of entry `i` of an `f64` array.
+fn offset(i: u32) -> Result<i32, String> {
+    i32::try_from(u64::from(i) * 8).map_err(|_| "an offset beyond 2 GB".to_string())
+}
+
+/// One kernel's body being built: the builder, the shims referenced so far, the pointers
+/// to the inputs and the registers (one value per operation of the tape).
+struct Body<'a, 'f> {
+    module: &'a mut JITModule,
+    imports: &'a HashMap<&'static str, FuncId>,
+    b: FunctionBuilder<'f>,
+    refs: HashMap<&'static str, ir::FuncRef>,
+    tape: &'a Tape,
+    /// The pointers to the parameters, the state, the inputs and the input rates.
+    inputs: [ir::Value; 4],
+    mem: MemFlagsData,
+    /// The 16 bytes `sin_cos` writes its two results to.
+    slot: ir::StackSlot,
+    regs: Vec<ir::Value>,
+}
+
+impl Body<'_, '_> {
+    /// The function reference of shim `name` in this function, declared on first use.
+    fn callee(&mut self, name: &'static str) -> ir::FuncRef {
+        let (module, imports, b) = (&mut *self.module, self.imports, &mut self.b);
+        *self
+            .refs
+            .entry(name)
+            .or_insert_with(|| module.declare_func_in_func(imports[name], b.func))
+    }
+
+    /// Operation `k` of the tape, its value pushed as the next register; returns how many
+    /// operations it took (two for a `sin` and `cos` of one angle).
+    fn op(&mut self, k: usize) -> Result<usize, String> {
+        let tape = self.tape;
+        let regs = &self.regs;
         let r = |i: &u32| regs[*i as usize];
+        let b = &mut self.b;
         let v = match &tape.ops[k] {
             Op::Const(c) => b.ins().f64const(*c),
             Op::Load(s) => {
+                let [pp, xp, up, udp] = self.inputs;
                 let (base, i) = match *s {
                     Slot::Param(i) => (pp, i),
                     Slot::State(i) => (xp, i),
                     Slot::Input(i) => (up, i),
                     Slot::InputRate(i) => (udp, i),
                 };
-                b.ins().load(types::F64, mem, base, off(i)?)
+                b.ins().load(types::F64, self.mem, base, offset(i)?)
             }
             Op::Add(x, y) => b.ins().fadd(r(x), r(y)),
             Op::Sub(x, y) => b.ins().fsub(r(x), r(y)),
@@ -268,75 +340,94 @@ fn build(
             Op::Div(x, y) => b.ins().fdiv(r(x), r(y)),
             Op::Neg(x) => b.ins().fneg(r(x)),
             Op::Call(Func::Sin, a) if tape.ops.get(k + 1) == Some(&Op::Call(Func::Cos, *a)) => {
-                // sin and cos of one angle: one sin_cos, as the compiled code does.
-                let f = callee(&mut b, "rollgen_sin_cos");
-                let addr = b.ins().stack_addr(types::I64, slot, 0);
-                let arg = r(a);
-                b.ins().call(f, &[arg, addr]);
-                let s = b.ins().stack_load(types::I64, types::F64, slot, 0);
-                let c = b.ins().stack_load(types::I64, types::F64, slot, 8);
-                regs.push(s);
-                regs.push(c);
-                k += 2;
-                continue;
+                self.sin_cos(*a);
+                return Ok(2);
             }
             Op::Call(func, a) => {
-                let f = callee(&mut b, func_symbol(*func));
-                let arg = r(a);
-                let call = b.ins().call(f, &[arg]);
-                b.inst_results(call)[0]
+                let f = self.callee(func_symbol(*func));
+                let arg = self.regs[*a as usize];
+                let call = self.b.ins().call(f, &[arg]);
+                self.b.inst_results(call)[0]
             }
             Op::Powi(x, e) => {
-                let f = callee(&mut b, "rollgen_powi");
-                let arg = r(x);
-                let ei = b.ins().iconst(types::I32, i64::from(*e));
-                let call = b.ins().call(f, &[arg, ei]);
-                b.inst_results(call)[0]
+                let f = self.callee("rollgen_powi");
+                let arg = self.regs[*x as usize];
+                let ei = self.b.ins().iconst(types::I32, i64::from(*e));
+                let call = self.b.ins().call(f, &[arg, ei]);
+                self.b.inst_results(call)[0]
             }
-            Op::Sum(start, len) => {
-                let a = &tape.args[*start as usize..(*start + *len) as usize];
-                let mut acc = regs[a[0] as usize];
-                for &t in &a[1..] {
-                    let v = regs[(t >> 1) as usize];
-                    acc = if t & 1 == 1 {
-                        b.ins().fsub(acc, v)
-                    } else {
-                        b.ins().fadd(acc, v)
-                    };
-                }
-                acc
-            }
-            Op::Product(start, len) => {
-                let a = &tape.args[*start as usize..(*start + *len) as usize];
-                let mut acc = regs[a[0] as usize];
-                for &f in &a[1..] {
-                    acc = b.ins().fmul(acc, regs[f as usize]);
-                }
-                acc
-            }
+            Op::Sum(start, len) => self.sum(*start, *len),
+            Op::Product(start, len) => self.product(*start, *len),
             Op::Powf(x, y) | Op::Atan2(x, y) => {
                 let name = if matches!(tape.ops[k], Op::Powf(..)) {
                     "rollgen_powf"
                 } else {
                     "rollgen_atan2"
                 };
-                let f = callee(&mut b, name);
-                let (ax, ay) = (r(x), r(y));
-                let call = b.ins().call(f, &[ax, ay]);
-                b.inst_results(call)[0]
+                let f = self.callee(name);
+                let (ax, ay) = (self.regs[*x as usize], self.regs[*y as usize]);
+                let call = self.b.ins().call(f, &[ax, ay]);
+                self.b.inst_results(call)[0]
             }
         };
-        regs.push(v);
-        k += 1;
+        self.regs.push(v);
+        Ok(1)
     }
-    for (j, reg) in tape.outputs.iter().enumerate() {
-        let v = regs[*reg as usize];
-        b.ins().store(mem, v, outp, off(j as u32)?);
+
+    /// `sin` and `cos` of register `a`: one `sin_cos`, as the compiled code does, its two
+    /// results pushed as the next two registers.
+    fn sin_cos(&mut self, a: u32) {
+        let slot = self.slot;
+        let f = self.callee("rollgen_sin_cos");
+        let b = &mut self.b;
+        let addr = b.ins().stack_addr(types::I64, slot, 0);
+        let arg = self.regs[a as usize];
+        b.ins().call(f, &[arg, addr]);
+        let s = b.ins().stack_load(types::I64, types::F64, slot, 0);
+        let c = b.ins().stack_load(types::I64, types::F64, slot, 8);
+        self.regs.push(s);
+        self.regs.push(c);
     }
-    b.ins().return_(&[]);
-    b.seal_all_blocks();
-    b.finalize(module.target_config());
-    Ok(())
+
+    /// `Op::Sum(start, len)`: the operands added or subtracted left to right.
+    fn sum(&mut self, start: u32, len: u32) -> ir::Value {
+        let (b, regs) = (&mut self.b, &self.regs);
+        let a = &self.tape.args[start as usize..(start + len) as usize];
+        let mut acc = regs[a[0] as usize];
+        for &t in &a[1..] {
+            let v = regs[(t >> 1) as usize];
+            acc = if t & 1 == 1 {
+                b.ins().fsub(acc, v)
+            } else {
+                b.ins().fadd(acc, v)
+            };
+        }
+        acc
+    }
+
+    /// `Op::Product(start, len)`: the operands multiplied left to right.
+    fn product(&mut self, start: u32, len: u32) -> ir::Value {
+        let (b, regs) = (&mut self.b, &self.regs);
+        let a = &self.tape.args[start as usize..(start + len) as usize];
+        let mut acc = regs[a[0] as usize];
+        for &f in &a[1..] {
+            acc = b.ins().fmul(acc, regs[f as usize]);
+        }
+        acc
+    }
+
+    /// The outputs stored through `outp`, the return, and the function finalised.
+    fn finish(mut self, outp: ir::Value) -> Result<(), String> {
+        let b = &mut self.b;
+        for (j, reg) in self.tape.outputs.iter().enumerate() {
+            let v = self.regs[*reg as usize];
+            b.ins().store(self.mem, v, outp, offset(j as u32)?);
+        }
+        b.ins().return_(&[]);
+        b.seal_all_blocks();
+        self.b.finalize(self.module.target_config());
+        Ok(())
+    }
 }
 
 #[cfg(test)]
