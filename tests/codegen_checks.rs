@@ -235,7 +235,7 @@ fn every_generated_module_matches_its_snapshot_and_the_build_output() {
         // The module's fingerprint is the spec's, computed afresh.
         let (mut sys, eqs) = derive(&path);
         let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
-        let fp = rollgen_derive::codegen::fingerprint(&mut sys, &eqs, &la.linearization.models, &la.analyses);
+        let fp = rollgen_derive::codegen::fingerprint(&mut sys, &eqs, &la.linearization, &la.analyses);
         let line = format!("pub const FINGERPRINT: &str = \"{fp}\";");
         assert!(code.contains(&line), "{name}: no `{line}`");
         assert_eq!(generated::model(&sys.name).unwrap().fingerprint(), fp);

@@ -74,6 +74,6 @@ fn the_example_crate_builds_its_own_spec_and_runs_it() {
     }
     let (mut sys, eqs) = rollgen_derive::derive_file(&dir.join("specs/hoop_with_mass.toml")).unwrap();
     let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
-    let fp = rollgen_derive::codegen::fingerprint(&mut sys, &eqs, &la.linearization.models, &la.analyses);
+    let fp = rollgen_derive::codegen::fingerprint(&mut sys, &eqs, &la.linearization, &la.analyses);
     assert!(stdout.contains(&fp), "{stdout} lacks {fp}");
 }

@@ -113,6 +113,6 @@ fn generate(spec: &Path, label: &str) -> Result<(String, Vec<PathBuf>), String> 
     let (mut sys, eqs) = rollgen_derive::derive(sys).map_err(|d| d.render())?;
     let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
     let code =
-        rollgen_derive::codegen::generate(&mut sys, &eqs, &la.linearization.models, &la.analyses, label)?;
+        rollgen_derive::codegen::generate(&mut sys, &eqs, &la.linearization, &la.analyses, label)?;
     Ok((code, read))
 }

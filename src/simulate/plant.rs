@@ -120,7 +120,7 @@ pub fn nonlinear(
     eqs: &Equations,
     la: &LinearAnalysis,
 ) -> Result<(Arc<dyn runtime::DynModel>, ModelPath), String> {
-    let fp = rollgen_derive::codegen::fingerprint(sys, eqs, &la.linearization.models, &la.analyses);
+    let fp = rollgen_derive::codegen::fingerprint(sys, eqs, &la.linearization, &la.analyses);
     let why = match generated::model(&sys.name) {
         Some(m) if m.fingerprint() == fp => return Ok((Arc::new(m), ModelPath::Compiled)),
         Some(m) => format!(
@@ -161,7 +161,7 @@ pub fn runtime_model_with(
     backend: Backend,
 ) -> Result<(Arc<dyn runtime::DynModel>, &'static str), String> {
     let (layout, programs) =
-        rollgen_derive::codegen::tape::programs(sys, eqs, &la.linearization.models, &la.analyses)?;
+        rollgen_derive::codegen::tape::programs(sys, eqs, &la.linearization, &la.analyses)?;
     let (kernels, backend) = kernels(&programs, backend);
     Ok((
         Arc::new(runtime::dynamic::RuntimeModel {

@@ -11,13 +11,14 @@
 
 use crate::analysis::Analysis;
 use crate::equations::Equations;
-use crate::linear::{generalized_force, input_symbols, LinearModel};
+use crate::linear::{generalized_force, input_symbols, LinearModel, Linearization};
 use crate::system::System;
 use expr::{ExprId, Func, Node, Pool, SymId, Q};
 use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
+mod linear;
 mod module;
 pub mod tape;
 
@@ -747,6 +748,7 @@ fn generator_hash() -> u128 {
     expr::Fnv128::new()
         .str(include_str!("mod.rs"))
         .str(include_str!("module.rs"))
+        .str(include_str!("linear.rs"))
         .str(include_str!("../../../../expr/src/cse.rs"))
         .finish()
 }
@@ -755,12 +757,8 @@ fn generator_hash() -> u128 {
 /// generated module computes (M̄, the forcing, the velocity map, the energy, the linear
 /// matrices), its names and defaults, and the generator. Compiled code is used for a spec only
 /// when the spec's fingerprint equals the module's `FINGERPRINT`.
-pub fn fingerprint(
-    sys: &mut System,
-    eqs: &Equations,
-    linear: &[LinearModel],
-    analyses: &[Analysis],
-) -> String {
+pub fn fingerprint(sys: &mut System, eqs: &Equations, lin: &Linearization, analyses: &[Analysis]) -> String {
+    let linear = &lin.models;
     let layout = Layout::new(sys, eqs);
     let us = input_symbols(sys, eqs);
     let force = generalized_force(sys, eqs, &us);
@@ -784,6 +782,13 @@ pub fn fingerprint(
         for mat in [&an.a, &an.b, &an.c, &an.d] {
             h.u64(mat.rows as u64).u64(mat.cols as u64);
             outs.extend(&mat.data);
+        }
+    }
+    // The operating point the module's `operating_point` computes (with linear models only).
+    if !linear.is_empty() {
+        for (name, v) in &lin.point {
+            h.str(name);
+            outs.push(*v);
         }
     }
     for x in sys.pool.structural_hashes(&outs) {
@@ -813,13 +818,9 @@ pub struct Bodies {
 }
 
 /// The bodies of a model's functions (see [`Bodies`]).
-pub fn bodies(
-    sys: &mut System,
-    eqs: &Equations,
-    linear: &[LinearModel],
-    analyses: &[Analysis],
-) -> Result<Bodies, String> {
-    let fingerprint = fingerprint(sys, eqs, linear, analyses);
+pub fn bodies(sys: &mut System, eqs: &Equations, lin: &Linearization, analyses: &[Analysis]) -> Result<Bodies, String> {
+    let linear = &lin.models;
+    let fingerprint = fingerprint(sys, eqs, lin, analyses);
     let layout = Layout::new(sys, eqs);
     let us = input_symbols(sys, eqs);
     let force = generalized_force(sys, eqs, &us);
@@ -949,6 +950,7 @@ fn linear_bodies(
 /// `linear` dispatch (by name, into flat slices).
 fn linear_parts(
     pool: &Pool,
+    layout: &Layout,
     linear: &[LinearModel],
     analyses: &[Analysis],
     linear_bodies: Vec<TokenStream>,
@@ -1004,6 +1006,7 @@ fn linear_parts(
                 #body
             }
         });
+        linear_items.extend(linear::names_module(m, layout, k, ni, no));
     }
 
     let linear_dispatch = if linear_arms.is_empty() {
@@ -1023,11 +1026,12 @@ fn linear_parts(
 pub fn generate(
     sys: &mut System,
     eqs: &Equations,
-    linear: &[LinearModel],
+    lin: &Linearization,
     analyses: &[Analysis],
     spec_path: &str,
 ) -> Result<String, String> {
-    let mut b = bodies(sys, eqs, linear, analyses)?;
+    let linear = &lin.models;
+    let mut b = bodies(sys, eqs, lin, analyses)?;
     let linear_bodies = std::mem::take(&mut b.linear);
     let layout = &b.layout;
     let n = layout.n_independent;
@@ -1041,7 +1045,8 @@ pub fn generate(
         .collect();
     let pool = &mut sys.pool;
     let (n_l, nc_l, ns_l, nu_l, nn_l) = (ix(n), ix(nc), ix(ns), ix(nu), ix(n * n));
-    let (linear_items, linear_consts, linear_dispatch) = linear_parts(pool, linear, analyses, linear_bodies);
+    let (linear_items, linear_consts, linear_dispatch) = linear_parts(pool, layout, linear, analyses, linear_bodies);
+    let operating_point = linear::operating_point(pool, layout, lin)?;
     let title = format!("{} — {}", sys.title, sys.source);
     let m = module::Module {
         b: &b,
@@ -1062,6 +1067,7 @@ pub fn generate(
         #evaluations
         #prepared_rhs
         #linear_items
+        #operating_point
         #model_impl
     };
     let parsed: syn::File = syn::parse2(file)
@@ -1076,7 +1082,7 @@ pub fn generate(
 pub fn generate_file(path: &std::path::Path, spec_label: &str) -> Result<String, String> {
     let (mut sys, eqs) = crate::derive_file(path).map_err(|d| d.render())?;
     let la = crate::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
-    generate(&mut sys, &eqs, &la.linearization.models, &la.analyses, spec_label)
+    generate(&mut sys, &eqs, &la.linearization, &la.analyses, spec_label)
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@
 use super::{bodies, Bodies, Layout};
 use crate::analysis::Analysis;
 use crate::equations::Equations;
-use crate::linear::LinearModel;
+use crate::linear::Linearization;
 use crate::system::System;
 use proc_macro2::TokenStream;
 use runtime::dynamic::{Layout as RuntimeLayout, Programs};
@@ -17,10 +17,10 @@ use std::collections::HashMap;
 pub fn programs(
     sys: &mut System,
     eqs: &Equations,
-    linear: &[LinearModel],
+    lin: &Linearization,
     analyses: &[Analysis],
 ) -> Result<(RuntimeLayout, Programs), String> {
-    let b: Bodies = bodies(sys, eqs, linear, analyses)?;
+    let b: Bodies = bodies(sys, eqs, lin, analyses)?;
     let l = &b.layout;
     let lower =
         |body: &TokenStream, what: &str| lower(l, body).map_err(|e| format!("{}: {what}: {e}", l.model));
@@ -47,7 +47,8 @@ pub fn programs(
         kinematic: (0..l.inputs.len()).map(|j| j >= n_generalized).collect(),
         n_coords: l.n_coords,
         n_independent: l.n_independent,
-        linear: linear
+        linear: lin
+            .models
             .iter()
             .zip(analyses)
             .map(|(m, an)| (m.name.clone(), an.a.rows, an.b.cols, an.c.rows))
