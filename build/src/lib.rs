@@ -95,7 +95,9 @@ pub fn compile_into<P: AsRef<Path>>(
                     .map(|s| s.to_string_lossy().to_string())
                     .ok_or_else(|| Error(format!("{label}: no file name")))?;
                 if stem == "models" {
-                    return Err(Error(format!("{label}: a spec named `models` would overwrite models.rs; rename it")));
+                    return Err(Error(format!(
+                        "{label}: a spec named `models` would overwrite models.rs; rename it"
+                    )));
                 }
                 let path = dir.join(format!("{stem}.rs"));
                 std::fs::write(&path, code)
@@ -122,14 +124,23 @@ fn models_index(files: &[PathBuf]) -> Result<String, Error> {
     );
     let mut seen = std::collections::BTreeSet::new();
     for f in files {
-        let stem = f.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-        let ident_like = stem.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        let stem = f
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_default();
+        let ident_like = stem
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
             && stem.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
         if !seen.insert(stem.clone()) {
-            return Err(Error(format!("two specs have the file stem `{stem}`: their modules would collide")));
+            return Err(Error(format!(
+                "two specs have the file stem `{stem}`: their modules would collide"
+            )));
         }
         if !ident_like {
-            out += &format!("// {stem}.rs: `{stem}` is not a module name; include it in a module of your own\n");
+            out +=
+                &format!("// {stem}.rs: `{stem}` is not a module name; include it in a module of your own\n");
             continue;
         }
         out += &format!("#[allow(dead_code)]\npub mod {stem} {{\n    include!(\"{stem}.rs\");\n}}\n");
@@ -143,7 +154,6 @@ fn generate(spec: &Path, label: &str) -> Result<(String, Vec<PathBuf>), String> 
     let read: Vec<PathBuf> = sys.sources.files.iter().map(|f| f.path.clone()).collect();
     let (mut sys, eqs) = rollgen_derive::derive(sys).map_err(|d| d.render())?;
     let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
-    let code =
-        rollgen_derive::codegen::generate(&mut sys, &eqs, &la.linearization, &la.analyses, label)?;
+    let code = rollgen_derive::codegen::generate(&mut sys, &eqs, &la.linearization, &la.analyses, label)?;
     Ok((code, read))
 }

@@ -24,10 +24,16 @@ pub(super) fn names_module(m: &LinearModel, layout: &Layout, k: usize, ni: usize
     let state_consts = index_consts(states);
     let input_consts = index_consts(inputs);
     let positions = |names: &[String], of: &[String], what: &str| -> Option<TokenStream> {
-        let at: Option<Vec<_>> = names.iter().map(|n| of.iter().position(|s| s == n).map(ix)).collect();
+        let at: Option<Vec<_>> = names
+            .iter()
+            .map(|n| of.iter().position(|s| s == n).map(ix))
+            .collect();
         let at = at?;
         let len = ix(names.len());
-        let d = doc(&format!("Where each of [{}] sits in the model's {what}.", names.join(", ")));
+        let d = doc(&format!(
+            "Where each of [{}] sits in the model's {what}.",
+            names.join(", ")
+        ));
         let cname = format_ident!("IN_{}", what.to_uppercase());
         Some(quote!(#d pub const #cname: [usize; #len] = [#(#at),*];))
     };
@@ -72,7 +78,11 @@ fn index_consts(names: &[String]) -> TokenStream {
 
 /// `operating_point(&p)`: the state and inputs at the spec's operating point (the point every
 /// linear model is taken about), at parameters `p`; empty without linear models.
-pub(super) fn operating_point(pool: &mut Pool, layout: &Layout, lin: &Linearization) -> Result<TokenStream, String> {
+pub(super) fn operating_point(
+    pool: &mut Pool,
+    layout: &Layout,
+    lin: &Linearization,
+) -> Result<TokenStream, String> {
     if lin.models.is_empty() {
         return Ok(TokenStream::new());
     }
@@ -92,7 +102,11 @@ pub(super) fn operating_point(pool: &mut Pool, layout: &Layout, lin: &Linearizat
     let dd = doc(&format!(
         "The operating point of the linear models ({}): the state and inputs there, at parameters `p` \
          (what the linear models' deviations are taken from; entries the spec leaves free are zero).",
-        if lin.description.is_empty() { "the spec's [operating_point]" } else { &lin.description }
+        if lin.description.is_empty() {
+            "the spec's [operating_point]"
+        } else {
+            &lin.description
+        }
     ));
     Ok(quote! {
         #dd

@@ -818,7 +818,12 @@ pub struct Bodies {
 }
 
 /// The bodies of a model's functions (see [`Bodies`]).
-pub fn bodies(sys: &mut System, eqs: &Equations, lin: &Linearization, analyses: &[Analysis]) -> Result<Bodies, String> {
+pub fn bodies(
+    sys: &mut System,
+    eqs: &Equations,
+    lin: &Linearization,
+    analyses: &[Analysis],
+) -> Result<Bodies, String> {
     let linear = &lin.models;
     let fingerprint = fingerprint(sys, eqs, lin, analyses);
     let layout = Layout::new(sys, eqs);
@@ -1045,7 +1050,8 @@ pub fn generate(
         .collect();
     let pool = &mut sys.pool;
     let (n_l, nc_l, ns_l, nu_l, nn_l) = (ix(n), ix(nc), ix(ns), ix(nu), ix(n * n));
-    let (linear_items, linear_consts, linear_dispatch) = linear_parts(pool, layout, linear, analyses, linear_bodies);
+    let (linear_items, linear_consts, linear_dispatch) =
+        linear_parts(pool, layout, linear, analyses, linear_bodies);
     let operating_point = linear::operating_point(pool, layout, lin)?;
     let title = format!("{} — {}", sys.title, sys.source);
     let m = module::Module {
