@@ -129,7 +129,7 @@ fn the_example_crate_builds_from_a_git_dependency_designs_its_lqr_and_equals_sim
     // b = 1 / (2 r² (M + 2m)) (the hoop's inertia about its contact, 2 r² (M + 2m) at the top);
     // for Q = diag(q1, q2), R = 1 the Riccati equation's (1,1) and (2,2) entries give
     // k1 = (a + √(a² + q1 b²)) / b and k2 = √(q2 + 2 k1 / b).
-    let (mm, m, r, g) = (1.0, 0.5, 0.3, 9.81);
+    let (mm, m, r, g): (f64, f64, f64, f64) = (1.0, 0.5, 0.3, 9.81);
     let (a, b) = (
         g * m / (2.0 * r * (mm + 2.0 * m)),
         1.0 / (2.0 * r * r * (mm + 2.0 * m)),
