@@ -52,6 +52,12 @@ enum Cmd {
     /// model-specs/bicycle_whipple.toml) is derived in the DAG form and printed as the
     /// straight-line program after common-subexpression elimination, with operation counts
     /// (`form: dag` in the report; see model-specs/README.md, Large multibody models).
+    ///
+    /// Examples:
+    ///   rollgen derive model-specs/disk_ground.toml
+    ///   rollgen derive model-specs/disk_ground.toml --format latex
+    ///   rollgen derive model-specs/bicycle_whipple.toml --format json --stats
+    ///   rollgen derive model-specs/twip.toml --format sympy > twip.py
     #[command(verbatim_doc_comment)]
     Derive {
         /// The model spec file (TOML).
@@ -69,6 +75,10 @@ enum Cmd {
     /// evidence and a corrected form) or `garbled` (unreadable source; our reading is shown).
     /// Prints a table and the line `published: N match, E errata, G garbled, F failed`;
     /// exits non-zero when F > 0.
+    ///
+    /// Examples:
+    ///   rollgen check
+    ///   rollgen check --specs model-specs --errata docs/errata.md
     #[command(verbatim_doc_comment)]
     Check {
         /// Directory of model specs (published forms are in its published/ subdirectory).
@@ -83,7 +93,9 @@ enum Cmd {
     /// and their values at the spec's parameters.
     ///
     /// The state is the deviation from the steady motion; a kept state must not depend on
-    /// the dropped ones (checked exactly). Example:
+    /// the dropped ones (checked exactly).
+    ///
+    /// Examples:
     ///   rollgen linearize model-specs/gyrover_system1.toml
     ///   rollgen linearize model-specs/twip.toml --format matlab > twip_linear.m
     #[command(verbatim_doc_comment)]
@@ -179,7 +191,9 @@ enum Cmd {
     /// ([scenario] linear = "NAME") needs no generated code at all.
     ///
     /// Files go into DIR only; a file there that rollgen did not write is not overwritten
-    /// without --force. Example:
+    /// without --force.
+    ///
+    /// Example:
     ///   rollgen simulate model-specs/scenarios/incline_state_feedback.toml --out out
     #[command(verbatim_doc_comment)]
     Simulate {
@@ -224,6 +238,9 @@ enum Cmd {
     },
     /// The main job: derive every spec, check the published forms, run every scenario and
     /// study, and write the report (DIR/report.md), the errata and every figure into DIR.
+    ///
+    /// Run it from rollgen's repository (or pass --specs). Example:
+    ///   rollgen reproduce --out out
     #[command(verbatim_doc_comment)]
     Reproduce {
         /// The output folder (created if missing).

@@ -303,3 +303,73 @@ fn a_broken_spec_fails_code_generation_with_the_cli_diagnostic() {
         "{err}"
     );
 }
+
+/// The generated `operating_point` and `linear_NAME` index constants against the
+/// linearisation they come from: the point's every value evaluated by the `expr` evaluator at
+/// the spec's parameters (and at other values: Ω₀ = 7), the positions by name.
+#[test]
+fn generated_operating_points_and_linear_indices_match_the_linearisation() {
+    use generated::gyrover_system1 as g;
+    let (mut sys, eqs) =
+        rollgen_derive::derive_file(&root().join("model-specs/gyrover_system1.toml")).unwrap();
+    let la = rollgen_derive::analyze(&mut sys, &eqs).unwrap();
+    for omega in [g::Params::default().Omega0, 7.0] {
+        let p = g::Params {
+            Omega0: omega,
+            ..Default::default()
+        };
+        let b = rollgen_derive::control::bindings(&sys, &[("Omega0".to_string(), omega)]).unwrap();
+        let (x, u) = g::operating_point(&p);
+        let mut seen = 0;
+        for (name, v) in &la.linearization.point {
+            let want = sys.pool.eval(*v, &b).unwrap();
+            let got = match (
+                g::STATE_NAMES.iter().position(|s| s == name),
+                g::INPUT_NAMES.iter().position(|s| s == name),
+            ) {
+                (Some(i), _) => x[i],
+                (None, Some(j)) => u[j],
+                (None, None) => continue,
+            };
+            assert!(
+                (got - want).abs() <= 1e-15 * want.abs().max(1.0),
+                "{name}: {got} vs {want}"
+            );
+            seen += 1;
+        }
+        assert_eq!(
+            seen,
+            g::N_STATE + g::N_INPUTS,
+            "every state and input has its point value"
+        );
+        assert_eq!(x[g::state::gammad], omega);
+    }
+    for (lm, (states, inputs, in_state, in_inputs)) in la.linearization.models.iter().zip([
+        (
+            &g::linear_roll::STATE_NAMES[..],
+            &g::linear_roll::INPUT_NAMES[..],
+            &g::linear_roll::IN_STATE[..],
+            &g::linear_roll::IN_INPUTS[..],
+        ),
+        (
+            &g::linear_drive::STATE_NAMES[..],
+            &g::linear_drive::INPUT_NAMES[..],
+            &g::linear_drive::IN_STATE[..],
+            &g::linear_drive::IN_INPUTS[..],
+        ),
+    ]) {
+        assert_eq!(lm.state, states);
+        assert_eq!(lm.inputs, inputs);
+        for (n, &i) in states.iter().zip(in_state) {
+            assert_eq!(g::STATE_NAMES[i], *n);
+        }
+        for (n, &j) in inputs.iter().zip(in_inputs) {
+            assert_eq!(g::INPUT_NAMES[j], *n);
+        }
+    }
+    assert_eq!(g::linear_roll::state::alphad, 2);
+    assert_eq!(
+        g::linear_drive::IN_STATE[g::linear_drive::state::gammad],
+        g::state::gammad
+    );
+}

@@ -5,10 +5,11 @@
 //!
 //! ```toml
 //! [dependencies]
-//! runtime = { path = "…/rollgen/runtime" }          # the Model trait, math, integrators
+//! rollgen-runtime = { git = "…/rollgen" }   # crate `runtime`: the Model trait, math, integrators
+//!                                           # (features = ["control"]: LQR, pole placement)
 //!
 //! [build-dependencies]
-//! rollgen-build = { path = "…/rollgen/build" }
+//! rollgen-build = { git = "…/rollgen" }
 //! ```
 //!
 //! In its `build.rs`:

@@ -90,6 +90,9 @@ pub(super) fn operating_point(
     let mut outs = Vec::new();
     let mut places = Vec::new();
     for (name, v) in &lin.point {
+        if pool.is_zero(*v) {
+            continue; // already 0.0
+        }
         if let Some(i) = layout.state.iter().position(|s| s == name) {
             outs.push(*v);
             places.extend(vector_places(&x, 1, i));
