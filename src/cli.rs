@@ -598,6 +598,18 @@ fn completions(shell: clap_complete::Shell, io: &mut Io) -> Result<(), String> {
     Ok(())
 }
 
+/// The limits the flags lift, then the output folder.
+fn open_out(
+    out: &Path,
+    force: bool,
+    allow_large: bool,
+    allow_long: bool,
+) -> Result<crate::output::OutDir, String> {
+    crate::output::allow_large(allow_large);
+    crate::cost::allow_long(allow_long);
+    crate::output::OutDir::open(out, force)
+}
+
 /// `rollgen study`: run one parameter study, print its table and write its outputs.
 fn study(
     study: &Path,
@@ -607,9 +619,7 @@ fn study(
     allow_long: bool,
     io: &mut Io,
 ) -> Result<(), String> {
-    crate::output::allow_large(allow_large);
-    crate::cost::allow_long(allow_long);
-    let mut dir = crate::output::OutDir::open(out, force)?;
+    let mut dir = open_out(out, force, allow_large, allow_long)?;
     let bar = bar(io, 1);
     bar.set_message(study.display().to_string());
     let r = crate::study::run(study, &|k, n| {
@@ -633,9 +643,7 @@ fn simulate(
     allow_long: bool,
     io: &mut Io,
 ) -> Result<(), String> {
-    crate::output::allow_large(allow_large);
-    crate::cost::allow_long(allow_long);
-    let mut dir = crate::output::OutDir::open(out, force)?;
+    let mut dir = open_out(out, force, allow_large, allow_long)?;
     let bar = bar(io, 1000);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({elapsed})")
