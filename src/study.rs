@@ -493,14 +493,33 @@ pub fn run_selected(
     indices: Option<&[usize]>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<StudyResult, Diagnostics> {
+    run_with(path, indices, true, progress)
+}
+
+/// As [`run_checked`], deriving the spec again in every case (the path before derivations
+/// were shared): for the tests that hold the two to the same bits.
+pub fn run_rederiving(path: &Path) -> Result<StudyResult, Diagnostics> {
+    run_with(path, None, false, &|_, _| {})
+}
+
+/// The study with each base's spec derived once for all its cases (`derive_once`) or in
+/// every case.
+fn run_with(
+    path: &Path,
+    indices: Option<&[usize]>,
+    derive_once: bool,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<StudyResult, Diagnostics> {
     let mut l = load_checked(path)?;
     if let Some(ix) = indices {
         select_cases(&mut l, ix)?;
     }
     let columns = columns_of(&l.file);
+    // The derivation reads no parameter value: a case differs from its base only in the
+    // values bound afterwards, so with `derive_once` each base is derived once (per thread).
     let bases = load_bases(&l)?;
     check_output_size(&l, &bases, &columns)?;
-    let cases = run_cases(&l, &bases, progress)?;
+    let cases = run_cases(&l, &bases, derive_once, progress)?;
     Ok(StudyResult {
         file: l.file,
         columns,
@@ -639,6 +658,7 @@ fn check_output_size(
 fn run_cases(
     l: &Loaded,
     bases: &BTreeMap<String, Base>,
+    derive_once: bool,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<CaseResult>, Diagnostics> {
     let done = std::sync::atomic::AtomicUsize::new(0);
@@ -650,12 +670,15 @@ fn run_cases(
         .file
         .cases
         .par_iter()
-        .map(|case| {
+        // The derivations of each rayon job (the expression pool stays on its thread): a
+        // base's spec is derived on its first case there and cloned for the others.
+        .map_init(Derivations::new, |derived, case| {
             // Once the cap is passed, the remaining cases are not run.
             if too_long.lock().map(|g| g.is_some()).unwrap_or(true) {
                 return Err(l.fail(vec![]));
             }
-            let r = run_case(l, bases, case.get_ref());
+            let derived = derive_once.then_some(derived);
+            let r = run_case(l, bases, derived, case.get_ref());
             let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
             if let Err(e) = deadline.check(k as f64 / total as f64) {
                 if let Ok(mut g) = too_long.lock() {
@@ -672,11 +695,26 @@ fn run_cases(
     results.into_iter().collect::<Result<Vec<_>, _>>()
 }
 
-/// One case run on its base scenario, its outputs taken from the run.
-fn run_case(l: &Loaded, bases: &BTreeMap<String, Base>, case: &CaseSpec) -> Result<CaseResult, Diagnostics> {
+/// The bases' specs derived once (by base name; `None`: it does not derive, and each case
+/// says so through the path that derives it).
+type Derivations = BTreeMap<String, Option<crate::simulate::Derived>>;
+
+/// One case run on its base scenario, its outputs taken from the run; on the base's derived
+/// spec (derived on first use) with `derived`, else deriving it.
+fn run_case(
+    l: &Loaded,
+    bases: &BTreeMap<String, Base>,
+    derived: Option<&mut Derivations>,
+    case: &CaseSpec,
+) -> Result<CaseResult, Diagnostics> {
     let name = case.name.get_ref();
     let b = case.base.as_ref().unwrap_or(&l.file.study.base);
     let base = &bases[b.get_ref()];
+    let derived = derived.and_then(|d| {
+        d.entry(b.get_ref().clone())
+            .or_insert_with(|| crate::simulate::Derived::of(&base.scenario).ok())
+            .clone()
+    });
     let params: BTreeMap<String, f64> = case
         .params
         .iter()
@@ -684,8 +722,11 @@ fn run_case(l: &Loaded, bases: &BTreeMap<String, Base>, case: &CaseSpec) -> Resu
         .collect();
     // A failure in the base scenario is shown there; the case is named above it.
     let in_case = |msg: String| case_error(l, case, msg);
-    let mut prep =
-        crate::simulate::prepare_loaded(&base.scenario, &params).map_err(|d| prepare_error(l, case, d))?;
+    let prep = match derived {
+        Some(d) => crate::simulate::prepare_derived(&base.scenario, d, &params),
+        None => crate::simulate::prepare_loaded(&base.scenario, &params),
+    };
+    let mut prep = prep.map_err(|d| prepare_error(l, case, d))?;
     prep.duration = base.duration;
     prep.samples = base.samples;
     let run = prep.integrate(&mut |_| {}).map_err(in_case)?;

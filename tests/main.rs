@@ -21,6 +21,7 @@ mod runtime_path;
 mod seed_models;
 mod simulation;
 mod steady;
+mod studies;
 mod terminal;
 mod textbook;
 mod units;

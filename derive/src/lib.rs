@@ -213,6 +213,7 @@ pub fn derive_file(path: &std::path::Path) -> Result<(System, Equations), Diagno
 
 /// The linear side of a derived model: every `[linear.NAME]` about the operating point, its
 /// exact analysis, the `[steady.NAME]` relations and the `[relation.NAME]` closed forms.
+#[derive(Clone, Debug)]
 pub struct LinearAnalysis {
     pub linearization: linear::Linearization,
     pub analyses: Vec<analysis::Analysis>,

@@ -27,6 +27,7 @@ mod prepare;
 pub use closed_loop::{Method, Prepared, Run};
 pub use format::{Finding, Gain, ScenarioFile};
 pub use outputs::{csv, figure, figure_with, write_outputs};
+pub use prepare::Derived;
 
 use format::Loaded;
 use rollgen_derive::diag::Diagnostics;
@@ -72,6 +73,17 @@ pub fn prepare_loaded(l: &Loaded, extra: &BTreeMap<String, f64>) -> Result<Prepa
     prepare_on(l, extra, None)
 }
 
+/// Prepare a loaded scenario on its spec derived once ([`Derived::of`]): the same run as
+/// [`prepare_loaded`], without deriving again (a study's cases change only values).
+pub fn prepare_derived(
+    l: &Loaded,
+    d: Derived,
+    extra: &BTreeMap<String, f64>,
+) -> Result<Prepared, Diagnostics> {
+    let scenario = prepare::Scenario::bind(l, d, extra)?;
+    prepare_stages(scenario, None)
+}
+
 /// Prepare a loaded scenario on a model built at run time even when a compiled module
 /// matches (for comparing the paths).
 pub fn prepare_runtime(l: &Loaded, backend: plant::Backend) -> Result<Prepared, String> {
@@ -85,7 +97,15 @@ fn prepare_on(
     extra: &BTreeMap<String, f64>,
     runtime: Option<plant::Backend>,
 ) -> Result<Prepared, Diagnostics> {
-    let mut scenario = prepare::Scenario::derive(l, extra)?;
+    prepare_stages(prepare::Scenario::derive(l, extra)?, runtime)
+}
+
+/// The stages after the parameters are bound: the plant, its initial state, the controllers,
+/// the closed loop.
+fn prepare_stages(
+    mut scenario: prepare::Scenario<'_>,
+    runtime: Option<plant::Backend>,
+) -> Result<Prepared, Diagnostics> {
     let built = scenario.plant(runtime)?;
     let x0 = scenario.initial_state(&built)?;
     let configuration = scenario.configuration(&built);

@@ -65,14 +65,40 @@ struct Noise {
     hold: f64,
 }
 
+/// A scenario's spec derived and analysed, before any parameter value is bound: what every
+/// run of the scenario at other parameter values shares (the derivation reads no value).
+#[derive(Clone, Debug)]
+pub struct Derived {
+    sys: System,
+    eqs: Equations,
+    la: LinearAnalysis,
+}
+
+impl Derived {
+    /// Derive and analyse the scenario's spec.
+    pub fn of(l: &Loaded) -> Result<Derived, Diagnostics> {
+        let spec_at = l.sc.scenario.spec.span();
+        let (mut sys, eqs) = derive_spec(l, &spec_at)?;
+        let la = rollgen_derive::analyze(&mut sys, &eqs)?;
+        Ok(Derived { sys, eqs, la })
+    }
+}
+
 impl<'a> Scenario<'a> {
     /// Derive and analyze the scenario's spec, bind its parameters and evaluate the
     /// operating point.
     pub(super) fn derive(l: &'a Loaded, extra: &BTreeMap<String, f64>) -> Result<Self, Diagnostics> {
-        let sc = &l.sc;
-        let spec_at = sc.scenario.spec.span();
-        let (mut sys, eqs) = derive_spec(l, &spec_at)?;
-        let la = rollgen_derive::analyze(&mut sys, &eqs)?;
+        Self::bind(l, Derived::of(l)?, extra)
+    }
+
+    /// Bind the run's parameters on a derived spec and evaluate the operating point.
+    pub(super) fn bind(
+        l: &'a Loaded,
+        d: Derived,
+        extra: &BTreeMap<String, f64>,
+    ) -> Result<Self, Diagnostics> {
+        let spec_at = l.sc.scenario.spec.span();
+        let Derived { sys, eqs, la } = d;
         let bind = bind_params(l, &sys, extra)?;
         let point = operating_point(l, &spec_at, &sys, &la, &bind)?;
         Ok(Scenario {
