@@ -8,6 +8,10 @@
 //! `2 |X_k| / Σ w` (the amplitude of a sinusoid in the state's unit), the frequency that of the
 //! largest bin, refined between bins by the Hann window's exact ratio for a pure tone.
 
+mod generate;
+mod shard;
+mod summary;
+
 use crate::output::OutDir;
 use crate::simulate::format::{check_number, check_plain_name, Name, Number};
 use rayon::prelude::*;
@@ -22,8 +26,17 @@ use toml::Spanned;
 #[serde(deny_unknown_fields)]
 pub struct StudyFile {
     pub study: StudyHeader,
-    #[serde(rename = "case")]
+    /// The explicit cases (`[[case]]`); the generated ones (`[cases]`) are appended when the
+    /// file is read.
+    #[serde(default, rename = "case")]
     pub cases: Vec<Spanned<CaseSpec>>,
+    /// A case generator (`[cases]`: grid, random, latin_hypercube), beside `[[case]]`.
+    #[serde(default, rename = "cases")]
+    pub generator: Option<Spanned<generate::Generator>>,
+    /// Conditions on the outputs (`[[criterion]]`); the summary gives the fraction of cases
+    /// meeting each.
+    #[serde(default)]
+    pub criterion: Vec<Spanned<summary::Criterion>>,
     #[serde(rename = "output")]
     pub outputs: Vec<Spanned<Output>>,
     /// Published values to compare with: (case, output column) → value.
