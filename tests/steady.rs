@@ -519,3 +519,33 @@ fn a_wheel_rolling_steadily_up_the_incline_has_its_contact_forces_in_closed_form
         .forces
         .is_empty());
 }
+
+/// A steady operating point is solved at the spec's values: a run (or a study case) at other
+/// values is refused, naming them, rather than linearised about a motion that is not steady.
+#[test]
+fn a_run_at_other_parameter_values_than_a_steady_points_is_refused() {
+    let spec = root().join("tests/steady-specs/disk_steady_circle.toml");
+    let text = format!(
+        "[scenario]\nname = \"circle\"\nspec = \"{}\"\nduration = 1.0\nsamples = 11\nstart = \"operating_point\"\n",
+        spec.display()
+    );
+    let path = std::env::temp_dir().join("circle_params.toml");
+    let l = rollgen::simulate::format::load_text(&path, text)
+        .map_err(|d| d.render())
+        .unwrap();
+    assert!(rollgen::simulate::prepare_loaded(&l, &Default::default()).is_ok());
+    let same = [("R".to_string(), 0.17)].into_iter().collect();
+    assert!(
+        rollgen::simulate::prepare_loaded(&l, &same).is_ok(),
+        "the spec's own value is fine"
+    );
+    let other = [("R".to_string(), 0.2)].into_iter().collect();
+    let err = match rollgen::simulate::prepare_loaded(&l, &other) {
+        Ok(_) => panic!("a steady point at other values ran"),
+        Err(d) => d.render(),
+    };
+    assert!(
+        err.contains("steady operating point") && err.contains("R = 0.2"),
+        "{err}"
+    );
+}

@@ -605,6 +605,7 @@ fn operating_point(
     la: &LinearAnalysis,
     bind: &expr::Bindings,
 ) -> Result<BTreeMap<String, f64>, Diagnostics> {
+    steady_at_spec_values(l, spec_at, sys, bind)?;
     let mut point: BTreeMap<String, f64> = BTreeMap::new();
     for (k, v) in &la.linearization.point {
         let x = sys
@@ -614,6 +615,38 @@ fn operating_point(
         point.insert(k.clone(), x);
     }
     Ok(point)
+}
+
+/// A steady operating point (`kind = "steady"`) is solved at the spec's parameter values when
+/// the spec is analysed: a run at other values would take its linear models about a motion
+/// that is not steady there, so it is refused, naming the parameters.
+fn steady_at_spec_values(
+    l: &Loaded,
+    spec_at: &Range<usize>,
+    sys: &System,
+    bind: &expr::Bindings,
+) -> Result<(), Diagnostics> {
+    if !sys.operating_point.as_ref().is_some_and(|op| op.steady.is_some()) {
+        return Ok(());
+    }
+    let changed: Vec<String> = sys
+        .params
+        .iter()
+        .filter(|p| bind.get(p.sym).is_some_and(|v| v.to_bits() != p.value.to_bits()))
+        .map(|p| format!("{} = {}", p.name, bind.get(p.sym).unwrap_or(p.value)))
+        .collect();
+    if changed.is_empty() {
+        return Ok(());
+    }
+    Err(l.fail(vec![l
+        .at(
+            spec_at.clone(),
+            format!(
+                "the spec's steady operating point is solved at its own parameter values, and this run changes {}",
+                changed.join(", ")
+            ),
+        )
+        .help("the linear models (and controllers designed on them) would be taken about a motion that is not steady at these values: set the values in a spec that extends this one, so the point is solved there")]))
 }
 
 /// The actuator state of each kinematic input, and how many there are.
