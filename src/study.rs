@@ -679,19 +679,17 @@ fn run_cases(
     let span = l.file.study.name.span();
     let deadline = crate::cost::Deadline::start("this study");
     let too_long = std::sync::Mutex::new(None::<String>);
+    let run = derive_once.then(|| RUN_ID.fetch_add(1, std::sync::atomic::Ordering::SeqCst));
     let results: Vec<Result<CaseResult, Diagnostics>> = l
         .file
         .cases
         .par_iter()
-        // The derivations of each rayon job (the expression pool stays on its thread): a
-        // base's spec is derived on its first case there and cloned for the others.
-        .map_init(Derivations::new, |derived, case| {
+        .map(|case| {
             // Once the cap is passed, the remaining cases are not run.
             if too_long.lock().map(|g| g.is_some()).unwrap_or(true) {
                 return Err(l.fail(vec![]));
             }
-            let derived = derive_once.then_some(derived);
-            let r = run_case(l, bases, derived, case.get_ref());
+            let r = run_case(l, bases, run, case.get_ref());
             let k = done.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
             if let Err(e) = deadline.check(k as f64 / total as f64) {
                 if let Ok(mut g) = too_long.lock() {
@@ -708,26 +706,49 @@ fn run_cases(
     results.into_iter().collect::<Result<Vec<_>, _>>()
 }
 
-/// The bases' specs derived once (by base name; `None`: it does not derive, and each case
-/// says so through the path that derives it).
-type Derivations = BTreeMap<String, Option<crate::simulate::Derived>>;
+/// The bases' specs derived once, by (study run, base name); `None`: it does not derive,
+/// and each case says so through the path that derives it.
+type Derivations = BTreeMap<(u64, String), Option<crate::simulate::Derived>>;
 
-/// One case run on its base scenario, its outputs taken from the run; on the base's derived
-/// spec (derived on first use) with `derived`, else deriving it.
+/// Numbers the study runs of this process, so that a thread's derivations are never those of
+/// another run (whose files may have changed).
+static RUN_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
+thread_local! {
+    /// The derivations of this thread (the expression pool is not shared between threads):
+    /// each base's spec derived on the thread's first case of a run, cloned for the others.
+    static DERIVED: std::cell::RefCell<Derivations> = const { std::cell::RefCell::new(BTreeMap::new()) };
+}
+
+/// The base's derived spec for study run `run`, from this thread's cache or derived now (the
+/// cache keeps the two latest runs).
+fn derived_for(run: u64, b: &str, base: &Base) -> Option<crate::simulate::Derived> {
+    let key = (run, b.to_string());
+    if let Some(d) = DERIVED.with(|c| c.borrow().get(&key).cloned()) {
+        return d;
+    }
+    // Not borrowed while deriving: the derivation may run rayon jobs of other cases here.
+    let d = crate::simulate::Derived::of(&base.scenario).ok();
+    DERIVED.with(|c| {
+        let mut c = c.borrow_mut();
+        c.retain(|(r, _), _| *r + 1 >= run);
+        c.insert(key, d.clone());
+    });
+    d
+}
+
+/// One case run on its base scenario, its outputs taken from the run; on the base's spec
+/// derived once for study run `run`, or (`None`) deriving it.
 fn run_case(
     l: &Loaded,
     bases: &BTreeMap<String, Base>,
-    derived: Option<&mut Derivations>,
+    run: Option<u64>,
     case: &CaseSpec,
 ) -> Result<CaseResult, Diagnostics> {
     let name = case.name.get_ref();
     let b = case.base.as_ref().unwrap_or(&l.file.study.base);
     let base = &bases[b.get_ref()];
-    let derived = derived.and_then(|d| {
-        d.entry(b.get_ref().clone())
-            .or_insert_with(|| crate::simulate::Derived::of(&base.scenario).ok())
-            .clone()
-    });
+    let derived = run.and_then(|r| derived_for(r, b.get_ref(), base));
     let params: BTreeMap<String, f64> = case
         .params
         .iter()

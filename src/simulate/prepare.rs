@@ -23,7 +23,12 @@ pub(super) struct Scenario<'a> {
     bind: expr::Bindings,
     /// The operating point, numerically, by state and input name.
     point: BTreeMap<String, f64>,
+    /// The nonlinear model chosen once for the derived spec (see [`Derived`]).
+    model: Option<NonlinearModel>,
 }
+
+/// A nonlinear model and where its code came from.
+type NonlinearModel = (std::sync::Arc<dyn runtime::DynModel>, plant::ModelPath);
 
 /// The plant, with the names of its states and inputs.
 pub(super) struct Built {
@@ -67,20 +72,28 @@ struct Noise {
 
 /// A scenario's spec derived and analysed, before any parameter value is bound: what every
 /// run of the scenario at other parameter values shares (the derivation reads no value).
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct Derived {
     sys: System,
     eqs: Equations,
     la: LinearAnalysis,
+    /// The nonlinear model (compiled when the fingerprints match, else built at run time),
+    /// chosen once: it takes parameters at run time. `None` for a linear plant, or when it
+    /// cannot be built (each run then says why).
+    model: Option<NonlinearModel>,
 }
 
 impl Derived {
-    /// Derive and analyse the scenario's spec.
+    /// Derive and analyse the scenario's spec and choose its nonlinear model.
     pub fn of(l: &Loaded) -> Result<Derived, Diagnostics> {
         let spec_at = l.sc.scenario.spec.span();
         let (mut sys, eqs) = derive_spec(l, &spec_at)?;
         let la = rollgen_derive::analyze(&mut sys, &eqs)?;
-        Ok(Derived { sys, eqs, la })
+        let model = match l.sc.scenario.linear {
+            None => plant::nonlinear(&mut sys, &eqs, &la).ok(),
+            Some(_) => None,
+        };
+        Ok(Derived { sys, eqs, la, model })
     }
 }
 
@@ -98,7 +111,7 @@ impl<'a> Scenario<'a> {
         extra: &BTreeMap<String, f64>,
     ) -> Result<Self, Diagnostics> {
         let spec_at = l.sc.scenario.spec.span();
-        let Derived { sys, eqs, la } = d;
+        let Derived { sys, eqs, la, model } = d;
         let bind = bind_params(l, &sys, extra)?;
         let point = operating_point(l, &spec_at, &sys, &la, &bind)?;
         Ok(Scenario {
@@ -109,6 +122,7 @@ impl<'a> Scenario<'a> {
             la,
             bind,
             point,
+            model,
         })
     }
 
@@ -125,9 +139,10 @@ impl<'a> Scenario<'a> {
     fn nonlinear_plant(&mut self, runtime: Option<plant::Backend>) -> Result<Built, Diagnostics> {
         let (l, spec_at) = (self.l, &self.spec_at);
         let (sys, eqs, la, bind) = (&mut self.sys, &self.eqs, &self.la, &self.bind);
-        let built = match runtime {
-            None => plant::nonlinear(sys, eqs, la),
-            Some(b) => plant::runtime_model_with(sys, eqs, la, b).map(|(m, backend)| {
+        let built = match (runtime, self.model.take()) {
+            (None, Some(m)) => Ok(m),
+            (None, None) => plant::nonlinear(sys, eqs, la),
+            (Some(b), _) => plant::runtime_model_with(sys, eqs, la, b).map(|(m, backend)| {
                 let why = "asked for".to_string();
                 (m, plant::ModelPath::Runtime { backend, why })
             }),
