@@ -8,7 +8,7 @@
 //! `2 |X_k| / Σ w` (the amplitude of a sinusoid in the state's unit), the frequency that of the
 //! largest bin, refined between bins by the Hann window's exact ratio for a pure tone.
 
-mod generate;
+pub mod generate;
 mod shard;
 mod summary;
 
@@ -278,12 +278,18 @@ pub fn load(path: &Path) -> Result<StudyFile, String> {
 /// Read a study and check what needs only the file.
 pub fn load_checked(path: &Path) -> Result<Loaded, Diagnostics> {
     let (sources, id, file) = rollgen_derive::diag::parse_file::<StudyFile>(path, "study")?;
-    let l = Loaded {
+    let mut l = Loaded {
         sources,
         id,
         path: path.to_path_buf(),
         file,
     };
+    // The generated cases after the [[case]]s, through the same checks.
+    if let Some(g) = &l.file.generator {
+        let room = expr::limits::MAX_CASES.saturating_sub(l.file.cases.len());
+        let cases = generate::generate(&l, g, room).map_err(|e| l.fail(e))?;
+        l.file.cases.extend(cases);
+    }
     let errors = check(&l);
     if errors.is_empty() {
         Ok(l)
@@ -338,7 +344,10 @@ fn check_header(l: &Loaded) -> Vec<Option<Diagnostic>> {
         }
     }
     if st.cases.is_empty() {
-        e.push(Some(l.at(st.study.name.span(), "the study has no [[case]]")));
+        e.push(Some(l.at(
+            st.study.name.span(),
+            "the study has no [[case]] and no [cases]",
+        )));
     }
     if st.cases.len() > MAX_CASES {
         e.push(Some(l.at(
@@ -353,16 +362,15 @@ fn check_header(l: &Loaded) -> Vec<Option<Diagnostic>> {
 fn check_cases(l: &Loaded, e: &mut Vec<Option<Diagnostic>>) {
     let f = l.id;
     let st = &l.file;
-    let mut names: Vec<&str> = Vec::new();
+    let mut names = std::collections::BTreeSet::new();
     for c in &st.cases {
         let c = c.get_ref();
-        if names.contains(&c.name.get_ref().as_str()) {
+        if !names.insert(c.name.get_ref().as_str()) {
             e.push(Some(l.at(
                 c.name.span(),
                 format!("a second case named `{}`", c.name.get_ref()),
             )));
         }
-        names.push(c.name.get_ref());
         for (k, v) in &c.params {
             e.push(check_number(
                 f,

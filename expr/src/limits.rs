@@ -83,8 +83,9 @@ pub const MAX_DURATION: f64 = 1e6;
 /// Most integrator steps (accepted and rejected) of one simulation: seventy times what the
 /// longest shipped scenario takes (14,212 steps).
 pub const MAX_STEPS: usize = 1_000_000;
-/// Most cases in one study.
-pub const MAX_CASES: usize = 10_000;
+/// Most cases in one study (the `[[case]]`s and the generated `[cases]` together, counted
+/// before any is built); studies at scale are split into shards.
+pub const MAX_CASES: usize = 1_000_000;
 /// Most grid points of `rollgen analyze --sweep`.
 pub const MAX_SWEEP_POINTS: usize = 100_000;
 /// Most plots (`[[plot]]`, `[[overlay]]`) in one scenario or study.
