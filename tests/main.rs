@@ -18,6 +18,7 @@ mod numeric_checks;
 mod own_crate;
 mod published_errata;
 mod runtime_path;
+mod schedulers;
 mod seed_models;
 mod simulation;
 mod steady;
