@@ -57,15 +57,23 @@ fn assert_same(whole: &BTreeMap<String, Vec<u8>>, merged: &Path, what: &str) {
     assert!(merged.is_dir(), "{what}: no merged folder {}", merged.display());
     let got = files(merged);
     let (a, b): (Vec<_>, Vec<_>) = (whole.keys().collect(), got.keys().collect());
-    assert_eq!(a, b, "{what}: the merged folder's files differ from the unsharded run's");
+    assert_eq!(
+        a, b,
+        "{what}: the merged folder's files differ from the unsharded run's"
+    );
     for (name, bytes) in whole {
-        assert!(&got[name] == bytes, "{what}: {name} differs from the unsharded run's");
+        assert!(
+            &got[name] == bytes,
+            "{what}: {name} differs from the unsharded run's"
+        );
     }
 }
 
 /// Run a driver; panic with its output unless it succeeds.
 fn run_ok(cmd: &mut Command, what: &str) {
-    let out = cmd.output().unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
     assert!(
         out.status.success(),
         "{what} failed ({}); if it says `--shard` or `study-merge` is unknown, rollgen lacks the \
@@ -114,7 +122,12 @@ fn kubernetes_indexed_job_commands_merge_into_the_unsharded_outputs() {
             .arg(env!("CARGO_BIN_EXE_rollgen"))
             .arg("--claim")
             .arg(&claim)
-            .args(["--shards", &n.to_string(), "--study", "studies/terminal_velocity.toml"]);
+            .args([
+                "--shards",
+                &n.to_string(),
+                "--study",
+                "studies/terminal_velocity.toml",
+            ]);
         if reverse {
             cmd.arg("--reverse");
         }
@@ -137,8 +150,10 @@ fn stub(d: &Path) -> (PathBuf, PathBuf) {
 /// The command lines a run of 11 shards must give: K = 1..11 in order, the merge's shards in
 /// numeric order (shard_2 before shard_10, unlike a glob).
 fn expected_calls(study: &str, out: &str, order: &[usize]) -> Vec<String> {
-    let mut v: Vec<String> =
-        order.iter().map(|k| format!("study {study} --shard {k}/11 --out {out}/shard_{k}")).collect();
+    let mut v: Vec<String> = order
+        .iter()
+        .map(|k| format!("study {study} --shard {k}/11 --out {out}/shard_{k}"))
+        .collect();
     let shards: Vec<String> = (1..=11).map(|k| format!("{out}/shard_{k}")).collect();
     v.push(format!("study-merge {} --out {out}/merged", shards.join(" ")));
     v
@@ -161,7 +176,11 @@ fn scheduler_templates_call_rollgen_with_the_shard_and_merge_command_lines() {
             .env("STUB_LOG", &log),
         "deploy/slurm/run-local.sh on the stub",
     );
-    let calls: Vec<String> = std::fs::read_to_string(&log).unwrap().lines().map(String::from).collect();
+    let calls: Vec<String> = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect();
     let reverse: Vec<usize> = (1..=11).rev().collect();
     let (s, o) = (study.display().to_string(), out.display().to_string());
     assert_eq!(calls, expected_calls(&s, &o, &reverse));
@@ -179,22 +198,38 @@ fn scheduler_templates_call_rollgen_with_the_shard_and_merge_command_lines() {
             .env("STUB_LOG", &log),
         "deploy/k8s/run-local.py on the stub",
     );
-    let calls: Vec<String> = std::fs::read_to_string(&log).unwrap().lines().map(String::from).collect();
+    let calls: Vec<String> = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect();
     let c = claim.display().to_string();
     let forward: Vec<usize> = (1..=11).collect();
-    assert_eq!(calls, expected_calls(&format!("{c}/model-specs/studies/x.toml"), &format!("{c}/out"), &forward));
+    assert_eq!(
+        calls,
+        expected_calls(
+            &format!("{c}/model-specs/studies/x.toml"),
+            &format!("{c}/out"),
+            &forward
+        )
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }
 
 /// Run a deploy/slurm script with only the given variables; its exit code and stderr.
 fn script(name: &str, vars: &[(&str, &Path)]) -> (Option<i32>, String) {
     let mut cmd = Command::new("bash");
-    cmd.arg(root().join("deploy/slurm").join(name)).env_clear().env("PATH", "/usr/bin:/bin");
+    cmd.arg(root().join("deploy/slurm").join(name))
+        .env_clear()
+        .env("PATH", "/usr/bin:/bin");
     for (k, v) in vars {
         cmd.env(k, v);
     }
     let out = cmd.output().unwrap();
-    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 #[test]
@@ -205,7 +240,10 @@ fn slurm_scripts_refuse_missing_settings_and_missing_shards_with_a_message() {
     let (code, err) = script("study.sbatch", &[("OUT", &d)]);
     assert!(code == Some(2) && err.contains("set STUDY"), "{code:?} {err}");
     let (code, err) = script("study.sbatch", &[("STUDY", &study), ("OUT", &d)]);
-    assert!(code == Some(2) && err.contains("not a Slurm array task"), "{code:?} {err}");
+    assert!(
+        code == Some(2) && err.contains("not a Slurm array task"),
+        "{code:?} {err}"
+    );
     let (code, err) = script("submit.sh", &[("STUDY", &study)]);
     assert!(code == Some(2) && err.contains("set OUT"), "{code:?} {err}");
     let (code, err) = script("run-local.sh", &[("OUT", &d)]);
@@ -214,7 +252,10 @@ fn slurm_scripts_refuse_missing_settings_and_missing_shards_with_a_message() {
         std::fs::create_dir_all(d.join(format!("shard_{k}"))).unwrap();
     }
     let (code, err) = script("merge.sbatch", &[("OUT", &d), ("ROLLGEN", &bin)]);
-    assert!(code == Some(2) && err.contains("shard_2 is missing"), "{code:?} {err}");
+    assert!(
+        code == Some(2) && err.contains("shard_2 is missing"),
+        "{code:?} {err}"
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }
 
@@ -226,7 +267,12 @@ fn scheduler_scripts_parse_and_the_kubernetes_manifests_agree() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "sh" || x == "sbatch") {
             let out = Command::new("bash").arg("-n").arg(&p).output().unwrap();
-            assert!(out.status.success(), "{}: {}", p.display(), String::from_utf8_lossy(&out.stderr));
+            assert!(
+                out.status.success(),
+                "{}: {}",
+                p.display(),
+                String::from_utf8_lossy(&out.stderr)
+            );
             // shellcheck where it is installed (Debian's shellcheck); bash -n always.
             if let Ok(out) = Command::new("shellcheck").arg(&p).output() {
                 assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
@@ -234,13 +280,20 @@ fn scheduler_scripts_parse_and_the_kubernetes_manifests_agree() {
             n += 1;
         }
     }
-    assert_eq!(n, 5, "study.sbatch, merge.sbatch, submit.sh, run-local.sh, test-local.sh");
+    assert_eq!(
+        n, 5,
+        "study.sbatch, merge.sbatch, submit.sh, run-local.sh, test-local.sh"
+    );
     let out = Command::new("python3")
         .arg(root().join("deploy/k8s/run-local.py"))
         .arg("--check")
         .output()
         .expect("python3 (with PyYAML) is needed to read the Kubernetes manifests");
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(text.contains("the manifests agree (N = 4)"), "{text}");
 }
