@@ -217,8 +217,13 @@ enum Cmd {
     /// and linear-model frequencies per case; writes CSV, a markdown table (with published
     /// values beside) and plots into DIR. The format is in model-specs/studies/README.md.
     ///
-    /// Example:
+    /// With --shard K/N only the K-th of N interleaved slices of the cases runs (case i,
+    /// counted from 0 in the file's order, is in shard i mod N + 1), and DIR receives the
+    /// shard's results and manifest for `rollgen study-merge` (see model-specs/studies/README.md).
+    ///
+    /// Examples:
     ///   rollgen study model-specs/studies/radius_ratio.toml --out out
+    ///   rollgen study model-specs/studies/radius_ratio.toml --shard 2/4 --out out/shard2
     #[command(verbatim_doc_comment)]
     Study {
         /// The study file (TOML).
@@ -226,6 +231,10 @@ enum Cmd {
         /// The output folder (created if missing).
         #[arg(long)]
         out: PathBuf,
+        /// Run only shard K of N (1 ≤ K ≤ N): the cases i (from 0) with i mod N = K − 1;
+        /// writes NAME.shard.json, NAME.shard-cases.json and NAME.csv for study-merge.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<crate::study::shard::Shard>,
         /// Overwrite files in DIR that rollgen did not write.
         #[arg(long)]
         force: bool,
@@ -235,6 +244,31 @@ enum Cmd {
         /// Run even when the run is estimated to take over 60 s (MAX_WALL_SECONDS).
         #[arg(long)]
         allow_long: bool,
+    },
+    /// Merge the shards of a study (the --out folders of `rollgen study FILE --shard K/N`,
+    /// K = 1..N, in any order) into the outputs `rollgen study FILE --out DIR` writes, byte
+    /// for byte, and print its table. Refused unless every shard ran the same study (the
+    /// fingerprint of the study, scenario and spec files' contents), with the same N, each K
+    /// once, and the study file (read again from the path the shards record) is unchanged.
+    ///
+    /// Examples:
+    ///   rollgen study model-specs/studies/radius_ratio.toml --shard 1/2 --out out/shard1
+    ///   rollgen study model-specs/studies/radius_ratio.toml --shard 2/2 --out out/shard2
+    ///   rollgen study-merge out/shard1 out/shard2 --out out
+    #[command(verbatim_doc_comment)]
+    StudyMerge {
+        /// The shards' folders, one per K.
+        #[arg(required = true, value_name = "SHARD_DIR")]
+        shards: Vec<PathBuf>,
+        /// The output folder (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Overwrite files in DIR that rollgen did not write.
+        #[arg(long)]
+        force: bool,
+        /// Write even when the outputs are estimated above 200 MB (MAX_OUTPUT_BYTES).
+        #[arg(long)]
+        allow_large: bool,
     },
     /// The main job: derive every spec, check the published forms, run every scenario and
     /// study, and write the report (DIR/report.md), the errata and every figure into DIR.
@@ -477,13 +511,7 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             force,
         } => fmu(&spec, &out, scenario.as_deref(), fmi_version, force, io),
         Cmd::Completions { shell } => completions(shell, io),
-        Cmd::Study {
-            study: path,
-            out,
-            force,
-            allow_large,
-            allow_long,
-        } => study(&path, &out, force, allow_large, allow_long, io),
+        cmd @ (Cmd::Study { .. } | Cmd::StudyMerge { .. }) => study_command(cmd, io),
         Cmd::Simulate {
             scenario,
             out,
@@ -610,6 +638,35 @@ fn open_out(
     crate::output::OutDir::open(out, force)
 }
 
+/// `rollgen study` (the whole study or one shard) and `rollgen study-merge`.
+fn study_command(cmd: Cmd, io: &mut Io) -> Result<(), String> {
+    match cmd {
+        Cmd::Study {
+            study: path,
+            out,
+            shard: Some(shard),
+            force,
+            allow_large,
+            allow_long,
+        } => study_shard(&path, shard, &out, force, allow_large, allow_long, io),
+        Cmd::Study {
+            study: path,
+            out,
+            shard: None,
+            force,
+            allow_large,
+            allow_long,
+        } => study(&path, &out, force, allow_large, allow_long, io),
+        Cmd::StudyMerge {
+            shards,
+            out,
+            force,
+            allow_large,
+        } => study_merge(&shards, &out, force, allow_large, io),
+        _ => unreachable!("run passes only the study commands"),
+    }
+}
+
 /// `rollgen study`: run one parameter study, print its table and write its outputs.
 fn study(
     study: &Path,
@@ -627,6 +684,58 @@ fn study(
         bar.set_position(k as u64);
     })?;
     bar.finish_and_clear();
+    put!(io.out, "{}", crate::study::markdown(&r));
+    for f in crate::study::write_outputs(&r, &mut dir, "")? {
+        putln!(io.out, "wrote {}", f.display());
+    }
+    Ok(())
+}
+
+/// `rollgen study --shard K/N`: run one shard of a study and write its results and manifest.
+fn study_shard(
+    study: &Path,
+    shard: crate::study::shard::Shard,
+    out: &Path,
+    force: bool,
+    allow_large: bool,
+    allow_long: bool,
+    io: &mut Io,
+) -> Result<(), String> {
+    let mut dir = open_out(out, force, allow_large, allow_long)?;
+    let bar = bar(io, 1);
+    bar.set_message(format!("{} shard {}/{}", study.display(), shard.k, shard.n));
+    let (m, files) = crate::study::shard::run_shard(study, shard, &mut dir, &|k, n| {
+        bar.set_length(n as u64);
+        bar.set_position(k as u64);
+    })?;
+    bar.finish_and_clear();
+    putln!(
+        io.out,
+        "study {} shard {}/{}: {} of {} cases, fingerprint {}",
+        m.study,
+        m.shard,
+        m.shards,
+        m.indices.len(),
+        m.cases,
+        m.fingerprint
+    );
+    for f in files {
+        putln!(io.out, "wrote {}", f.display());
+    }
+    Ok(())
+}
+
+/// `rollgen study-merge`: the shards of a study merged, its table printed and its outputs
+/// written as `rollgen study` writes them.
+fn study_merge(
+    shards: &[PathBuf],
+    out: &Path,
+    force: bool,
+    allow_large: bool,
+    io: &mut Io,
+) -> Result<(), String> {
+    let mut dir = open_out(out, force, allow_large, false)?;
+    let r = crate::study::shard::merge(shards)?;
     put!(io.out, "{}", crate::study::markdown(&r));
     for f in crate::study::write_outputs(&r, &mut dir, "")? {
         putln!(io.out, "wrote {}", f.display());

@@ -9,7 +9,7 @@
 //! largest bin, refined between bins by the Hann window's exact ratio for a pure tone.
 
 mod generate;
-mod shard;
+pub mod shard;
 mod summary;
 
 use crate::output::OutDir;

@@ -98,6 +98,10 @@ pub const MAX_PLOT_POINTS: usize = 20_000;
 /// extrapolated from the work done after a few seconds; `--allow-long` lifts it. The longest
 /// shipped run takes well under a second (`reproduce` runs all of them in about 13 s).
 pub const MAX_WALL_SECONDS: f64 = 60.0;
+/// Largest total size of the shards' results (`NAME.shard-cases.json`) that
+/// `rollgen study-merge` reads, checked from the files' sizes before any is read: 1 GB, five
+/// times [`MAX_OUTPUT_BYTES`] (the float text of a history is longer than its figure's).
+pub const MAX_SHARD_BYTES: u64 = 1_000_000_000;
 /// Most bytes a run (`simulate`, one `study`, `reproduce`'s every run) may write, estimated
 /// before it starts from its samples, columns, cases and figures; beyond it the run is refused
 /// with the estimate, unless `--allow-large` is given.
