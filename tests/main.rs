@@ -24,6 +24,7 @@ mod simulation;
 mod steady;
 mod studies;
 mod study_generators;
+mod study_shards;
 mod terminal;
 mod textbook;
 mod units;
