@@ -10,7 +10,7 @@
 
 mod generate;
 mod shard;
-mod summary;
+pub mod summary;
 
 use crate::output::OutDir;
 use crate::simulate::format::{check_number, check_plain_name, Name, Number};
@@ -300,6 +300,7 @@ fn check(l: &Loaded) -> Vec<Diagnostic> {
     check_cases(l, &mut e);
     check_outputs(l, &mut e);
     check_plots(l, &mut e);
+    summary::check_criteria(l, &mut e);
     for p in &l.file.published {
         if !p.get_ref().value.is_finite() {
             e.push(Some(
@@ -659,8 +660,9 @@ fn check_output_size(
         .filter(|o| o.get_ref().kind() == "spectrum_peak")
         .count();
     let figures: Vec<usize> = std::iter::repeat_n(n, spectra + l.file.overlay.len()).collect();
-    let bytes =
-        crate::simulate::outputs::estimate_bytes(samples, 0, &figures) + (n * columns.len() * 48) as u64;
+    let bytes = crate::simulate::outputs::estimate_bytes(samples, 0, &figures)
+        + (n * columns.len() * 48) as u64
+        + summary::estimate_bytes(&l.file, columns.len());
     if let Err(e) = crate::output::within_cap(bytes, "this study") {
         return Err(l.fail(vec![l.at(l.file.study.name.span(), e)]));
     }
@@ -1098,7 +1100,7 @@ pub fn markdown(r: &StudyResult) -> String {
         s += &items.join("; ");
         s += ".\n";
     }
-    s
+    s + &summary::criteria_markdown(r)
 }
 
 pub fn csv(r: &StudyResult) -> String {
@@ -1165,6 +1167,7 @@ pub fn write_outputs(r: &StudyResult, out: &mut OutDir, prefix: &str) -> Result<
     }
     files.extend(overlay_figures(r, out, &name)?);
     files.extend(spectrum_figures(r, out, &name)?);
+    files.extend(summary::write_summary(r, out, &name)?);
     Ok(files)
 }
 

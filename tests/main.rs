@@ -22,6 +22,7 @@ mod seed_models;
 mod simulation;
 mod steady;
 mod studies;
+mod study_summary;
 mod terminal;
 mod textbook;
 mod units;
