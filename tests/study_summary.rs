@@ -128,7 +128,7 @@ fn criteria_errors_are_located_in_the_study() {
         &[(10.0, 0.003)],
         "[[criterion]]\nname = \"stays up\"\ncolumn = \"beta fnal\"\nabove = 0.35\n\n[[criterion]]\nname = \"no bound\"\ncolumn = \"beta final\"\n",
     );
-    let e = rollgen::study::load(&p).err().expect("an error");
+    let e = rollgen::study::load(&p).expect_err("an error");
     assert!(e.contains("no output column `beta fnal`"), "{e}");
     assert!(e.contains("the columns are beta final, alpha final"), "{e}");
     assert!(e.contains("criterion `no bound` has no condition"), "{e}");
@@ -144,7 +144,7 @@ fn criteria_errors_are_located_in_the_study() {
         &[(10.0, 0.003)],
         "[[criterion]]\nname = \"empty\"\ncolumn = \"beta final\"\nabove = 2.0\nbelow = 1.0\n\n[[criterion]]\nname = \"neg\"\ncolumn = \"beta final\"\nabs_below = -1.0\n",
     );
-    let e = rollgen::study::load(&p).err().expect("an error");
+    let e = rollgen::study::load(&p).expect_err("an error");
     assert!(e.contains("no value is both ≥ 2 (above) and ≤ 1 (below)"), "{e}");
     assert!(e.contains("abs_below"), "{e}");
 }

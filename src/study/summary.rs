@@ -381,7 +381,7 @@ pub fn histogram_bins(values: &[f64]) -> Vec<(f64, f64, usize)> {
     ) else {
         return vec![];
     };
-    if !(hi > lo) || !(hi - lo).is_finite() {
+    if hi <= lo || !(hi - lo).is_finite() {
         return vec![(lo - 0.5, lo + 0.5, v.len())];
     }
     let k = (v.len() as f64).log2().ceil() as usize + 1;
