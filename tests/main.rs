@@ -25,6 +25,7 @@ mod steady;
 mod studies;
 mod study_generators;
 mod study_shards;
+mod study_summary;
 mod terminal;
 mod textbook;
 mod units;
