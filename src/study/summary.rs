@@ -308,10 +308,16 @@ pub fn summary_markdown(r: &StudyResult) -> String {
     s + &criteria_markdown(r)
 }
 
+/// A study at scale gets a summary: one with generated cases (`[cases]`) or criteria, and at
+/// least [`MIN_SUMMARY_CASES`] cases. (The thesis's tables of a few cases stay as they were.)
+fn wants_summary(file: &super::StudyFile, cases: usize) -> bool {
+    (file.generator.is_some() || !file.criterion.is_empty()) && cases >= MIN_SUMMARY_CASES
+}
+
 /// Write `NAME.summary.csv`, `NAME.summary.md` and the summary's figures (nothing for a study
-/// of fewer than [`MIN_SUMMARY_CASES`] cases).
+/// that does not want one: [`wants_summary`]).
 pub fn write_summary(r: &StudyResult, out: &mut OutDir, name: &str) -> Result<Vec<PathBuf>, String> {
-    if r.cases.len() < MIN_SUMMARY_CASES {
+    if !wants_summary(&r.file, r.cases.len()) {
         return Ok(vec![]);
     }
     let mut files = vec![
@@ -327,7 +333,7 @@ pub fn write_summary(r: &StudyResult, out: &mut OutDir, name: &str) -> Result<Ve
 /// stability region, each about 110 KB and 100 bytes a case.
 pub(super) fn estimate_bytes(file: &super::StudyFile, columns: usize) -> u64 {
     let n = file.cases.len();
-    if n < MIN_SUMMARY_CASES {
+    if !wants_summary(file, n) {
         return 0;
     }
     let mut params: Vec<&str> = file
