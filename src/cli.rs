@@ -1186,7 +1186,14 @@ fn reproduce_studies(
         let files = crate::study::write_outputs(&r, dir, "sim/")?;
         md += &crate::study::markdown(&r);
         md += "\n";
-        md += &figure_links(&files, out);
+        md += &crate::study::summary::report_markdown(&r);
+        // The summary's scatter figures stay in the folder; the report shows its histograms
+        // and stability region.
+        let shown: Vec<PathBuf> = files
+            .into_iter()
+            .filter(|p| !p.to_string_lossy().contains(".summary_scatter_"))
+            .collect();
+        md += &figure_links(&shown, out);
     }
     Ok(md)
 }

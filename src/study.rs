@@ -558,11 +558,12 @@ fn select_cases(l: &mut Loaded, ix: &[usize]) -> Result<(), Diagnostics> {
             format!("case index {bad} is out of range: the study has {n} cases"),
         )]));
     }
+    let keep: std::collections::BTreeSet<usize> = ix.iter().copied().collect();
     let all = std::mem::take(&mut l.file.cases);
     l.file.cases = all
         .into_iter()
         .enumerate()
-        .filter(|(k, _)| ix.contains(k))
+        .filter(|(k, _)| keep.contains(k))
         .map(|(_, c)| c)
         .collect();
     Ok(())

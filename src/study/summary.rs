@@ -314,6 +314,15 @@ fn wants_summary(file: &super::StudyFile, cases: usize) -> bool {
     (file.generator.is_some() || !file.criterion.is_empty()) && cases >= MIN_SUMMARY_CASES
 }
 
+/// The summary's markdown for a report, or nothing for a study that does not want one.
+pub fn report_markdown(r: &StudyResult) -> String {
+    if wants_summary(&r.file, r.cases.len()) {
+        summary_markdown(r)
+    } else {
+        String::new()
+    }
+}
+
 /// Write `NAME.summary.csv`, `NAME.summary.md` and the summary's figures (nothing for a study
 /// that does not want one: [`wants_summary`]).
 pub fn write_summary(r: &StudyResult, out: &mut OutDir, name: &str) -> Result<Vec<PathBuf>, String> {
