@@ -6,51 +6,33 @@
 //! `cargo bench --bench study_throughput -- [CASES_BICYCLE] [CASES_GYROVER] [CASES_REDERIVED]`
 //! (defaults 10000, 1000, 20).
 //!
-//! - the Whipple bicycle at 5 m/s for 5 s (`bicycle_5ms`), mB, xB, zB, trail c and head angle
-//!   λ each uniform within ±10 % of the benchmark values, classified by the final roll;
-//! - Gyrover System[2] on the 20° incline under its LQR (`incline_state_feedback`, 20 s), m,
-//!   I_xw, I_xf and μ_g within ±10 %.
+//! The shipped studies with their case counts raised: `bicycle_robustness` (the Whipple
+//! bicycle at 5 m/s for 5 s, mB, xB, zB, trail c and head angle λ each uniform within ±10 %,
+//! classified by roll decay) and `incline_lqr_robustness` (Gyrover System[2] on the 20°
+//! incline under its LQR for 20 s, m, I_xw, I_xf and μ_g within ±10 %).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// SplitMix64: the cases' values, the same on every machine.
-fn splitmix(state: &mut u64) -> f64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-}
-
-/// A study file of `n` cases, each parameter uniform within ±10 % of its value.
-fn study(
-    dir: &Path,
-    name: &str,
-    base: &Path,
-    extra: &str,
-    params: &[(&str, f64)],
-    output: &str,
-    n: usize,
-) -> PathBuf {
-    let mut s = format!(
-        "[study]\nname = \"{name}\"\nbase = \"{}\"\n{extra}\n",
-        base.display()
-    );
-    let mut seed = 2026u64;
-    for k in 0..n {
-        let vals: Vec<String> = params
-            .iter()
-            .map(|(p, v)| format!("{p} = {:?}", v * (0.9 + 0.2 * splitmix(&mut seed))))
-            .collect();
-        s += &format!(
-            "[[case]]\nname = \"c{k:05}\"\nparams = {{ {} }}\n",
-            vals.join(", ")
-        );
-    }
-    s += output;
-    let path = dir.join(format!("{name}_{n}.toml"));
-    std::fs::write(&path, s).unwrap();
+/// A shipped study with `count` cases: its file with the count replaced and its base made
+/// absolute, written to `dir`.
+fn study(dir: &Path, root: &Path, name: &str, count: usize) -> PathBuf {
+    let text = std::fs::read_to_string(root.join(format!("model-specs/studies/{name}.toml"))).unwrap();
+    let scenarios = root.join("model-specs/scenarios");
+    let text = text
+        .replace("../scenarios", &scenarios.display().to_string())
+        .lines()
+        .map(|l| {
+            if l.starts_with("count = ") {
+                format!("count = {count}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let path = dir.join(format!("{name}_{count}.toml"));
+    std::fs::write(&path, text).unwrap();
     path
 }
 
@@ -123,26 +105,17 @@ fn main() {
     let gyro = root.join("model-specs/scenarios/incline_state_feedback.toml");
     breakdown("bicycle_5ms (5 s)", &bike, Some(5.0), nr);
     breakdown("incline_state_feedback (20 s)", &gyro, None, nr);
-    let bike_params = [
-        ("mB", 85.0),
-        ("xB", 0.3),
-        ("zB", -0.9),
-        ("c", 0.08),
-        ("lambda", std::f64::consts::PI / 10.0),
-    ];
-    let bike_out = "[[output]]\nkind = \"final\"\nstate = \"phi\"\n";
-    let extra = "duration = 5.0\nsamples = 51";
+    let b = "bicycle_robustness";
     report(
         "bicycle Monte Carlo",
-        &study(&dir, "bike", &bike, extra, &bike_params, bike_out, nb),
-        &study(&dir, "bike", &bike, extra, &bike_params, bike_out, nr),
+        &study(&dir, &root, b, nb),
+        &study(&dir, &root, b, nr),
     );
-    let gyro_params = [("m", 15.0), ("I_xw", 0.0289), ("I_xf", 0.0063), ("mu_g", 0.1)];
-    let gyro_out = "[[output]]\nkind = \"final\"\nstate = \"beta\"\n";
+    let g = "incline_lqr_robustness";
     report(
         "gyrover_incline LQR robustness",
-        &study(&dir, "gyro", &gyro, "", &gyro_params, gyro_out, ng),
-        &study(&dir, "gyro", &gyro, "", &gyro_params, gyro_out, nr),
+        &study(&dir, &root, g, ng),
+        &study(&dir, &root, g, nr),
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
