@@ -204,9 +204,11 @@ def test_derive_format_sympy_runs_as_a_script(tmp_path):
     assert isinstance(ns["symbols"]["beta"], sympy.Symbol)
 
 
-def test_a_study_on_a_dask_cluster_equals_the_single_process_run():
+@pytest.mark.parametrize("name", ["radius_ratio", "bicycle_robustness"])
+def test_a_study_on_a_dask_cluster_equals_the_single_process_run(name):
+    # The thesis's radius study (listed cases) and the 200-case Latin hypercube of the bicycle.
     distributed = pytest.importorskip("distributed")
-    path = ROOT / "model-specs" / "studies" / "radius_ratio.toml"
+    path = ROOT / "model-specs" / "studies" / f"{name}.toml"
     alone = rollgen.study(path)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         with distributed.Client(cluster) as client:
