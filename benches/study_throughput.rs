@@ -40,7 +40,7 @@ fn study(dir: &Path, root: &Path, name: &str, count: usize) -> PathBuf {
 fn time(path: &Path, rederive: bool) -> (f64, usize) {
     let t = Instant::now();
     let r = if rederive {
-        rollgen::study::run_rederiving(path)
+        rollgen::study::run_rederiving(path, None)
     } else {
         rollgen::study::run_checked(path, &|_, _| {})
     };

@@ -684,8 +684,17 @@ fn study(
         bar.set_position(k as u64);
     })?;
     bar.finish_and_clear();
-    put!(io.out, "{}", crate::study::markdown(&r));
-    for f in crate::study::write_outputs(&r, &mut dir, "")? {
+    print_and_write_study(&r, &mut dir, io)
+}
+
+/// A study's table on stdout, then its outputs written, each named.
+fn print_and_write_study(
+    r: &crate::study::StudyResult,
+    dir: &mut crate::output::OutDir,
+    io: &mut Io,
+) -> Result<(), String> {
+    put!(io.out, "{}", crate::study::markdown(r));
+    for f in crate::study::write_outputs(r, dir, "")? {
         putln!(io.out, "wrote {}", f.display());
     }
     Ok(())
@@ -736,11 +745,7 @@ fn study_merge(
 ) -> Result<(), String> {
     let mut dir = open_out(out, force, allow_large, false)?;
     let r = crate::study::shard::merge(shards)?;
-    put!(io.out, "{}", crate::study::markdown(&r));
-    for f in crate::study::write_outputs(&r, &mut dir, "")? {
-        putln!(io.out, "wrote {}", f.display());
-    }
-    Ok(())
+    print_and_write_study(&r, &mut dir, io)
 }
 
 /// `rollgen simulate`: run one scenario, write its outputs and print a summary of the run.

@@ -520,8 +520,8 @@ pub fn run_selected(
 
 /// As [`run_checked`], deriving the spec again in every case (the path before derivations
 /// were shared): for the tests that hold the two to the same bits.
-pub fn run_rederiving(path: &Path) -> Result<StudyResult, Diagnostics> {
-    run_with(path, None, false, &|_, _| {})
+pub fn run_rederiving(path: &Path, indices: Option<&[usize]>) -> Result<StudyResult, Diagnostics> {
+    run_with(path, indices, false, &|_, _| {})
 }
 
 /// The study with each base's spec derived once for all its cases (`derive_once`) or in
@@ -1079,6 +1079,12 @@ fn fmt(v: f64) -> String {
 }
 
 /// The markdown table: one row per case, with the published values beside where given.
+/// The cases a study's markdown table lists (a study at scale is read from its CSV and its
+/// summary).
+pub const MAX_LISTED_CASES: usize = 50;
+
+/// The study as markdown: one row per case (the first [`MAX_LISTED_CASES`]), the published
+/// values beside, the criteria.
 pub fn markdown(r: &StudyResult) -> String {
     let mut s = format!(
         "### {}\n\n{} ({})\n\n| case |",
@@ -1094,7 +1100,7 @@ pub fn markdown(r: &StudyResult) -> String {
         s += "---|";
     }
     s += "---|\n";
-    for c in &r.cases {
+    for c in r.cases.iter().take(MAX_LISTED_CASES) {
         s += &format!("| {} |", c.case.name);
         for col in &r.columns {
             let v = c.values.get(col).copied().unwrap_or(f64::NAN);
@@ -1113,6 +1119,14 @@ pub fn markdown(r: &StudyResult) -> String {
             Some((n, t)) => format!(" {n} at {t:.2} s |\n"),
             None => format!(" t = {:.2} s |\n", c.t_end),
         };
+    }
+    if r.cases.len() > MAX_LISTED_CASES {
+        s += &format!(
+            "\nThe first {MAX_LISTED_CASES} of {} cases; every case is in {}.csv, the summary in {}.summary.md.\n",
+            r.cases.len(),
+            r.file.study.name.get_ref(),
+            r.file.study.name.get_ref()
+        );
     }
     let apart: Vec<&Published> = r
         .file

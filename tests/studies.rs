@@ -14,8 +14,19 @@ fn every_shipped_study_gives_the_same_bits_deriving_once_as_deriving_per_case() 
     studies.sort();
     assert!(studies.len() >= 6, "{studies:?}");
     for path in &studies {
-        let once = rollgen::study::run_checked(path, &|_, _| {}).unwrap_or_else(|d| panic!("{}", d.render()));
-        let each = rollgen::study::run_rederiving(path).unwrap_or_else(|d| panic!("{}", d.render()));
+        // Every case of the thesis's studies; the first 12 of a study at scale (a case depends
+        // only on its own values, and deriving 200 bicycles again takes a minute).
+        let n = rollgen::study::load_checked(path)
+            .map_err(|d| d.render())
+            .unwrap()
+            .file
+            .cases
+            .len();
+        let first: Vec<usize> = (0..n.min(12)).collect();
+        let once = rollgen::study::run_selected(path, Some(&first), &|_, _| {})
+            .unwrap_or_else(|d| panic!("{}", d.render()));
+        let each =
+            rollgen::study::run_rederiving(path, Some(&first)).unwrap_or_else(|d| panic!("{}", d.render()));
         assert_eq!(once.cases.len(), each.cases.len());
         for (a, b) in once.cases.iter().zip(&each.cases) {
             let name = &a.case.name;
