@@ -78,6 +78,11 @@ fn the_example_crate_builds_from_a_git_dependency_designs_its_lqr_and_equals_sim
         .args(["run", "--quiet", "--manifest-path"])
         .arg(dir.join("Cargo.toml"))
         .env("CARGO_TARGET_DIR", target.join("own-crate-git/target"))
+        // The example optimises its build script for a user's large specs (its Cargo.toml);
+        // the hoop derives in milliseconds either way, and compiling rollgen-derive at
+        // opt-level 0 instead of 2 saves the suite about two minutes. No debug info either.
+        .env("CARGO_PROFILE_DEV_BUILD_OVERRIDE_OPT_LEVEL", "0")
+        .env("CARGO_PROFILE_DEV_DEBUG", "false")
         .output()
         .expect("cargo runs");
     let stdout = String::from_utf8_lossy(&out.stdout);
