@@ -7,10 +7,14 @@
 #   apt-get install -y slurm-wlm
 #   ROLLGEN=target/release/rollgen deploy/slurm/test-local.sh [STUDY] [N]
 # Defaults: STUDY=model-specs/studies/terminal_velocity.toml (3 cases), N=2. Stops the
-# daemons it started (by their pids) when it ends, however it ends. Exit 0: identical.
+# daemons it started (by their pids) when it ends, however it ends. Exit 0: identical;
+# 1: a failure; 77: Slurm cannot run on this machine (its daemons do not start), skipped.
 set -euo pipefail
 
 die() { echo "test-local.sh: $*" >&2; exit 1; }
+# The machine cannot run a Slurm here (daemons that do not start): exit 77, "skipped", so a
+# caller can tell it from a failed test (exit 1: a job failed or the outputs differ).
+skip() { echo "test-local.sh: SKIPPED: $*" >&2; exit 77; }
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 repo="$(cd "$here/../.." && pwd)"
@@ -38,7 +42,7 @@ head -c 1024 /dev/urandom >"$work/munge/munge.key"
 chmod 600 "$work/munge/munge.key"
 munged --socket="$work/munge/sock" --key-file="$work/munge/munge.key" \
   --log-file="$work/log/munged.log" --pid-file="$work/munge/pid" --seed-file="$work/munge/seed" \
-  || die "munged did not start: $(tail -n 3 "$work/log/munged.log" 2>/dev/null)"
+  || skip "munged did not start: $(tail -n 3 "$work/log/munged.log" 2>/dev/null)"
 pids+=("$(cat "$work/munge/pid")")
 
 # Two free ports near 16817 (Slurm's own are 6817, 6818).
@@ -79,17 +83,17 @@ NodeName=$node NodeAddr=127.0.0.1 CPUs=$(nproc) State=UNKNOWN
 PartitionName=test Nodes=$node Default=YES MaxTime=INFINITE State=UP
 CONF
 
-slurmctld -c || die "slurmctld did not start: $(tail -n 5 "$work/log/slurmctld.log" 2>/dev/null)"
+slurmctld -c || skip "slurmctld did not start: $(tail -n 5 "$work/log/slurmctld.log" 2>/dev/null)"
 for _ in $(seq 50); do [[ -s "$work/slurmctld.pid" ]] && break; sleep 0.1; done
 pids+=("$(cat "$work/slurmctld.pid")")
-slurmd || die "slurmd did not start: $(tail -n 5 "$work/log/slurmd.log" 2>/dev/null)"
+slurmd || skip "slurmd did not start: $(tail -n 5 "$work/log/slurmd.log" 2>/dev/null)"
 for _ in $(seq 50); do [[ -s "$work/slurmd.pid" ]] && break; sleep 0.1; done
 pids+=("$(cat "$work/slurmd.pid")")
 for _ in $(seq 100); do
   sinfo -h -o %t 2>/dev/null | grep -qx idle && break
   sleep 0.2
 done
-sinfo -h -o %t | grep -qx idle || die "the node did not come up: $(sinfo 2>&1; tail -n 5 "$work/log/slurmd.log")"
+sinfo -h -o %t | grep -qx idle || skip "the node did not come up: $(sinfo 2>&1; tail -n 5 "$work/log/slurmd.log")"
 
 # Submit exactly as a user would.
 line="$(STUDY="$STUDY" OUT="$work/out" ROLLGEN="$ROLLGEN" N="$N" CPUS=1 TIME=00:10:00 "$here/submit.sh")"
