@@ -97,7 +97,7 @@ fn prepare_on(
     extra: &BTreeMap<String, f64>,
     runtime: Option<plant::Backend>,
 ) -> Result<Prepared, Diagnostics> {
-    prepare_stages(prepare::Scenario::derive(l, extra)?, runtime)
+    prepare_stages(prepare::Scenario::derive(l, extra, runtime)?, runtime)
 }
 
 /// The stages after the parameters are bound: the plant, its initial state, the controllers,

@@ -86,12 +86,18 @@ pub struct Derived {
 impl Derived {
     /// Derive and analyse the scenario's spec and choose its nonlinear model.
     pub fn of(l: &Loaded) -> Result<Derived, Diagnostics> {
+        Self::analysed(l, true)
+    }
+
+    /// Derive and analyse the spec; choose its nonlinear model only with `choose` (a run on a
+    /// back end asked for builds its own).
+    fn analysed(l: &Loaded, choose: bool) -> Result<Derived, Diagnostics> {
         let spec_at = l.sc.scenario.spec.span();
         let (mut sys, eqs) = derive_spec(l, &spec_at)?;
         let la = rollgen_derive::analyze(&mut sys, &eqs)?;
-        let model = match l.sc.scenario.linear {
-            None => plant::nonlinear(&mut sys, &eqs, &la).ok(),
-            Some(_) => None,
+        let model = match (&l.sc.scenario.linear, choose) {
+            (None, true) => plant::nonlinear(&mut sys, &eqs, &la).ok(),
+            _ => None,
         };
         Ok(Derived { sys, eqs, la, model })
     }
@@ -100,8 +106,12 @@ impl Derived {
 impl<'a> Scenario<'a> {
     /// Derive and analyze the scenario's spec, bind its parameters and evaluate the
     /// operating point.
-    pub(super) fn derive(l: &'a Loaded, extra: &BTreeMap<String, f64>) -> Result<Self, Diagnostics> {
-        Self::bind(l, Derived::of(l)?, extra)
+    pub(super) fn derive(
+        l: &'a Loaded,
+        extra: &BTreeMap<String, f64>,
+        runtime: Option<plant::Backend>,
+    ) -> Result<Self, Diagnostics> {
+        Self::bind(l, Derived::analysed(l, runtime.is_none())?, extra)
     }
 
     /// Bind the run's parameters on a derived spec and evaluate the operating point.
