@@ -1,8 +1,9 @@
 //! Controller design on a linear model, in `f64` (nalgebra): eigenvalues, polynomial roots,
 //! pole placement (one input, Ackermann) and LQR through a continuous algebraic Riccati solver
 //! that reports its residual. `rollgen simulate` designs its controllers with these functions,
-//! so a program that designs on a generated linear model ([`Linear::of`]) gets the gains the
-//! command line gets, to the bit.
+//! so a program that designs on a generated linear model ([`Linear::of`]) runs the command
+//! line's algorithm; its A and B come from the generated module rather than the expression
+//! evaluator, so the gains agree to rounding, not necessarily to the bit.
 //!
 //! Behind the `control` feature (it needs `std` and nalgebra).
 
