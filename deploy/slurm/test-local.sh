@@ -29,9 +29,14 @@ done
 work="$(mktemp -d "${TMPDIR:-/tmp}/rollgen-slurm.XXXXXX")"
 pids=()
 cleanup() {
-  local p
+  local p _
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  rm -rf "$work"
+  # The daemons write their state as they stop: wait for them (5 s at most) before removing
+  # it, and never let the clean-up decide the test's result.
+  for p in "${pids[@]}"; do
+    for _ in $(seq 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
+  done
+  rm -rf "$work" 2>/dev/null || true
 }
 trap cleanup EXIT
 mkdir -p "$work"/{state,spool,log,munge,out}
