@@ -50,6 +50,9 @@ pub struct OutDir {
     /// manifest, without hashes).
     manifest: BTreeMap<String, Option<String>>,
     counter: u64,
+    /// Figure stem (relative path without extension, `/`-separated) → its caption, as the
+    /// writers of figures register them; the HTML pages read them.
+    captions: BTreeMap<String, String>,
     /// Held (locked) for the life of the `OutDir`.
     _lock: std::fs::File,
 }
@@ -131,12 +134,25 @@ impl OutDir {
             force,
             manifest,
             counter: 0,
+            captions: BTreeMap::new(),
             _lock: lock,
         })
     }
 
     pub fn root(&self) -> &Path {
         &self.root
+    }
+
+    /// Record the caption of the figure written as `stem.svg` / `stem.png` (`stem` relative
+    /// to the folder, as given to [`OutDir::write`] without the extension): what it shows and
+    /// the scenario, study or model it comes from. The HTML pages print it under the figure.
+    pub fn caption(&mut self, stem: &str, caption: impl Into<String>) {
+        self.captions.insert(stem.replace('\\', "/"), caption.into());
+    }
+
+    /// The caption recorded for a figure's stem, if any.
+    pub fn caption_of(&self, stem: &str) -> Option<&str> {
+        self.captions.get(stem).map(String::as_str)
     }
 
     /// The checked path of `rel` (a relative path of plain names), its folders created.
