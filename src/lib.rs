@@ -5,6 +5,7 @@ pub mod cli;
 pub mod configuration;
 pub mod cost;
 pub mod fmu;
+pub mod html;
 pub mod output;
 pub mod simulate;
 pub mod steady;

@@ -1,0 +1,1 @@
+// rollgen 3-D viewer (placeholder; replaced by the scene module).
