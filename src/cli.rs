@@ -24,8 +24,12 @@ struct Cli {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum OutFormat {
+    /// The report: every intermediate (T, V, A(q), C(q), M̄, N̄ collected, B̄, R), as text.
     Text,
+    /// A standalone LaTeX document (`article` + `amsmath`; `pdflatex FILE.tex` builds it)
+    /// with the equations and the spec's linear models, long sums broken into lines.
     Latex,
+    /// The report as JSON (expressions in rollgen's text syntax).
     Json,
     /// A Python module that builds the matrices with SymPy (`python3 FILE` runs it as is).
     Sympy,
@@ -562,7 +566,10 @@ fn derive(spec: &Path, format: OutFormat, stats: bool, io: &mut Io) -> Result<()
     let (mut sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
     let fmt = match format {
         OutFormat::Text => Format::Text,
-        OutFormat::Latex => Format::Latex,
+        OutFormat::Latex => {
+            put!(io.out, "{}", crate::latex_document(&mut sys, &eqs)?);
+            return Ok(());
+        }
         OutFormat::Json => Format::Json,
         OutFormat::Sympy => {
             put!(io.out, "{}", rollgen_derive::script::sympy(&sys, &eqs));

@@ -18,6 +18,17 @@ use std::path::Path;
 
 pub use rollgen_derive::toml_files;
 
+/// A derived model's standalone LaTeX document: its equations and its linear models.
+pub fn latex_document(
+    sys: &mut rollgen_derive::System,
+    eqs: &rollgen_derive::Equations,
+) -> Result<String, String> {
+    let t = rollgen_derive::typeset::typeset(sys, eqs);
+    let la = rollgen_derive::analyze(sys, eqs).map_err(|d| d.render())?;
+    let linear = rollgen_derive::latex_doc::linear_sections(sys, &la);
+    Ok(rollgen_derive::latex_doc::latex_document(&t, &linear))
+}
+
 /// Check every file in `specs/published/` against its derived model.
 pub fn check_all(specs: &Path) -> Result<Vec<Outcome>, String> {
     #[derive(serde::Deserialize)]

@@ -45,7 +45,7 @@ pub mod relations;
 
 // Every stage module also at the crate root, as before the folders (`rollgen_derive::diag`,
 // `crate::analysis`): the paths users and the other crates use.
-pub use emit::{codegen, report, script};
+pub use emit::{codegen, latex_doc, report, script, typeset};
 pub use front::{resolve, spec, units};
 pub use linsys::{analysis, analysis_parts, control, fraction_free, linear, linear_report};
 pub use mechanics::{constraints, elimination, equations, kinematics, lagrange};

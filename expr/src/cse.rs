@@ -172,24 +172,54 @@ impl Pool {
     /// `t1, t2, …` and referred to by that name; built in a fresh pool, so nothing is added
     /// to this one.
     pub fn cse_listing(&self, cse: &Cse) -> (Vec<String>, Vec<String>) {
+        let (dst, temps, outs) = self.cse_program(cse);
+        let temps = temps
+            .iter()
+            .enumerate()
+            .map(|(k, &t)| format!("t{} = {}", k + 1, dst.to_text(t)))
+            .collect();
+        (temps, outs.iter().map(|&e| dst.to_text(e)).collect())
+    }
+
+    /// The program in LaTeX: `(temporaries' right-hand sides, outputs)`, the temporaries
+    /// referred to as `t_{k}`, every symbol typeset as in this pool (`\dot{\beta}`).
+    pub fn cse_listing_latex(
+        &self,
+        cse: &Cse,
+        opts: &crate::latex::LatexOptions,
+    ) -> (Vec<String>, Vec<String>) {
+        let (mut dst, temps, outs) = self.cse_program(cse);
+        let mut seen = rustc_hash::FxHashSet::default();
+        for &o in cse.outputs.iter().chain(&cse.temps) {
+            for s in self.symbols(o) {
+                if seen.insert(s) {
+                    if let Some(d) = dst.find_sym(self.symbol_name(s)) {
+                        dst.set_latex(d, &self.symbol_tex(s, opts));
+                    }
+                }
+            }
+        }
+        let temps = temps.iter().map(|&t| dst.to_latex(t, opts)).collect();
+        (temps, outs.iter().map(|&e| dst.to_latex(e, opts)).collect())
+    }
+
+    /// The program in a fresh pool: the temporaries' bodies (each referring to earlier ones
+    /// by the symbols `t1, t2, …`) and the outputs.
+    fn cse_program(&self, cse: &Cse) -> (Pool, Vec<ExprId>, Vec<ExprId>) {
         let mut dst = Pool::new();
         let mut map: rustc_hash::FxHashMap<ExprId, ExprId> = rustc_hash::FxHashMap::default();
-        let mut temps = Vec::with_capacity(cse.temps.len());
+        let mut bodies = Vec::with_capacity(cse.temps.len());
         for (k, &t) in cse.temps.iter().enumerate() {
-            let body = self.copy_into(t, cse, &mut dst, &mut map, true);
-            temps.push(format!("t{} = {}", k + 1, dst.to_text(body)));
+            bodies.push(self.copy_into(t, cse, &mut dst, &mut map, true));
             let name = dst.sym(&format!("t{}", k + 1));
             map.insert(t, name);
         }
         let outs = cse
             .outputs
             .iter()
-            .map(|&o| {
-                let e = self.copy_into(o, cse, &mut dst, &mut map, false);
-                dst.to_text(e)
-            })
+            .map(|&o| self.copy_into(o, cse, &mut dst, &mut map, false))
             .collect();
-        (temps, outs)
+        (dst, bodies, outs)
     }
 
     fn copy_into(

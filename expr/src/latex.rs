@@ -39,6 +39,17 @@ impl Pool {
         };
         p.expr(e)
     }
+
+    /// The LaTeX of one symbol, as [`Pool::to_latex`] prints it (`\dot{\beta}` for a rate).
+    pub fn symbol_tex(&self, s: SymId, opts: &LatexOptions) -> String {
+        let ord = Order::new(self);
+        Latex {
+            pool: self,
+            ord: &ord,
+            opts,
+        }
+        .sym(s)
+    }
 }
 
 const GREEK: [&str; 30] = [

@@ -3,5 +3,7 @@
 //! and MATLAB scripts.
 
 pub mod codegen;
+pub mod latex_doc;
 pub mod report;
 pub mod script;
+pub mod typeset;
