@@ -1021,12 +1021,14 @@ fn reproduce(
     md += "## Models\n\n| model | source | coordinates | independent | derive time | ops after CSE |\n|---|---|---|---|---|---|\n";
     let mut sections = String::new();
     let mut linear_rows = String::new();
+    let mut models = Vec::new();
     for (k, f) in files.iter().enumerate() {
         putln!(io.err, "[{}/{}] deriving {}", k + 1, files.len(), f.display());
-        let (row, section, linear) = reproduce_model(f, &mut dir)?;
+        let (row, section, linear, tex) = reproduce_model(f, &mut dir)?;
         md += &row;
         sections += &section;
         linear_rows += &linear;
+        models.push(tex);
     }
     putln!(io.err, "checking published forms");
     let outcomes = crate::check_all(specs)?;
@@ -1040,26 +1042,32 @@ fn reproduce(
     md += &reproduce_studies(specs, out, &mut dir, io)?;
     putln!(io.err, "steady motions");
     md += &crate::steady::report::section(specs, &mut dir, out)?;
-    md += "## Derived equations (LaTeX)\n\n";
+    md += "## Derived equations\n\nTypeset in `index.html`; each model's as a LaTeX document (`pdflatex NAME.tex` builds it) and as text:\n\n";
     md += &sections;
     let report = dir.write("report.md", md.as_bytes())?;
     putln!(io.err, "wrote {}", report.display());
+    crate::html::write_assets(&mut dir)?;
+    let html = crate::html::report::report_page(&md, &models, &outcomes, &|stem| dir.caption_of(stem).map(str::to_string));
+    let index = dir.write("index.html", html.as_bytes())?;
+    putln!(io.err, "wrote {}", index.display());
     if outcomes.iter().any(|o| o.failure.is_some()) {
         return Err(failed_items(&outcomes));
     }
     Ok(())
 }
 
-/// One spec derived for `reproduce`, its text and LaTeX reports (and linear report) written:
-/// its row of the models table, its LaTeX section and its rows of the linear models table.
-fn reproduce_model(f: &Path, dir: &mut crate::output::OutDir) -> Result<(String, String, String), String> {
+/// What `reproduce` keeps of one model: its row of the models table, its line of the
+/// equations section, its rows of the linear models table and its typeset equations.
+type ModelOutputs = (String, String, String, crate::html::report::ModelTex);
+
+/// One spec derived for `reproduce`, its text report, LaTeX document (and linear report)
+/// written.
+fn reproduce_model(f: &Path, dir: &mut crate::output::OutDir) -> Result<ModelOutputs, String> {
     let t0 = std::time::Instant::now();
     let (mut sys, eqs) = rollgen_derive::derive_file(f).map_err(|d| d.render())?;
     let dt = t0.elapsed();
     let text = report::report(&mut sys, &eqs, Format::Text);
-    let latex = report::report(&mut sys, &eqs, Format::Latex);
     dir.write(&format!("{}.txt", sys.name), text.as_bytes())?;
-    dir.write(&format!("{}.tex.txt", sys.name), latex.as_bytes())?;
     let ops = report::stats_of(&sys, &eqs).cse.total();
     let row = format!(
         "| [{}]({}.txt) | {} | {} | {} | {:.1} ms | {} |\n",
@@ -1071,13 +1079,17 @@ fn reproduce_model(f: &Path, dir: &mut crate::output::OutDir) -> Result<(String,
         dt.as_secs_f64() * 1e3,
         ops
     );
-    let section = format!("### {}\n\n{}\n\n```text\n{}```\n\n", sys.name, sys.title, latex);
+    let section = format!("- {}: {} ([{}.tex]({}.tex), [{}.txt]({}.txt))\n", sys.name, sys.title, sys.name, sys.name, sys.name, sys.name);
     let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
+    let typeset = rollgen_derive::typeset::typeset(&mut sys, &eqs);
+    let linear = rollgen_derive::latex_doc::linear_sections(&sys, &la);
+    let doc = rollgen_derive::latex_doc::latex_document(&typeset, &linear);
+    dir.write(&format!("{}.tex", sys.name), doc.as_bytes())?;
     let mut linear_rows = String::new();
     if !la.linearization.models.is_empty() || !la.steady.is_empty() || !la.relations.is_empty() {
         linear_rows += &reproduce_linear(&mut sys, &la, dir)?;
     }
-    Ok((row, section, linear_rows))
+    Ok((row, section, linear_rows, crate::html::report::ModelTex { typeset, linear }))
 }
 
 /// A model's linear report written for `reproduce`; its rows of the linear models table.

@@ -9,6 +9,7 @@
 pub mod assets;
 mod markdown;
 mod page;
+pub mod report;
 
 pub use assets::write_assets;
 pub use markdown::markdown;
