@@ -1047,7 +1047,9 @@ fn reproduce(
     let report = dir.write("report.md", md.as_bytes())?;
     putln!(io.err, "wrote {}", report.display());
     crate::html::write_assets(&mut dir)?;
-    let html = crate::html::report::report_page(&md, &models, &outcomes, &|stem| dir.caption_of(stem).map(str::to_string));
+    let html = crate::html::report::report_page(&md, &models, &outcomes, &|stem| {
+        dir.caption_of(stem).map(str::to_string)
+    });
     let index = dir.write("index.html", html.as_bytes())?;
     putln!(io.err, "wrote {}", index.display());
     if outcomes.iter().any(|o| o.failure.is_some()) {
@@ -1079,7 +1081,10 @@ fn reproduce_model(f: &Path, dir: &mut crate::output::OutDir) -> Result<ModelOut
         dt.as_secs_f64() * 1e3,
         ops
     );
-    let section = format!("- {}: {} ([{}.tex]({}.tex), [{}.txt]({}.txt))\n", sys.name, sys.title, sys.name, sys.name, sys.name, sys.name);
+    let section = format!(
+        "- {}: {} ([{}.tex]({}.tex), [{}.txt]({}.txt))\n",
+        sys.name, sys.title, sys.name, sys.name, sys.name, sys.name
+    );
     let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
     let typeset = rollgen_derive::typeset::typeset(&mut sys, &eqs);
     let linear = rollgen_derive::latex_doc::linear_sections(&sys, &la);
@@ -1089,7 +1094,12 @@ fn reproduce_model(f: &Path, dir: &mut crate::output::OutDir) -> Result<ModelOut
     if !la.linearization.models.is_empty() || !la.steady.is_empty() || !la.relations.is_empty() {
         linear_rows += &reproduce_linear(&mut sys, &la, dir)?;
     }
-    Ok((row, section, linear_rows, crate::html::report::ModelTex { typeset, linear }))
+    Ok((
+        row,
+        section,
+        linear_rows,
+        crate::html::report::ModelTex { typeset, linear },
+    ))
 }
 
 /// A model's linear report written for `reproduce`; its rows of the linear models table.

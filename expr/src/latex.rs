@@ -153,12 +153,16 @@ fn name_parts(name: &str) -> (String, String) {
     } else {
         (letters, &head[letters.len()..])
     };
-    let head = match greek(letters) {
-        Some(g) => g,
-        None if letters.chars().count() == 1 => letters.to_string(),
-        None => format!("\\mathit{{{letters}}}"),
-    };
     let mut subs: Vec<String> = Vec::new();
+    let head = match (greek(letters), camel_split(letters)) {
+        (Some(g), _) => g,
+        (None, _) if letters.chars().count() == 1 => letters.to_string(),
+        (None, Some((h, rest))) => {
+            subs.push(rest.to_string());
+            greek(h).unwrap_or_else(|| h.to_string())
+        }
+        (None, None) => format!("\\mathit{{{letters}}}"),
+    };
     if !digits.is_empty() {
         subs.push(digits.to_string());
     }
@@ -175,9 +179,24 @@ fn name_parts(name: &str) -> (String, String) {
     (head, sub)
 }
 
+/// A name written as a letter or a Greek letter's name followed by a capital that starts its
+/// subscript, the way mechanics writes per-body quantities: `mB` → (`m`, `B`), `thetaR` →
+/// (`theta`, `R`), `IRxx` → (`I`, `Rxx`). `None` for anything else (`mass`, `Rw`).
+fn camel_split(letters: &str) -> Option<(&str, &str)> {
+    let k = letters
+        .char_indices()
+        .skip(1)
+        .find(|(_, c)| c.is_ascii_uppercase())?
+        .0;
+    let (h, rest) = letters.split_at(k);
+    let head_ok = h.len() == 1 || (greek(h).is_some() && h.chars().all(|c| c.is_ascii_lowercase()));
+    head_ok.then_some((h, rest))
+}
+
 /// LaTeX for a symbol name: Greek names become letters (`beta` → `\beta`, `Omega` →
 /// `\Omega`), what follows `_` a subscript (`I_xw` → `I_{xw}`, `beta_a` → `\beta_{a}`), as do
-/// trailing digits (`l1` → `l_{1}`); other multi-letter names are set in `\mathit{}`.
+/// trailing digits (`l1` → `l_{1}`), as does a capital after a letter or a Greek name (`mB` →
+/// `m_{B}`, `thetaR` → `\theta_{R}`); other multi-letter names are set in `\mathit{}`.
 pub fn symbol_latex(name: &str) -> String {
     let (head, sub) = name_parts(name);
     head + &sub
@@ -409,6 +428,10 @@ mod tests {
             ("omicron", "o"),
             ("lambda", "\\lambda"),
             ("mass", "\\mathit{mass}"),
+            ("thetaB", "\\theta_{B}"),
+            ("IRxx", "I_{Rxx}"),
+            ("mB", "m_{B}"),
+            ("IBxz", "I_{Bxz}"),
             ("Rw_2", "\\mathit{Rw}_{2}"),
             ("a__b", "a_{b}"),
             ("x_", "x"),

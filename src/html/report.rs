@@ -33,11 +33,29 @@ fn formula(page: &mut Page, f: &Formula) {
     page.equation(&format!("{} = {}", f.lhs, f.rhs));
 }
 
+/// Short formulas as table rows: the formula, and its note where the notes differ.
+fn compact(page: &mut Page, s: &Section) {
+    let notes = s.formulas.windows(2).any(|w| w[0].note != w[1].note);
+    let mut h = String::from("<div class=\"table-wrap\"><table class=\"formulas\"><tbody>\n");
+    for f in &s.formulas {
+        let m = page.inline_math(&format!("{} = {}", f.lhs, f.rhs));
+        h += &format!("<tr><td>{m}</td>");
+        if notes {
+            h += &format!("<td class=\"note\">{}</td>", escape(&f.note));
+        }
+        h += "</tr>\n";
+    }
+    page.html(&(h + "</tbody></table></div>"));
+}
+
 fn section(page: &mut Page, s: &Section, level: u8) {
     page.heading(level, &s.title);
     if !s.intro.is_empty() {
         let p = prose(page, &s.intro);
         page.html(&format!("<p>{p}</p>"));
+    }
+    if s.compact {
+        return compact(page, s);
     }
     let mut last_note = String::new();
     for f in &s.formulas {
@@ -87,7 +105,10 @@ fn form_html(page: &mut Page, text: &str) -> String {
 
 /// The errata and garbled passages: each item's published and derived forms, typeset.
 pub fn errata(page: &mut Page, outcomes: &[Outcome]) {
-    let rows: Vec<&Outcome> = outcomes.iter().filter(|o| o.status != Status::Match || o.failure.is_some()).collect();
+    let rows: Vec<&Outcome> = outcomes
+        .iter()
+        .filter(|o| o.status != Status::Match || o.failure.is_some())
+        .collect();
     page.heading(3, "Errata and garbled passages, typeset");
     page.html(&format!(
         "<p>{} of {} published items differ from the derivation as printed; each is explained in <a href=\"errata.md\">errata.md</a>.</p>",
@@ -104,7 +125,10 @@ pub fn errata(page: &mut Page, outcomes: &[Outcome]) {
         };
         let published = form_html(page, &o.published);
         let derived = form_html(page, &o.derived);
-        let corrected = o.corrected.as_deref().map_or(String::from("—"), |c| form_html(page, c));
+        let corrected = o
+            .corrected
+            .as_deref()
+            .map_or(String::from("—"), |c| form_html(page, c));
         h += &format!(
             "<tr><td>{}</td><td title=\"{}\">{}<br><span class=\"note\">{}</span></td><td>{status}</td><td>{published}</td><td>{derived}</td><td>{corrected}</td></tr>\n",
             escape(&o.model),
@@ -119,7 +143,12 @@ pub fn errata(page: &mut Page, outcomes: &[Outcome]) {
 
 /// The whole report page: `md` (report.md, whose "Derived equations" section is replaced by
 /// the typeset equations), the errata typeset, and every model's equations.
-pub fn report_page(md: &str, models: &[ModelTex], outcomes: &[Outcome], caption: &dyn Fn(&str) -> Option<String>) -> String {
+pub fn report_page(
+    md: &str,
+    models: &[ModelTex],
+    outcomes: &[Outcome],
+    caption: &dyn Fn(&str) -> Option<String>,
+) -> String {
     let mut page = Page::new("rollgen reproduce: report", 0);
     let head = md.split_once("\n## Derived equations").map_or(md, |(h, _)| h);
     let body = super::markdown(head, caption);
@@ -134,7 +163,11 @@ pub fn report_page(md: &str, models: &[ModelTex], outcomes: &[Outcome], caption:
     page.html("<p>Every model's equations as derived, typeset; the same as LaTeX documents in <code>NAME.tex</code> (<code>pdflatex NAME.tex</code> builds them), and as text in <code>NAME.txt</code>.</p>");
     let mut index = String::from("<ul class=\"toc\">");
     for m in models {
-        index += &format!("<li><a href=\"#eq-{}\">{}</a></li>", slug(&m.typeset.name), escape(&m.typeset.name));
+        index += &format!(
+            "<li><a href=\"#eq-{}\">{}</a></li>",
+            slug(&m.typeset.name),
+            escape(&m.typeset.name)
+        );
     }
     page.html(&(index + "</ul>"));
     for (k, m) in models.iter().enumerate() {

@@ -68,7 +68,7 @@ fn whole_or_entries(
                 out.push(f(
                     note,
                     format!("{sym}_{{{}, {}}}", rows[i], cols[j]),
-                    tex(sys, m.get(i, j)),
+                    shown(sys, m.get(i, j)),
                 ));
             }
         }
@@ -77,6 +77,19 @@ fn whole_or_entries(
         out.push(f(note, sym, "0".into()));
     }
     out
+}
+
+/// An entry's LaTeX, or a note of its size when it is wider than [`MAX_SHOWN_ENTRY_CHARS`].
+fn shown(sys: &System, e: ExprId) -> String {
+    let t = tex(sys, e);
+    let w = width(&t);
+    if w <= MAX_SHOWN_ENTRY_CHARS {
+        return t;
+    }
+    format!(
+        "\\text{{(an expression {w} characters wide: in {}.linear.txt; its value below)}}",
+        text_tex(&sys.name)
+    )
 }
 
 /// A transfer function as one fraction when it fits a line, else `n(s)/d(s)` with the
@@ -101,13 +114,13 @@ fn transfer_formulas(sys: &System, t: &crate::analysis_parts::Transfer) -> Vec<F
 /// polynomial, the controllability and observability determinants and the transfer
 /// functions, as the analysis found them.
 pub fn linear_section(sys: &System, m: &LinearModel, an: &Analysis) -> Section {
-    let x: Vec<String> = m.state.iter().map(|n| state_tex(n)).collect();
+    let x: Vec<String> = m.state_vars.iter().map(|v| state_tex(sys, v)).collect();
     let mut s = Section {
         title: format!("Linear model `{}`", m.name),
+        compact: false,
         intro: format!(
-            r"{} ({}). $\dot x = A x + B u$, $y = C x + D u$ about the operating point.",
-            plain(&m.title),
-            plain(&m.source)
+            r"{}$\dot x = A x + B u$, $y = C x + D u$ about the operating point.",
+            heading_of(m)
         ),
         formulas: vec![f(
             "state (deviations from the operating point)",
@@ -125,6 +138,7 @@ pub fn linear_section(sys: &System, m: &LinearModel, an: &Analysis) -> Section {
         .extend(whole_or_entries(sys, "C", &an.c, &y, &x, "output matrix"));
     s.formulas
         .extend(whole_or_entries(sys, "D", &an.d, &y, &u, "feedthrough"));
+    s.formulas.extend(at_values(sys, an));
     s.formulas.push(f(
         "characteristic polynomial",
         "\\det(sI - A)",
@@ -147,11 +161,77 @@ pub fn linear_section(sys: &System, m: &LinearModel, an: &Analysis) -> Section {
     s
 }
 
-/// A linear state's name: `betad` style rates and plain coordinates alike.
-fn state_tex(n: &str) -> String {
-    match n.strip_suffix('\'') {
-        Some(base) => dot_tex(base),
-        None => name_tex(n),
+/// A linear state's name: a coordinate, or the dot on it for its rate.
+fn state_tex(sys: &System, v: &crate::system::StateVar) -> String {
+    match v {
+        crate::system::StateVar::Position(c) => name_tex(&sys.coord(*c).name),
+        crate::system::StateVar::Rate(c) => dot_tex(&sys.coord(*c).name),
+    }
+}
+
+/// Widest symbolic entry of a linear model shown (in characters); a wider one is named with
+/// its size and the file that has it, its value given in the matrices at the parameter values.
+pub const MAX_SHOWN_ENTRY_CHARS: usize = 600;
+
+/// A number to six significant digits, for the matrices at the parameter values.
+fn value_tex(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let s = format!("{v:.5e}");
+    let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+    let e: i32 = e.parse().unwrap_or(0);
+    if (-3..5).contains(&e) {
+        let digits = (5 - e).max(0) as usize;
+        let t = format!("{v:.digits$}");
+        let t = if t.contains('.') {
+            t.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            t
+        };
+        return t;
+    }
+    let m = m.trim_end_matches('0').trim_end_matches('.');
+    format!("{m}\\times 10^{{{e}}}")
+}
+
+/// A model's matrices at the spec's parameter values, as `bmatrix`es of numbers.
+fn at_values(sys: &System, an: &Analysis) -> Vec<Formula> {
+    let Ok(b) = crate::control::bindings(sys, &[]) else {
+        return vec![];
+    };
+    let mut out = Vec::new();
+    for (sym, m) in [("A", &an.a), ("B", &an.b), ("C", &an.c), ("D", &an.d)] {
+        let Ok(v) = crate::control::numeric(&sys.pool, m, &b) else {
+            continue;
+        };
+        if v.ncols() == 0 || v.nrows() == 0 || v.ncols() > 12 {
+            continue;
+        }
+        let rows: Vec<String> = (0..v.nrows())
+            .map(|i| {
+                (0..v.ncols())
+                    .map(|j| value_tex(v[(i, j)]))
+                    .collect::<Vec<_>>()
+                    .join(" & ")
+            })
+            .collect();
+        out.push(f(
+            "at the spec's parameter values",
+            format!("{sym}\\big|_{{p}}"),
+            format!("\\begin{{bmatrix}} {} \\end{{bmatrix}}", rows.join(" \\\\ ")),
+        ));
+    }
+    out
+}
+
+/// "TITLE (SOURCE). " of a linear model, as much of it as the spec gives.
+fn heading_of(m: &LinearModel) -> String {
+    match (m.title.is_empty(), m.source.is_empty()) {
+        (true, true) => String::new(),
+        (false, true) => format!("{}. ", plain(&m.title)),
+        (true, false) => format!("({}). ", plain(&m.source)),
+        (false, false) => format!("{} ({}). ", plain(&m.title), plain(&m.source)),
     }
 }
 

@@ -25,6 +25,9 @@ pub struct Section {
     /// Text under the title; `$…$` in it is inline LaTeX (the only markup).
     pub intro: String,
     pub formulas: Vec<Formula>,
+    /// Short formulas best read as a table (parameters, temporaries): the HTML sets them in
+    /// rows, formula beside note.
+    pub compact: bool,
 }
 
 /// A model's typeset equations.
@@ -143,6 +146,7 @@ fn parameters(sys: &System, eqs: &Equations) -> Section {
         title: "Coordinates and parameters".into(),
         intro: String::new(),
         formulas: vec![],
+        compact: true,
     };
     let all = coord_tex(sys, &eqs.coords).join(", ");
     let ind = coord_tex(sys, &eqs.independent).join(", ");
@@ -199,6 +203,7 @@ fn energies(sys: &System, eqs: &Equations) -> Section {
             f("potential energy", "V", tex(sys, eqs.potential)),
             f("total energy", "T + V", tex(sys, eqs.energy)),
         ],
+        compact: false,
     }
 }
 
@@ -209,6 +214,7 @@ fn constraints(sys: &System, eqs: &Equations) -> Section {
         title: "Constraints and velocities".into(),
         intro: r"The constraints $A(q)\,\dot q = 0$, a row for each velocity component of a rolling contact, and the velocities $\dot q = C(q)\,\dot q_2 + d$ that satisfy them.".into(),
         formulas: vec![],
+        compact: false,
     };
     if eqs.constraint_matrix.rows > 0 {
         let note = eqs.constraint_origins.join("; ");
@@ -249,6 +255,7 @@ fn reduced(sys: &mut System, eqs: &Equations) -> Section {
         title: "Reduced equations".into(),
         intro: r"$\bar M(q)\,\ddot q_2 + \bar N(q, \dot q_2) = \bar B u + R$, with $\bar M = C^T M C$ (its upper triangle) and $\bar N$ collected by the velocity products.".into(),
         formulas: vec![],
+        compact: false,
     };
     let n = ind.len();
     for i in 0..n {
@@ -333,6 +340,7 @@ fn dag_sections(sys: &mut System, eqs: &Equations) -> Vec<Section> {
             cse.temps.len()
         ),
         formulas: vec![],
+        compact: true,
     };
     if cse.temps.len() > super::report::MAX_LISTED_TEMPORARIES {
         program.intro += " Too many temporaries to list; the generated code has every line.";
