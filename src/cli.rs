@@ -121,6 +121,7 @@ enum Cmd {
     ///   rollgen analyze model-specs/gyrover_system1.toml
     ///   rollgen analyze model-specs/disk_ground.toml --sweep Omega0=0..10
     ///   rollgen analyze model-specs/gyrover_system2.toml --poles=-2,-3,-4,-5 --lqr
+    ///   rollgen analyze model-specs/disk_ground.toml --sweep Omega0=0..10 --plots figs
     #[command(verbatim_doc_comment)]
     Analyze {
         /// The model spec file (TOML) with [operating_point] and [linear.NAME] sections.
@@ -140,6 +141,11 @@ enum Cmd {
         /// Number of grid points of the sweep.
         #[arg(long, default_value_t = 201)]
         points: usize,
+        /// Write figures of every linear model into DIR (SVG and PNG): the Bode plot and the
+        /// step response of each input–output pair, the pole–zero map, and with --sweep the
+        /// root locus over the swept parameter. E.g. --plots figs.
+        #[arg(long, value_name = "DIR")]
+        plots: Option<PathBuf>,
         /// Sweep even when the sweep is estimated to take over 60 s (MAX_WALL_SECONDS).
         #[arg(long)]
         allow_long: bool,
@@ -537,6 +543,7 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             params,
             sweep,
             points,
+            plots,
             allow_long,
             poles,
             lqr,
@@ -552,7 +559,7 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             q_diag,
             r_diag,
         }
-        .run(&spec, allow_long, io),
+        .run(&spec, allow_long, plots.as_deref(), io),
         Cmd::Check { specs, errata } => check(&specs, errata, io),
     }
 }
@@ -862,10 +869,10 @@ struct AnalyzeArgs {
 
 impl AnalyzeArgs {
     /// `rollgen analyze`: the analyses of one spec's linear models, with sweeps and designs.
-    fn run(self, spec: &Path, allow_long: bool, io: &mut Io) -> Result<(), String> {
+    fn run(self, spec: &Path, allow_long: bool, plots: Option<&Path>, io: &mut Io) -> Result<(), String> {
         crate::cost::allow_long(allow_long);
         let opts = self.options()?;
-        put!(io.out, "{}", crate::analyze(spec, &opts)?);
+        put!(io.out, "{}", crate::analyze_with_plots(spec, &opts, plots)?);
         Ok(())
     }
 
@@ -1103,6 +1110,8 @@ fn reproduce_linear(
             if rhp { "yes" } else { "no" }
         );
     }
+    // Bode, step and pole–zero figures under linear/ (no spec declares a sweep: no root locus).
+    crate::linplot::write(sys, la, dir, "linear/", &[], &[])?;
     Ok(linear_rows)
 }
 

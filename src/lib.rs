@@ -6,6 +6,7 @@ pub mod configuration;
 pub mod cost;
 pub mod fmu;
 pub mod html;
+pub mod linplot;
 pub mod output;
 pub mod simulate;
 pub mod steady;
@@ -226,6 +227,13 @@ pub fn non_finite_linear(
 
 /// `rollgen analyze`.
 pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
+    analyze_with_plots(spec, o, None)
+}
+
+/// `rollgen analyze --plots DIR`: as [`analyze`], and the figures of every linear model
+/// (`linplot`: Bode plots, step responses, pole–zero maps, and the root locus over the sweep
+/// when there is one) written into `DIR`.
+pub fn analyze_with_plots(spec: &Path, o: &AnalyzeOptions, plots: Option<&Path>) -> Result<String, String> {
     use rollgen_derive::{control, linear_report as lr};
     let (mut sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
     let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
@@ -243,12 +251,14 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
             spec.display()
         ));
     }
+    let mut sweeps = Vec::new();
     for (k, an) in la.analyses.iter().enumerate() {
         let name = &an.model;
         if let Some(range) = &o.sweep {
             let sw = sweep_model(&sys, spec, an, o, range)?;
             write_sweep(&mut text, name, range, o.points, &sw);
             json["models"][k]["sweep"] = sweep_json(&range.0, &sw);
+            sweeps.push(sw);
         }
         let a = control::numeric(&sys.pool, &an.a, &b)?;
         let bm = control::numeric(&sys.pool, &an.b, &b)?;
@@ -262,6 +272,11 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
                 json["models"][k]["lqr"] = v;
             }
         }
+    }
+    if let Some(dir) = plots {
+        let mut out = output::OutDir::open(dir, false).map_err(|e| e.replacen("--out", "--plots", 1))?;
+        let sw: Vec<Option<&rollgen_derive::control::Sweep>> = sweeps.iter().map(Some).collect();
+        linplot::write(&sys, &la, &mut out, "", &o.params, &sw)?;
     }
     Ok(if o.json {
         serde_json::to_string_pretty(&json).unwrap() + "\n"

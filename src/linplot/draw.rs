@@ -1,0 +1,161 @@
+//! What the figures share: the Okabe–Ito palette, writing one drawing as SVG and PNG, the
+//! ranges of axes (equal scales for the complex plane) and tick labels.
+
+use plotters::style::RGBColor;
+
+/// Okabe–Ito, without its yellow: blue, vermillion, bluish green, reddish purple, sky blue,
+/// orange, black.
+pub const PALETTE: [RGBColor; 7] = [
+    RGBColor(0x00, 0x72, 0xB2),
+    RGBColor(0xD5, 0x5E, 0x00),
+    RGBColor(0x00, 0x9E, 0x73),
+    RGBColor(0xCC, 0x79, 0xA7),
+    RGBColor(0x56, 0xB4, 0xE9),
+    RGBColor(0xE6, 0x9F, 0x00),
+    RGBColor(0x00, 0x00, 0x00),
+];
+
+pub fn colour(k: usize) -> RGBColor {
+    PALETTE[k % PALETTE.len()]
+}
+
+/// The colour a fraction `t` ∈ [0, 1] of the way from blue (#0072B2) to vermillion (#D55E00).
+pub fn ramp(t: f64) -> RGBColor {
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let (a, b) = (PALETTE[0], PALETTE[1]);
+    let mix = |x: u8, y: u8| (x as f64 + t * (y as f64 - x as f64)).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// Draw with `$draw(root)` into `STEM.svg` and `STEM.png` of size `$size` and register the
+/// caption; evaluates to the two paths.
+macro_rules! write_both {
+    ($out:expr, $stem:expr, $size:expr, $caption:expr, |$root:ident| $draw:expr) => {{
+        use plotters::prelude::*;
+        let stem: &str = $stem;
+        let mut svg = String::new();
+        {
+            let $root = SVGBackend::with_string(&mut svg, $size).into_drawing_area();
+            $draw?;
+        }
+        let s = $out.write(&format!("{stem}.svg"), svg.as_bytes())?;
+        let p = $out.write_with(&format!("{stem}.png"), |tmp| {
+            let $root = BitMapBackend::new(tmp, $size).into_drawing_area();
+            $draw
+        })?;
+        $out.caption(stem, $caption);
+        Ok::<Vec<std::path::PathBuf>, String>(vec![s, p])
+    }};
+}
+pub(crate) use write_both;
+
+/// Any plotting error as text.
+pub fn err<E: std::fmt::Debug>(e: E) -> String {
+    format!("{e:?}")
+}
+
+/// The finite bounds of `vals`, widened to a nonzero span and padded by 5 %; (0, 1) when
+/// there is no finite value.
+pub fn bounds(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in vals.filter(|v| v.is_finite()) {
+        lo = lo.min(v.clamp(-1e300, 1e300));
+        hi = hi.max(v.clamp(-1e300, 1e300));
+    }
+    if lo > hi {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= 1e-12 * hi.abs().max(lo.abs()).max(1e-300) {
+        let w = 0.5 * hi.abs().max(1.0);
+        return (lo - w, hi + w);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+/// Ranges of the complex plane around `pts` (and the origin) to one scale on both axes, for a
+/// plotting area of `w × h` pixels.
+pub fn equal_axes(pts: &[(f64, f64)], w: f64, h: f64) -> ((f64, f64), (f64, f64)) {
+    let (x0, x1) = bounds(pts.iter().map(|p| p.0).chain([0.0]));
+    let (y0, y1) = bounds(pts.iter().map(|p| p.1).chain([0.0]));
+    let per_px = ((x1 - x0) / w).max((y1 - y0) / h);
+    let (xm, ym) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let (hx, hy) = (0.5 * per_px * w, 0.5 * per_px * h);
+    ((xm - hx, xm + hx), (ym - hy, ym + hy))
+}
+
+/// A short tick label: 0.01, 1, 100, 1e5.
+pub fn tick(x: f64) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    let a = x.abs();
+    if (1e-3..1e4).contains(&a) {
+        let s = format!("{x:.4}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        s.to_string()
+    } else {
+        format!("{x:.0e}")
+    }
+}
+
+/// A complex number for a caption: `-0.04 ± 17.7i` style, four significant digits.
+pub fn cnum(z: &nalgebra::Complex<f64>) -> String {
+    let r = |x: f64| format!("{}", rollgen_derive::linear_report::fmt_num(x));
+    if z.im == 0.0 {
+        r(z.re)
+    } else if z.im > 0.0 {
+        format!("{} + {}i", r(z.re), r(z.im))
+    } else {
+        format!("{} − {}i", r(z.re), r(-z.im))
+    }
+}
+
+/// A list of complex numbers for a caption (conjugates of a pair shown once, as `±`).
+pub fn clist(zs: &[nalgebra::Complex<f64>]) -> String {
+    let mut out = Vec::new();
+    for z in zs {
+        if z.im < 0.0
+            && zs
+                .iter()
+                .any(|w| (w.conj() - z).norm() <= 1e-12 * z.norm().max(1.0))
+        {
+            continue;
+        }
+        if z.im > 0.0 {
+            let r = rollgen_derive::linear_report::fmt_num;
+            out.push(format!("{} ± {}i", r(z.re), r(z.im)));
+        } else {
+            out.push(cnum(z));
+        }
+    }
+    if out.is_empty() {
+        "none".into()
+    } else {
+        out.join(", ")
+    }
+}
+
+/// The corner of the plotting area (x in `xr`, y in `yr`) whose quarter-size box holds the
+/// fewest of `pts`: where the legend hides least.
+pub fn legend_corner(
+    pts: &[(f64, f64)],
+    xr: (f64, f64),
+    yr: (f64, f64),
+) -> plotters::chart::SeriesLabelPosition {
+    use plotters::chart::SeriesLabelPosition as P;
+    let fx = |x: f64| (x - xr.0) / (xr.1 - xr.0);
+    let fy = |y: f64| (y - yr.0) / (yr.1 - yr.0);
+    let corners = [
+        (P::UpperRight, 0.6, 1.0, 0.7, 1.0),
+        (P::UpperLeft, 0.0, 0.4, 0.7, 1.0),
+        (P::LowerRight, 0.6, 1.0, 0.0, 0.3),
+        (P::LowerLeft, 0.0, 0.4, 0.0, 0.3),
+    ];
+    let count = |&(_, x0, x1, y0, y1): &(P, f64, f64, f64, f64)| {
+        let inside = |p: &&(f64, f64)| (x0..=x1).contains(&fx(p.0)) && (y0..=y1).contains(&fy(p.1));
+        pts.iter().filter(inside).count()
+    };
+    let best = corners.iter().min_by_key(|c| count(c)).expect("four corners");
+    best.0.clone()
+}
