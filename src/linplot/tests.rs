@@ -136,8 +136,35 @@ fn starts_as_d_plus_cb_t(m: &Model) {
 }
 
 #[test]
+fn linplot_bode_grid_does_not_step_over_a_sharp_resonance() {
+    // gyrover_system1's drive: a pair at −0.043 ± 17.7i (ζ ≈ 0.0025), a pole at −0.037.
+    let (sys, la) = derived("gyrover_system1");
+    let k = la
+        .linearization
+        .models
+        .iter()
+        .position(|m| m.name == "drive")
+        .unwrap();
+    let m = model(&sys, &la, k);
+    let wd = m.poles.iter().map(|z| z.im).fold(0.0, f64::max);
+    let fine = (0..=200_000).map(|j| wd * (0.98 + 0.04 * j as f64 / 200_000.0));
+    let peak = fine
+        .map(|w| freq_response(&m, w).unwrap()[(0, 0)].norm())
+        .fold(0.0, f64::max);
+    let peak_db = 20.0 * peak.log10();
+    let top = bode::bode_data(&m, 0, 0)
+        .iter()
+        .map(|p| p.1)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(
+        (top - peak_db).abs() <= 0.05,
+        "grid peak {top} dB, true {peak_db} dB"
+    );
+}
+
+#[test]
 fn linplot_mass_spring_damper_resonance_step_and_poles() {
-    let (mm, c, k) = (2.0, 0.4, 50.0);
+    let (mm, c, k) = (2.0, 0.02, 50.0);
     let m = msd(mm, c, k);
     let wn = (k / mm).sqrt();
     let z = c / (2.0 * (k * mm).sqrt());
