@@ -119,7 +119,7 @@ where
             .x_desc("ω [rad/s]")
             .y_desc(ylabel)
             .x_label_formatter(&|x| draw::tick(*x))
-            .y_label_formatter(&|y| draw::tick(*y))
+            .y_label_formatter(&|y| draw::tick_in(*y, y1 - y0))
             .draw()
             .map_err(draw::err)?;
         let line = pts.iter().map(|p| (p.0, val(p)));

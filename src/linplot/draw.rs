@@ -99,6 +99,15 @@ pub fn tick(x: f64) -> String {
     }
 }
 
+/// A tick label on an axis `span` wide: [`tick`], with rounding noise (|x| below 1e-9 of the
+/// span, such as −2e-16 for 0) shown as 0.
+pub fn tick_in(x: f64, span: f64) -> String {
+    if x.abs() <= 1e-9 * span.abs() {
+        return "0".into();
+    }
+    tick(x)
+}
+
 /// A complex number for a caption: `-0.04 ± 17.7i` style, four significant digits.
 pub fn cnum(z: &nalgebra::Complex<f64>) -> String {
     let r = |x: f64| format!("{}", rollgen_derive::linear_report::fmt_num(x));

@@ -65,8 +65,8 @@ where
         .configure_mesh()
         .x_desc("Re s [1/s]")
         .y_desc("Im s [1/s]")
-        .x_label_formatter(&|x| draw::tick(*x))
-        .y_label_formatter(&|y| draw::tick(*y))
+        .x_label_formatter(&|x| draw::tick_in(*x, xr.1 - xr.0))
+        .y_label_formatter(&|y| draw::tick_in(*y, yr.1 - yr.0))
         .draw()
         .map_err(draw::err)?;
     let black = draw::colour(6);

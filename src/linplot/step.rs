@@ -67,7 +67,8 @@ pub fn dc_gain(m: &Model) -> Option<DMatrix<f64>> {
 /// The horizon and the number of steps, and why: the slowest stable pole's 6 time constants;
 /// at least 5 periods of an undamped oscillation; for an unstable model 10 e-folding times of
 /// the fastest-growing mode (cut later at a bound); 6 / the smallest nonzero |pole| or 10 s
-/// when nothing else decides. Steps: about 0.2 / |fastest pole| each, 1000 to 10000.
+/// when nothing else decides. Steps: about 0.2 / |fastest pole| each, 1000 to 100000 (drawn
+/// as the envelope of 4000 points, so a fast oscillation shows as its band, not aliased).
 fn horizon(m: &Model) -> (f64, usize, String) {
     let eps = control::margin(&m.a);
     let sigma = m.poles.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
@@ -123,7 +124,7 @@ fn horizon(m: &Model) -> (f64, usize, String) {
         .map(|z| z.norm())
         .filter(|r| r.is_finite())
         .fold(0.0, f64::max);
-    let steps = ((t * fast / 0.2).ceil() as usize).clamp(1000, 10000);
+    let steps = ((t * fast / 0.2).ceil() as usize).clamp(1000, 100_000);
     (t, steps, why)
 }
 
@@ -173,12 +174,13 @@ where
         .x_desc("t [s]")
         .y_desc(ylabel)
         .x_label_formatter(&|x| draw::tick(*x))
-        .y_label_formatter(&|y| draw::tick(*y))
+        .y_label_formatter(&|y| draw::tick_in(*y, y1 - y0))
         .draw()
         .map_err(draw::err)?;
     let c0 = draw::colour(0);
+    let drawn = crate::simulate::outputs::envelope(pts, 4000);
     chart
-        .draw_series(LineSeries::new(pts.iter().copied(), c0.stroke_width(2)))
+        .draw_series(LineSeries::new(drawn, c0.stroke_width(2)))
         .map_err(draw::err)?
         .label("step response")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c0.stroke_width(2)));

@@ -330,7 +330,18 @@ fn linplot_writes_captioned_deterministic_figures() {
     let step = o1
         .caption_of("linear/gyrover_system1_roll_step_u_beta_a_alphad")
         .unwrap();
-    assert!(step.contains("UNSTABLE"), "{step}");
+    assert!(
+        step.contains("UNSTABLE") && step.contains("shown until t ="),
+        "{step}"
+    );
+    assert!(step.contains("E u̇ term neglected as the spec states"), "{step}");
+    let drive = o1
+        .caption_of("linear/gyrover_system1_drive_step_u1_gammad")
+        .unwrap();
+    assert!(
+        drive.contains("asymptotically stable") && !drive.contains("E u̇"),
+        "{drive}"
+    );
     let mut o2 = OutDir::open(&d2, false).unwrap();
     write(&sys, &la, &mut o2, "linear/", &[], &[]).unwrap();
     for f in &files {
