@@ -127,6 +127,38 @@ fn analyze_sweeps_places_poles_and_solves_lqr() {
 }
 
 #[test]
+fn analyze_plots_writes_the_figures_and_the_root_locus_of_the_sweep() {
+    let dir = std::env::temp_dir().join(format!("rollgen-cli-plots-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    let args = [
+        "analyze",
+        "model-specs/disk_ground.toml",
+        "--sweep",
+        "Omega0=0..10",
+        "--plots",
+        d,
+    ];
+    let (ok, text, err) = rollgen(&args);
+    assert!(ok, "{err}");
+    assert!(
+        text.contains("critical Omega0 = 4.3858262172"),
+        "the sweep's text is unchanged: {text}"
+    );
+    for f in ["disk_ground_lean_pzmap.svg", "disk_ground_lean_locus.png"] {
+        assert!(dir.join(f).is_file(), "{f} not written");
+    }
+    let (ok, _, err) = rollgen(&["analyze", "model-specs/gyrover_system1.toml", "--plots", d]);
+    assert!(ok, "{err}");
+    let svg = std::fs::read_to_string(dir.join("gyrover_system1_drive_bode_u1_gammad.svg")).unwrap();
+    assert!(svg.contains("ω [rad/s]") && svg.contains("|H| [dB]") && svg.contains("phase [°]"));
+    assert!(dir
+        .join("gyrover_system1_roll_step_u_beta_a_alphad.png")
+        .is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn analyze_rejects_bad_parameters_and_ranges_clearly() {
     let (ok, _, err) = rollgen(&[
         "analyze",
