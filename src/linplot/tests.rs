@@ -379,3 +379,33 @@ fn linplot_writes_captioned_deterministic_figures() {
     drop((o1, o2));
     let _ = (std::fs::remove_dir_all(&d1), std::fs::remove_dir_all(&d2));
 }
+
+#[test]
+fn linplot_numeric_zeros_of_a_dag_model_agree_with_the_exact_ones() {
+    // The path a DAG-form model takes (no exact transfer functions), on models that have them.
+    let mut checked = 0;
+    for spec in ["gyrover_system1", "twip"] {
+        let (sys, la) = derived(spec);
+        for (k, an) in la.analyses.iter().enumerate() {
+            let exact = model(&sys, &la, k);
+            let mats = [&exact.a, &exact.b, &exact.c, &exact.d].map(|m| m.clone());
+            let numeric = Model::new(mats, exact.inputs.clone(), exact.outputs.clone()).unwrap();
+            for t in an.transfer.iter().filter(|t| t.cancelled == 0) {
+                let o = exact.outputs.iter().position(|x| *x == t.output).unwrap();
+                let i = exact.inputs.iter().position(|x| *x == t.input).unwrap();
+                let (ze, zn) = (&exact.zeros[o][i], &numeric.zeros[o][i]);
+                assert_eq!(ze.len(), zn.len(), "{spec} {}: {ze:?} vs {zn:?}", an.model);
+                for z in ze {
+                    let near = zn.iter().map(|w| (w - z).norm()).fold(f64::INFINITY, f64::min);
+                    assert!(
+                        near <= 1e-6 * z.norm().max(1.0),
+                        "{spec} {}: zero {z} vs {zn:?}",
+                        an.model
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked >= 6, "{checked}");
+}
