@@ -110,7 +110,7 @@ pub fn tick_in(x: f64, span: f64) -> String {
 
 /// A complex number for a caption: `-0.04 ± 17.7i` style, four significant digits.
 pub fn cnum(z: &nalgebra::Complex<f64>) -> String {
-    let r = |x: f64| format!("{}", rollgen_derive::linear_report::fmt_num(x));
+    let r = rollgen_derive::linear_report::fmt_num;
     if z.im == 0.0 {
         r(z.re)
     } else if z.im > 0.0 {

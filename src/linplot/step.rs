@@ -136,7 +136,7 @@ fn cut(st: &mut Step, sigma: f64) -> Option<f64> {
         st.y.iter()
             .flat_map(|y| y.iter().take(early))
             .fold(0.0f64, |m, v| m.max(v.abs()));
-    if !(peak > 0.0) {
+    if peak.is_nan() || peak <= 0.0 {
         return None;
     }
     let k = (0..st.t.len()).find(|&k| st.y.iter().any(|y| y[k].abs() > 1e3 * peak))?;
