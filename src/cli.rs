@@ -1029,9 +1029,11 @@ fn reproduce(
     let mut sections = String::new();
     let mut linear_rows = String::new();
     let mut models = Vec::new();
+    let mut linear_figures = String::new();
     for (k, f) in files.iter().enumerate() {
         putln!(io.err, "[{}/{}] deriving {}", k + 1, files.len(), f.display());
-        let (row, section, linear, tex) = reproduce_model(f, &mut dir)?;
+        let (row, section, linear, figures, tex) = reproduce_model(f, &mut dir)?;
+        linear_figures += &figures;
         md += &row;
         sections += &section;
         linear_rows += &linear;
@@ -1040,6 +1042,8 @@ fn reproduce(
     putln!(io.err, "checking published forms");
     let outcomes = crate::check_all(specs)?;
     md += &checks_and_linear_section(&outcomes, &linear_rows);
+    md += "## Linear-systems plots\n\nFor every linear model at the spec's parameter values: the Bode plot and the step response of each input–output pair, and the pole–zero map (`rollgen analyze SPEC --plots DIR` draws them, and with `--sweep` the root locus).\n\n";
+    md += &linear_figures;
     let findings = crate::scenario_findings(specs)?;
     dir.write(
         "errata.md",
@@ -1067,7 +1071,7 @@ fn reproduce(
 
 /// What `reproduce` keeps of one model: its row of the models table, its line of the
 /// equations section, its rows of the linear models table and its typeset equations.
-type ModelOutputs = (String, String, String, crate::html::report::ModelTex);
+type ModelOutputs = (String, String, String, String, crate::html::report::ModelTex);
 
 /// One spec derived for `reproduce`, its text report, LaTeX document (and linear report)
 /// written.
@@ -1097,24 +1101,26 @@ fn reproduce_model(f: &Path, dir: &mut crate::output::OutDir) -> Result<ModelOut
     let linear = rollgen_derive::latex_doc::linear_sections(&sys, &la);
     let doc = rollgen_derive::latex_doc::latex_document(&typeset, &linear);
     dir.write(&format!("{}.tex", sys.name), doc.as_bytes())?;
-    let mut linear_rows = String::new();
+    let (mut linear_rows, mut figures) = (String::new(), String::new());
     if !la.linearization.models.is_empty() || !la.steady.is_empty() || !la.relations.is_empty() {
-        linear_rows += &reproduce_linear(&mut sys, &la, dir)?;
+        (linear_rows, figures) = reproduce_linear(&mut sys, &la, dir)?;
     }
     Ok((
         row,
         section,
         linear_rows,
+        figures,
         crate::html::report::ModelTex { typeset, linear },
     ))
 }
 
-/// A model's linear report written for `reproduce`; its rows of the linear models table.
+/// A model's linear report and plots written for `reproduce`: its rows of the linear models
+/// table and the markdown of its figures.
 fn reproduce_linear(
     sys: &mut rollgen_derive::System,
     la: &rollgen_derive::LinearAnalysis,
     dir: &mut crate::output::OutDir,
-) -> Result<String, String> {
+) -> Result<(String, String), String> {
     use rollgen_derive::linear_report as lr;
     let mut linear_rows = String::new();
     let b = rollgen_derive::control::bindings(sys, &[])?;
@@ -1140,8 +1146,13 @@ fn reproduce_linear(
         );
     }
     // Bode, step and pole–zero figures under linear/ (no spec declares a sweep: no root locus).
-    crate::linplot::write(sys, la, dir, "linear/", &[], &[])?;
-    Ok(linear_rows)
+    let files = crate::linplot::write(sys, la, dir, "linear/", &[], &[])?;
+    let mut figures = String::new();
+    if !files.is_empty() {
+        let root = dir.root().to_path_buf();
+        figures = format!("### {}\n\n{}", sys.name, figure_links(&files, &root));
+    }
+    Ok((linear_rows, figures))
 }
 
 /// `reproduce`'s sections on the published forms' checks and on the linear models.
