@@ -212,6 +212,34 @@ enum Cmd {
         #[arg(long)]
         allow_long: bool,
     },
+    /// Show a spec in 3-D in DIR/index.html: the model at its operating point ([operating_point]
+    /// at; every coordinate it does not give at 0), every frame's axes drawn (x red, y green,
+    /// z blue) with its name, each body as its rolling disk or sphere or its inertia ellipsoid,
+    /// the ground z = 0 of O turned so that gravity points down (an incline shows at its
+    /// angle) and the rolling contacts. A frame with a wrong sign, a chassis below its axle or
+    /// a wheel standing the wrong way shows at a glance; a contact point off the ground is
+    /// said under the scene. With --scenario, the scenario is run and its run animated (play,
+    /// pause, scrub, speed). The page opens from the file system (three.js is bundled).
+    ///
+    /// Examples:
+    ///   rollgen view model-specs/bicycle_whipple.toml --out view/bicycle
+    ///   rollgen view model-specs/gyrover_incline.toml --out view/gyrover
+    ///   rollgen view --scenario model-specs/scenarios/bicycle_5ms.toml --out view/bicycle_5ms
+    #[command(verbatim_doc_comment)]
+    View {
+        /// The spec file (TOML).
+        #[arg(required_unless_present = "scenario", conflicts_with = "scenario")]
+        spec: Option<PathBuf>,
+        /// A scenario file instead: run it and animate the run.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// The output folder (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Overwrite files in DIR that rollgen did not write.
+        #[arg(long)]
+        force: bool,
+    },
     /// Run a parameter study: a base scenario over a list of cases, in parallel, extracting
     /// spectral peaks (FFT, Hann window), final values, step-response measures, closed forms
     /// and linear-model frequencies per case; writes CSV, a markdown table (with published
@@ -519,6 +547,12 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             allow_large,
             allow_long,
         } => simulate(&scenario, &out, force, allow_large, allow_long, io),
+        Cmd::View {
+            spec,
+            scenario,
+            out,
+            force,
+        } => view(spec.as_deref(), scenario.as_deref(), &out, force, io),
         Cmd::Eval {
             spec,
             params,
@@ -748,6 +782,26 @@ fn study_merge(
     print_and_write_study(&r, &mut dir, io)
 }
 
+/// `rollgen view`: the 3-D page of a spec at its operating point, or of a scenario's run.
+fn view(
+    spec: Option<&Path>,
+    scenario: Option<&Path>,
+    out: &Path,
+    force: bool,
+    io: &mut Io,
+) -> Result<(), String> {
+    let mut dir = open_out(out, force, false, false)?;
+    let files = match (spec, scenario) {
+        (_, Some(sc)) => crate::scene::view::view_scenario(sc, &mut dir)?,
+        (Some(spec), None) => crate::scene::view::view_spec(spec, &mut dir)?,
+        (None, None) => return Err("rollgen view: give a spec or --scenario".into()),
+    };
+    for f in files {
+        putln!(io.out, "wrote {}", f.display());
+    }
+    Ok(())
+}
+
 /// `rollgen simulate`: run one scenario, write its outputs and print a summary of the run.
 fn simulate(
     scenario: &Path,
@@ -770,7 +824,19 @@ fn simulate(
     if let Some(n) = &run.note {
         putln!(io.err, "{n}");
     }
-    let files = crate::simulate::write_outputs(&sc, &run, &mut dir, "")?;
+    let mut files = crate::simulate::write_outputs(&sc, &run, &mut dir, "")?;
+    match crate::simulate::scene(scenario, &run) {
+        Ok(scene) => {
+            let name = sc.scenario.name.get_ref();
+            files.push(crate::scene::write_scene(
+                &mut dir,
+                &format!("{name}.scene.js"),
+                name,
+                &scene,
+            )?);
+        }
+        Err(e) => putln!(io.err, "note: no 3-D scene of this run: {e}"),
+    }
     putln!(
         io.out,
         "{}: {} to t = {:.3} s in {} steps ({} evaluations)",

@@ -7,6 +7,7 @@ pub mod cost;
 pub mod fmu;
 pub mod html;
 pub mod output;
+pub mod scene;
 pub mod simulate;
 pub mod steady;
 pub mod study;

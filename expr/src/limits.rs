@@ -95,6 +95,10 @@ pub const MAX_PLOTS: usize = 100;
 /// draws the same envelope; the CSV keeps every sample. Four times the largest shipped run's
 /// 5,001 samples, so no shipped figure changes.
 pub const MAX_PLOT_POINTS: usize = 20_000;
+/// Most samples of a run drawn in its 3-D scene (`rollgen::scene`): a longer run is drawn at
+/// this many evenly spaced samples, first and last included (the viewer interpolates between
+/// them); the CSV keeps every sample.
+pub const MAX_SCENE_FRAMES: usize = 600;
 /// Longest wall time of one run (`simulate`, one `analyze --sweep`, one `study`), in seconds,
 /// extrapolated from the work done after a few seconds; `--allow-long` lifts it. The longest
 /// shipped run takes well under a second (`reproduce` runs all of them in about 13 s).

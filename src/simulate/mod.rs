@@ -47,6 +47,16 @@ pub fn run(path: &Path, progress: &mut dyn FnMut(f64)) -> Result<(ScenarioFile, 
     Ok((sc, run))
 }
 
+/// The 3-D scene of a run of the scenario at `path` ([`crate::scene::scene_for_run`]): its
+/// spec resolved again (frames and bodies; no derivation) and its parameters bound as the run
+/// bound them.
+pub fn scene(path: &Path, run: &Run) -> Result<crate::scene::Scene, String> {
+    let l = format::load(path).map_err(|d| d.render())?;
+    let sys = rollgen_derive::resolve::load(&l.spec_path()).map_err(|d| d.render())?;
+    let bind = prepare::bind_params(&l, &sys, &BTreeMap::new()).map_err(|d| d.render())?;
+    crate::scene::scene_for_run(&sys, &bind, run)
+}
+
 /// Refuse, before it starts, a run whose files would exceed
 /// [`expr::limits::MAX_OUTPUT_BYTES`] (unless `--allow-large`).
 pub fn check_output_size(sc: &ScenarioFile, prep: &Prepared) -> Result<(), String> {

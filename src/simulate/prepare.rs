@@ -592,7 +592,7 @@ fn derive_spec(l: &Loaded, spec_at: &Range<usize>) -> Result<(System, Equations)
 }
 
 /// The run's parameter bindings: the scenario's overrides, then the study case's.
-fn bind_params(
+pub(super) fn bind_params(
     l: &Loaded,
     sys: &System,
     extra: &BTreeMap<String, f64>,
