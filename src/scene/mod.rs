@@ -18,6 +18,9 @@ pub mod geometry;
 pub mod poses;
 pub mod view;
 
+#[cfg(test)]
+mod tests;
+
 use crate::simulate::Run;
 use expr::limits::MAX_SCENE_FRAMES;
 use expr::Bindings;
@@ -78,21 +81,31 @@ pub fn scene_for_run(sys: &System, bind: &Bindings, run: &Run) -> Result<Scene, 
     build(sys, bind, states, false, notes)
 }
 
-/// The scene of a spec at its operating point (`[operating_point] at`, every coordinate not
-/// given at 0), with the frames' axes shown.
+/// The scene of a spec at its operating point as written (`[operating_point] at`, every
+/// coordinate not given at 0), with the frames' axes shown. `rollgen view` also puts the
+/// dependent coordinates on the configuration constraints first ([`view::view_spec`]).
 pub fn scene_at_point(sys: &System, bind: &Bindings) -> Result<Scene, String> {
     let mut notes = Vec::new();
     let q = point_values(sys, bind, &mut notes)?;
-    build(
-        sys,
-        bind,
-        States {
-            t: vec![0.0],
-            q: vec![q],
-        },
-        true,
-        notes,
-    )
+    scene_at(sys, bind, q, notes)
+}
+
+/// The scene of one configuration `q` (every coordinate, in `sys.coords` order), with the
+/// frames' axes shown; `notes` are said with the scene's own.
+pub fn scene_at(sys: &System, bind: &Bindings, q: Vec<f64>, notes: Vec<String>) -> Result<Scene, String> {
+    if q.len() != sys.coords.len() {
+        return Err(format!(
+            "{} values for the {} coordinates of `{}`",
+            q.len(),
+            sys.coords.len(),
+            sys.name
+        ));
+    }
+    let states = States {
+        t: vec![0.0],
+        q: vec![q],
+    };
+    build(sys, bind, states, true, notes)
 }
 
 /// Write `scene` as the data script `rel` (e.g. `sim/NAME.scene.js`) registering it as `id`.
@@ -105,8 +118,9 @@ pub fn write_scene(
     out.write(rel, data::script(id, scene).as_bytes())
 }
 
-/// The coordinates at the operating point, by `sys.coords`.
-fn point_values(sys: &System, bind: &Bindings, notes: &mut Vec<String>) -> Result<Vec<f64>, String> {
+/// The coordinates at the operating point as written, by `sys.coords` (0 where it gives
+/// none); a note when there is no operating point.
+pub fn point_values(sys: &System, bind: &Bindings, notes: &mut Vec<String>) -> Result<Vec<f64>, String> {
     let mut q = vec![0.0; sys.coords.len()];
     let Some(op) = &sys.operating_point else {
         notes.push("the spec has no [operating_point]: every coordinate is 0".into());

@@ -9,19 +9,11 @@ use std::path::{Path, PathBuf};
 
 /// The spec at its operating point: `DIR/NAME.scene.js`, `DIR/index.html`, `DIR/assets/`.
 pub fn view_spec(spec: &Path, out: &mut OutDir) -> Result<Vec<PathBuf>, String> {
-    let mut sys = rollgen_derive::resolve::load(spec).map_err(|d| d.render())?;
-    if sys
-        .operating_point
-        .as_ref()
-        .is_some_and(|o| o.steady.is_some() && !o.solved)
-    {
-        // A steady operating point is solved from the equations: derive them for it.
-        let (mut derived, eqs) = rollgen_derive::derive(sys).map_err(|d| d.render())?;
-        rollgen_derive::linearize(&mut derived, &eqs).map_err(|d| d.render())?;
-        sys = derived;
-    }
+    let sys = rollgen_derive::resolve::load(spec).map_err(|d| d.render())?;
     let bind = rollgen_derive::control::bindings(&sys, &[])?;
-    let scene = super::scene_at_point(&sys, &bind)?;
+    let mut notes = Vec::new();
+    let (sys, q) = configuration(sys, &bind, &mut notes)?;
+    let scene = super::scene_at(&sys, &bind, q, notes)?;
     let intro = format!(
         "{} ({}). The model at its operating point{}: every frame's axes (x red, y green, z blue) with its name, every body as its disk, sphere or inertia ellipsoid, the ground z = 0 of O and the rolling contacts (red).",
         sys.title,
@@ -38,6 +30,69 @@ pub fn view_spec(spec: &Path, out: &mut OutDir) -> Result<Vec<PathBuf>, String> 
         &intro,
         &scene,
     )
+}
+
+/// The configuration drawn: the operating point (a steady one solved), the dependent
+/// coordinates it does not give put on the configuration constraints as a simulation's start
+/// is. A spec that does not derive is drawn as written, with a note saying why.
+fn configuration(
+    sys: rollgen_derive::System,
+    bind: &expr::Bindings,
+    notes: &mut Vec<String>,
+) -> Result<(rollgen_derive::System, Vec<f64>), String> {
+    let mut q = super::point_values(&sys, bind, notes)?;
+    let written = sys.clone();
+    let (mut sys, eqs) = match rollgen_derive::derive(sys) {
+        Ok(d) => d,
+        Err(d) => {
+            let first = d.items.first().map(|i| i.message.clone()).unwrap_or_default();
+            notes.push(format!("the spec does not derive ({first}): drawn as written"));
+            return Ok((written, q));
+        }
+    };
+    if sys.operating_point.is_some() {
+        match rollgen_derive::linearize(&mut sys, &eqs) {
+            Ok(la) => {
+                for (name, e) in &la.linearization.point {
+                    if let (Some(k), Ok(v)) = (
+                        sys.coords.iter().position(|c| &c.name == name),
+                        sys.pool.eval(*e, bind),
+                    ) {
+                        q[k] = v;
+                    }
+                }
+            }
+            Err(d) => {
+                let first = d.items.first().map(|i| i.message.clone()).unwrap_or_default();
+                notes.push(format!(
+                    "the operating point is drawn as written: the linearisation failed ({first})"
+                ));
+            }
+        }
+    }
+    let given: Vec<String> = match &sys.operating_point {
+        Some(op) => op
+            .values
+            .iter()
+            .map(|(c, _)| sys.coord(*c).name.clone())
+            .collect(),
+        None => vec![],
+    };
+    let given: Vec<&str> = given.iter().map(String::as_str).collect();
+    let mut b = bind.clone();
+    for (c, v) in sys.coords.iter().zip(&q) {
+        b.set(sys.sym_of(c.q), *v);
+    }
+    if let Err(v) = crate::configuration::solve(&mut sys, &eqs, &mut b, &given) {
+        notes.push(format!(
+            "the configuration violates a constraint: the {} is {:.4e}, not 0",
+            v.what, v.value
+        ));
+    }
+    for (k, c) in sys.coords.iter().enumerate() {
+        q[k] = b.get(sys.sym_of(c.q)).unwrap_or(q[k]);
+    }
+    Ok((sys, q))
 }
 
 /// A scenario's run, animated: the scenario is run as `rollgen simulate` runs it.

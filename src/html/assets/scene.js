@@ -139,6 +139,24 @@
     return s;
   }
 
+  // Frames whose origins coincide at the first sample share one label, on the first of them
+  // ("B, W, P"); the others get none ('').
+  function sharedLabels(d) {
+    var p = d.poses[0], eps = 1e-6 * Math.max(d.size, 1e-3), names = [];
+    var owner = d.frames.map(function (f, i) {
+      for (var j = 0; j < i; j++) {
+        if (Math.abs(p[7 * i] - p[7 * j]) + Math.abs(p[7 * i + 1] - p[7 * j + 1]) + Math.abs(p[7 * i + 2] - p[7 * j + 2]) < eps) return j;
+      }
+      return i;
+    });
+    d.frames.forEach(function (f, i) {
+      var first = owner[i];
+      names[i] = first === i ? f.name : '';
+      if (first !== i) names[first] += ', ' + f.name;
+    });
+    return names;
+  }
+
   function axesObject(name, len) {
     var g = new THREE.Group();
     var colors = [0xd62728, 0x2ca02c, 0x1f5fd6];
@@ -146,9 +164,11 @@
       var d = new THREE.Vector3(k === 0 ? 1 : 0, k === 1 ? 1 : 0, k === 2 ? 1 : 0);
       g.add(new THREE.ArrowHelper(d, new THREE.Vector3(), len, colors[k], len * 0.18, len * 0.08));
     }
-    var l = label(name, len * 0.22);
-    l.position.set(len * 0.12, len * 0.12, len * 0.12);
-    g.add(l);
+    if (name) {
+      var l = label(name, len * 0.2);
+      l.position.set(len * 0.15, len * 0.15, len * 0.15);
+      g.add(l);
+    }
     return g;
   }
 
@@ -188,8 +208,11 @@
     var cy = Math.round((bb.lo[1] + bb.hi[1]) / 2 / cell) * cell;
     var g = new THREE.Group();
     var plane = new THREE.Mesh(new THREE.PlaneGeometry(size, size),
-      new THREE.MeshPhongMaterial({ color: 0xdfe6d8, side: THREE.DoubleSide, transparent: true, opacity: 0.9 }));
-    plane.position.set(cx, cy, -1e-4 * s);
+      new THREE.MeshPhongMaterial({
+        color: 0xdfe6d8, side: THREE.DoubleSide, transparent: true, opacity: 0.9,
+        polygonOffset: true, polygonOffsetFactor: 2, polygonOffsetUnits: 2
+      }));
+    plane.position.set(cx, cy, 0);
     g.add(plane);
     var grid = new THREE.GridHelper(size, n, 0x8a9a80, 0xb5c0ad);
     grid.rotation.x = Math.PI / 2; // its plane is y = 0: turned into z = 0 of O
@@ -248,17 +271,18 @@
     var self = this;
     this.bodies = d.bodies.map(function (b) { var o = bodyObject(b); self.world.add(o); return o; });
     this.axes = new THREE.Group();
+    var names = sharedLabels(d);
     this.frameAxes = d.frames.map(function (f, i) {
-      var a = axesObject(f.name, s * (i === 0 ? 1.2 : 0.9));
+      var a = axesObject(names[i], s * (i === 0 ? 1.2 : 0.9));
       self.axes.add(a);
       return a;
     });
     this.axes.visible = !!d.axes;
     this.world.add(this.axes);
     this.buildTraces();
-    this.camera = new THREE.PerspectiveCamera(40, 1, s * 0.01, s * 4000);
+    this.camera = new THREE.PerspectiveCamera(40, 1, s * 0.05, s * 4000);
     var ext = Math.max(hi0(this.extent0(), 0), hi0(this.extent0(), 1), hi0(this.extent0(), 2), 2 * s);
-    this.orbit.dist = 3.2 * ext;
+    this.orbit.dist = 2.4 * ext;
   };
 
   // The extent of the bodies' frame origins at the first sample, plus the size around.
@@ -491,6 +515,7 @@
     this.overlay();
     this.mouse();
     this.resize();
+    this.dist0 = this.orbit.dist;
     if (window.ResizeObserver) new ResizeObserver(function () { self.resize(); }).observe(this.view);
     function loop(now) { self.frame(now, false); requestAnimationFrame(loop); }
     this.frame(performance.now(), true);
@@ -501,6 +526,12 @@
       playing: function () { return self.running; },
       play: function () { self.play(); },
       pause: function () { self.pause(); },
+      // The camera's orbit: azimuth and elevation (radians), distance as a multiple of the
+      // opening one.
+      orbit: function (az, el, scale) {
+        self.orbit.az = az; self.orbit.el = el; self.orbit.dist = self.dist0 * (scale || 1);
+        self.dirty = true; self.frame(performance.now(), true);
+      },
       frames: this.n
     };
   };
