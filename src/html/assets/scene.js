@@ -198,27 +198,48 @@
     return { lo: lo, hi: hi };
   }
 
+  // The ground z = 0 of O: a plane under the whole run, and a grid of GRID_CELLS cells that
+  // moves with the vehicle in whole cells (so it stays fixed to the ground; long lines across
+  // the whole run do not draw reliably on every WebGL implementation).
+  var GRID_CELLS = 40;
+
+  // A grid in z = 0 as one segment per cell edge (lines through the camera's plane are lost
+  // whole by some WebGL implementations; short ones lose only themselves). Every fifth line
+  // darker.
+  function gridLines(cells, cell) {
+    var pos = [], col = [], h = cells / 2, light = [0.64, 0.69, 0.6], dark = [0.54, 0.6, 0.5];
+    for (var i = -h; i <= h; i++) {
+      var c = i % 5 === 0 ? dark : light;
+      for (var j = -h; j < h; j++) {
+        pos.push(i * cell, j * cell, 0, i * cell, (j + 1) * cell, 0);
+        pos.push(j * cell, i * cell, 0, (j + 1) * cell, i * cell, 0);
+        for (var k = 0; k < 4; k++) col.push(c[0], c[1], c[2]);
+      }
+    }
+    var geo = new THREE.BufferGeometry();
+    geo.setAttribute('position', new THREE.Float32BufferAttribute(pos, 3));
+    geo.setAttribute('color', new THREE.Float32BufferAttribute(col, 3));
+    return new THREE.LineSegments(geo, new THREE.LineBasicMaterial({ vertexColors: true }));
+  }
   function groundObject(data, bb) {
     var s = data.size;
     var cell = nice(Math.max(s, 1e-3) * 1.5);
-    var half = Math.max(hi0(bb, 0), hi0(bb, 1)) / 2 + 6 * s;
+    var half = Math.max(hi0(bb, 0), hi0(bb, 1)) / 2 + 10 * s;
     var n = Math.max(4, Math.min(400, Math.ceil(2 * half / cell)));
     var size = n * cell;
     var cx = Math.round((bb.lo[0] + bb.hi[0]) / 2 / cell) * cell;
     var cy = Math.round((bb.lo[1] + bb.hi[1]) / 2 / cell) * cell;
     var g = new THREE.Group();
-    var plane = new THREE.Mesh(new THREE.PlaneGeometry(size, size),
-      new THREE.MeshPhongMaterial({
-        color: 0xdfe6d8, side: THREE.DoubleSide, transparent: true, opacity: 0.9,
-        polygonOffset: true, polygonOffsetFactor: 2, polygonOffsetUnits: 2
-      }));
+    var plane = new THREE.Mesh(new THREE.PlaneGeometry(size, size, 8, 8),
+      new THREE.MeshPhongMaterial({ color: 0xdfe6d8, side: THREE.DoubleSide, depthWrite: false }));
+    // Drawn first and without depth: the grid, the traces and whatever is below the ground
+    // (a wheel sunk into it) show on it.
+    plane.renderOrder = -1;
     plane.position.set(cx, cy, 0);
     g.add(plane);
-    var grid = new THREE.GridHelper(size, n, 0x8a9a80, 0xb5c0ad);
-    grid.rotation.x = Math.PI / 2; // its plane is y = 0: turned into z = 0 of O
-    grid.position.set(cx, cy, 0);
+    var grid = gridLines(GRID_CELLS, cell);
     g.add(grid);
-    return g;
+    return { group: g, grid: grid, cell: cell };
   }
 
   function hi0(bb, k) { return bb.hi[k] - bb.lo[k]; }
@@ -267,7 +288,8 @@
     this.scene.add(this.world);
     this.world.updateMatrixWorld(true);
     this.bb = bounds(d);
-    this.world.add(groundObject(d, this.bb));
+    this.ground = groundObject(d, this.bb);
+    this.world.add(this.ground.group);
     var self = this;
     this.bodies = d.bodies.map(function (b) { var o = bodyObject(b); self.world.add(o); return o; });
     this.axes = new THREE.Group();
@@ -311,7 +333,7 @@
       var dot = new THREE.Mesh(new THREE.SphereGeometry(0.06 * s, 16, 8), new THREE.MeshBasicMaterial({ color: 0xe02010 }));
       dot.visible = contact;
       self.world.add(dot);
-      return { line: line, dot: dot, pts: pts };
+      return { line: line, dot: dot, pts: pts, contact: contact };
     });
   };
 
@@ -345,17 +367,31 @@
     var at = this.locate(this.tc), i = at[0], frac = at[1];
     d.bodies.forEach(function (b, k) { self.pose(self.bodies[k], i, b.frame, frac); });
     this.frameAxes.forEach(function (a, f) { self.pose(a, i, f, frac); });
+    var last = this.n - 1;
     this.traces.forEach(function (tr) {
       tr.line.geometry.setDrawRange(0, i + 1);
-      var o = 3 * i;
-      if (tr.pts[o] === null) { tr.dot.visible = false; return; }
-      tr.dot.position.set(tr.pts[o], tr.pts[o + 1], tr.pts[o + 2]);
+      var o = 3 * i, q = 3 * Math.min(i + 1, last), p = tr.pts;
+      tr.dot.visible = tr.contact && p[o] !== null;
+      if (!tr.dot.visible) return;
+      var f = p[q] === null ? 0 : frac;
+      tr.dot.position.set(p[o] + f * (p[q] - p[o]), p[o + 1] + f * (p[q + 1] - p[o + 1]), p[o + 2] + f * (p[q + 2] - p[o + 2]));
     });
+    this.moveGrid();
     this.placeCamera();
     this.slider.value = String(this.t1 > this.t0 ? Math.round(1000 * (this.tc - this.t0) / (this.t1 - this.t0)) : 0);
     this.readout.textContent = this.n > 1
       ? 't = ' + this.tc.toFixed(3) + ' s / ' + this.t1.toFixed(3) + ' s'
       : 'operating point';
+  };
+
+  // The grid under the bodies' centroid, in whole cells.
+  Viewer.prototype.moveGrid = function () {
+    var c = new THREE.Vector3(), n = 0, cell = this.ground.cell;
+    this.bodies.forEach(function (b) { c.add(b.position); n++; });
+    if (n) c.multiplyScalar(1 / n);
+    // Whole multiples of five cells, so that the darker lines stay where they are on the ground.
+    var step = 5 * cell;
+    this.ground.grid.position.set(Math.round(c.x / step) * step, Math.round(c.y / step) * step, 0);
   };
 
   // The camera on its orbit about the target: the bodies' centroid (following), or the start's.
