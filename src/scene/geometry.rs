@@ -92,8 +92,9 @@ pub fn contacts(sys: &System, b: &Bindings) -> Result<Vec<Contact>, String> {
 }
 
 /// The vehicle's size: what point masses, massless bodies and the frames' axes are drawn
-/// relative to. The largest rolling radius, else half the spread of the frames' origins.
-pub fn size(contacts: &[Contact], poses: &[Pose]) -> f64 {
+/// relative to. The largest rolling radius; without one, the larger of half the spread of
+/// the frames' origins and the longest semi-axis of a body's inertia ellipsoid.
+pub fn size(sys: &System, b: &Bindings, contacts: &[Contact], poses: &[Pose]) -> f64 {
     let r = contacts.iter().map(|c| c.radius).fold(0.0, f64::max);
     if r > 0.0 {
         return r;
@@ -103,8 +104,19 @@ pub fn size(contacts: &[Contact], poses: &[Pose]) -> f64 {
         .iter()
         .map(|p| poses::norm(poses::sub(p.origin, o)))
         .fold(0.0, f64::max);
-    if spread > 0.0 {
-        spread / 2.0
+    let semi = (0..sys.bodies.len())
+        .filter_map(|i| inertia_of(sys, b, i).ok())
+        .filter(|(_, m)| *m > 0.0)
+        .map(|(t, m)| {
+            let (moments, _) = principal(&t);
+            let sq = [0, 1, 2].map(|k| moments[(k + 1) % 3] + moments[(k + 2) % 3] - moments[k]);
+            sq.iter()
+                .fold(0.0f64, |a, s| a.max((2.5 * s.max(0.0) / m).sqrt()))
+        })
+        .fold(0.0, f64::max);
+    let s = (spread / 2.0).max(semi);
+    if s > 0.0 {
+        s
     } else {
         0.1
     }

@@ -196,16 +196,29 @@ fn coordinate_series(
         };
         series.push(s);
     }
+    let each = |v: &[String], one: &str, many: &str| {
+        if v.len() == 1 {
+            one.to_string()
+        } else {
+            many.to_string()
+        }
+    };
     if !integrated.is_empty() {
         notes.push(format!(
-            "the run does not carry {}: integrated from their rates, starting at the operating point",
-            integrated.join(", ")
+            "the run does not carry {}: {}, from the operating point",
+            integrated.join(", "),
+            each(
+                &integrated,
+                "integrated from its rate",
+                "each integrated from its rate"
+            )
         ));
     }
     if !held.is_empty() {
         notes.push(format!(
-            "the run does not carry {} nor their rates: held at the operating point",
-            held.join(", ")
+            "the run does not carry {} nor {}: held at the operating point",
+            held.join(", "),
+            each(&held, "its rate", "their rates")
         ));
     }
     Ok(series)
@@ -313,7 +326,7 @@ fn build(
 ) -> Result<Scene, String> {
     let (t, all, first) = sample_poses(sys, bind, &states, &mut notes)?;
     let contacts = geometry::contacts(sys, bind)?;
-    let size = geometry::size(&contacts, &all[0]);
+    let size = geometry::size(sys, &first, &contacts, &all[0]);
     if sys.bodies.is_empty() {
         notes.push(format!("`{}` has no bodies: only its frames are drawn", sys.name));
     }

@@ -95,6 +95,14 @@ async function check(browser, p) {
   assert.ok(drawn.notBackground > 0.02 * drawn.total,
     `${p.name}: only ${drawn.notBackground} of ${drawn.total} pixels differ from the background`);
   const result = { page: p.name, frames, pixels: drawn.total, drawn: drawn.notBackground };
+  // The frames' axes are drawn: hiding them changes the picture.
+  const axes = page.locator('div.rollgen-scene label.rs-axes input');
+  await axes.click();
+  await page.waitForTimeout(100);
+  const toggled = await countPixels(page, first, await canvas.screenshot());
+  assert.ok(toggled.differ > 50, `${p.name}: the axes checkbox changed ${toggled.differ} pixels`);
+  await axes.click();
+  result.axes = toggled.differ;
   if (p.run) {
     assert.ok(frames > 1, `${p.name}: a run has ${frames} frames`);
     const mid = times[Math.floor(times.length / 2)];

@@ -224,8 +224,8 @@
   function groundObject(data, bb) {
     var s = data.size;
     var cell = nice(Math.max(s, 1e-3) * 1.5);
-    var half = Math.max(hi0(bb, 0), hi0(bb, 1)) / 2 + 10 * s;
-    var n = Math.max(4, Math.min(400, Math.ceil(2 * half / cell)));
+    var half = Math.max(hi0(bb, 0), hi0(bb, 1)) / 2 + (GRID_CELLS / 2 + 5) * cell;
+    var n = Math.ceil(2 * half / cell);
     var size = n * cell;
     var cx = Math.round((bb.lo[0] + bb.hi[0]) / 2 / cell) * cell;
     var cy = Math.round((bb.lo[1] + bb.hi[1]) / 2 / cell) * cell;
@@ -307,16 +307,21 @@
     this.orbit.dist = 2.4 * ext;
   };
 
-  // The extent of the bodies' frame origins at the first sample, plus the size around.
+  // The extent of the bodies at the first sample: each frame origin with the body's reach
+  // around it (its radius, or its centre's offset plus its longest semi-axis).
   Viewer.prototype.extent0 = function () {
     var p = this.data.poses[0], s = this.data.size;
     var lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
-    var fr = this.data.bodies.length ? this.data.bodies.map(function (b) { return b.frame; }) : [0];
-    fr.forEach(function (f) {
+    function take(f, reach) {
       for (var k = 0; k < 3; k++) {
-        lo[k] = Math.min(lo[k], p[7 * f + k] - s);
-        hi[k] = Math.max(hi[k], p[7 * f + k] + s);
+        lo[k] = Math.min(lo[k], p[7 * f + k] - reach);
+        hi[k] = Math.max(hi[k], p[7 * f + k] + reach);
       }
+    }
+    take(this.data.bodies.length ? this.data.bodies[0].frame : 0, s);
+    this.data.bodies.forEach(function (b) {
+      var c = Math.hypot(b.center[0], b.center[1], b.center[2]);
+      take(b.frame, c + (b.shape === 'ellipsoid' ? Math.max.apply(null, b.semi) : b.radius));
     });
     return { lo: lo, hi: hi };
   };
