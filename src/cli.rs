@@ -213,7 +213,8 @@ enum Cmd {
         allow_long: bool,
     },
     /// Show a spec in 3-D in DIR/index.html: the model at its operating point ([operating_point]
-    /// at; every coordinate it does not give at 0), every frame's axes drawn (x red, y green,
+    /// at; a dependent coordinate it does not give put on the configuration constraints, any
+    /// other at 0), every frame's axes drawn (x red, y green,
     /// z blue) with its name, each body as its rolling disk or sphere or its inertia ellipsoid,
     /// the ground z = 0 of O turned so that gravity points down (an incline shows at its
     /// angle) and the rolling contacts. A frame with a wrong sign, a chassis below its axle or
@@ -223,7 +224,7 @@ enum Cmd {
     ///
     /// Examples:
     ///   rollgen view model-specs/bicycle_whipple.toml --out view/bicycle
-    ///   rollgen view model-specs/gyrover_incline.toml --out view/gyrover
+    ///   rollgen view model-specs/gyrover_system2.toml --out view/gyrover
     ///   rollgen view --scenario model-specs/scenarios/bicycle_5ms.toml --out view/bicycle_5ms
     #[command(verbatim_doc_comment)]
     View {
