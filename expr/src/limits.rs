@@ -99,6 +99,10 @@ pub const MAX_PLOT_POINTS: usize = 20_000;
 /// this many evenly spaced samples, first and last included (the viewer interpolates between
 /// them); the CSV keeps every sample.
 pub const MAX_SCENE_FRAMES: usize = 600;
+/// Most poses in a 3-D scene (drawn samples times the spec's frames and rolling contacts): a
+/// spec with many frames is drawn at fewer samples, so a scene file stays within a few MB
+/// (the bicycle: 600 samples of 12).
+pub const MAX_SCENE_POSES: usize = 30_000;
 /// Longest wall time of one run (`simulate`, one `analyze --sweep`, one `study`), in seconds,
 /// extrapolated from the work done after a few seconds; `--allow-long` lifts it. The longest
 /// shipped run takes well under a second (`reproduce` runs all of them in about 13 s).

@@ -22,7 +22,7 @@ pub mod view;
 mod tests;
 
 use crate::simulate::Run;
-use expr::limits::MAX_SCENE_FRAMES;
+use expr::limits::{MAX_SCENE_FRAMES, MAX_SCENE_POSES};
 use expr::Bindings;
 use geometry::{BodyShape, Contact};
 use poses::Pose;
@@ -145,6 +145,13 @@ pub fn point_values(sys: &System, bind: &Bindings, notes: &mut Vec<String>) -> R
     Ok(q)
 }
 
+/// How many samples of a run a scene draws: [`MAX_SCENE_FRAMES`], fewer for a spec with so
+/// many frames and contacts that they would exceed [`MAX_SCENE_POSES`] (at least 2).
+pub fn max_samples(sys: &System) -> usize {
+    let per = sys.frames.len() + sys.constraints.len();
+    MAX_SCENE_FRAMES.min((MAX_SCENE_POSES / per.max(1)).max(2))
+}
+
 /// Evenly spaced sample indices, first and last included, at most `max` of them.
 pub fn sample_indices(n: usize, max: usize) -> Vec<usize> {
     if n <= max {
@@ -235,7 +242,7 @@ fn run_states(sys: &System, bind: &Bindings, run: &Run, notes: &mut Vec<String>)
     }
     let series = coordinate_series(sys, bind, run, notes)?;
     let (mut t, mut q, mut dropped) = (Vec::new(), Vec::new(), 0usize);
-    for i in sample_indices(n, MAX_SCENE_FRAMES) {
+    for i in sample_indices(n, max_samples(sys)) {
         let row: Vec<f64> = series.iter().map(|s| s[i]).collect();
         if run.t[i].is_finite() && row.iter().all(|v| v.is_finite()) {
             t.push(run.t[i]);

@@ -190,7 +190,7 @@ fn frame_origins_follow_the_runs_position_columns() {
     let (sys, run, scene) = run("disk_roll_down");
     let b = sys.frame_by_name("B").unwrap().index();
     let (x, y) = (run.column("X").unwrap(), run.column("Y").unwrap());
-    let idx = sample_indices(run.t.len(), MAX_SCENE_FRAMES);
+    let idx = sample_indices(run.t.len(), max_samples(&sys));
     assert_eq!(idx.len(), scene.t.len());
     for (k, &i) in idx.iter().enumerate() {
         assert_eq!(scene.t[k], run.t[i]);
