@@ -304,7 +304,7 @@
     this.buildTraces();
     this.camera = new THREE.PerspectiveCamera(40, 1, s * 0.05, s * 4000);
     var ext = Math.max(hi0(this.extent0(), 0), hi0(this.extent0(), 1), hi0(this.extent0(), 2), 2 * s);
-    this.orbit.dist = 2.4 * ext;
+    this.orbit.dist = 1.9 * ext;
   };
 
   // The extent of the bodies at the first sample: each frame origin with the body's reach
