@@ -7,13 +7,21 @@ use crate::html::{escape, Page};
 use crate::output::OutDir;
 use std::path::{Path, PathBuf};
 
-/// The spec at its operating point: `DIR/NAME.scene.js`, `DIR/index.html`, `DIR/assets/`.
-pub fn view_spec(spec: &Path, out: &mut OutDir) -> Result<Vec<PathBuf>, String> {
+/// The scene of the spec at `spec` at its operating point, as `rollgen view` draws it: a
+/// steady point solved, dependent coordinates not given put on the configuration constraints.
+/// Also the resolved spec (for its title and source).
+pub fn spec_scene(spec: &Path) -> Result<(rollgen_derive::System, Scene), String> {
     let sys = rollgen_derive::resolve::load(spec).map_err(|d| d.render())?;
     let bind = rollgen_derive::control::bindings(&sys, &[])?;
     let mut notes = Vec::new();
     let (sys, q) = configuration(sys, &bind, &mut notes)?;
     let scene = super::scene_at(&sys, &bind, q, notes)?;
+    Ok((sys, scene))
+}
+
+/// The spec at its operating point: `DIR/NAME.scene.js`, `DIR/index.html`, `DIR/assets/`.
+pub fn view_spec(spec: &Path, out: &mut OutDir) -> Result<Vec<PathBuf>, String> {
+    let (sys, scene) = spec_scene(spec)?;
     let intro = format!(
         "{} ({}). The model at its operating point{}: every frame's axes (x red, y green, z blue) with its name, every body as its disk, sphere or inertia ellipsoid, the ground z = 0 of O and the rolling contacts (red).",
         sys.title,
