@@ -8,6 +8,7 @@ pub mod fmu;
 pub mod html;
 pub mod linplot;
 pub mod output;
+pub mod scene;
 pub mod simulate;
 pub mod steady;
 pub mod study;
