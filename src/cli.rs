@@ -1261,27 +1261,14 @@ fn reproduce_simulations(
         );
         let (sc, run) = crate::simulate::run(f, &mut |_| {})?;
         let files = crate::simulate::write_outputs(&sc, &run, dir, "sim/")?;
-        md += &format!(
-            "### {}\n\n{} ({}). Model `{}`{}, integrated to t = {:.3} s in {} steps.\n\n",
-            sc.scenario.name.get_ref(),
-            sc.scenario.title,
-            sc.scenario.source,
-            run.model_name,
-            match &sc.scenario.linear {
-                Some(l) => format!(" (its linear model `[linear.{}]`)", l.get_ref()),
-                None => String::new(),
-            },
-            run.t_end,
-            run.steps
-        );
-        for g in &run.gains {
-            md += &format!("- control: `{g}`\n");
-        }
-        for (n, t) in &run.events {
-            md += &format!("- event: {n} at t = {t:.6} s\n");
-        }
-        md += "\n";
-        md += &figure_links(&files, out);
+        let scene = match crate::simulate::section::write_scene(f, &sc, &run, dir, "sim/") {
+            Ok(p) => Some(p),
+            Err(e) => {
+                putln!(io.err, "note: no 3-D scene of {}: {e}", f.display());
+                None
+            }
+        };
+        md += &crate::simulate::section::markdown(&sc, &run, &files, out, scene.as_deref());
     }
     Ok(md)
 }
@@ -1319,15 +1306,7 @@ fn reproduce_studies(
     Ok(md)
 }
 
-/// Markdown images of the PNG files among `files`, each by its path relative to `out`.
-fn figure_links(files: &[PathBuf], out: &Path) -> String {
-    let mut md = String::new();
-    for p in files.iter().filter(|p| p.extension().is_some_and(|e| e == "png")) {
-        let rel = p.strip_prefix(out).unwrap_or(p);
-        md += &format!("![{}]({})\n\n", rel.display(), rel.display());
-    }
-    md
-}
+use crate::simulate::section::figure_links;
 
 /// The items that failed their check, each at its file, line and column.
 fn failed_items(outcomes: &[rollgen_derive::check::Outcome]) -> String {

@@ -27,6 +27,11 @@ pub fn markdown(md: &str, caption: &dyn Fn(&str) -> Option<String>) -> String {
         } else if let Some((alt, src)) = image(l) {
             out += &figure_for(alt, src, caption);
             i += 1;
+        } else if let Some((id, src)) = scene_marker(l) {
+            let stem = src.strip_suffix(".scene.js").unwrap_or(src);
+            let text = caption(stem).unwrap_or_else(|| format!("3-D view of {id}"));
+            out += &super::page::scene_html(id, &text);
+            i += 1;
         } else {
             i = paragraph(&lines, i, &mut out);
         }
@@ -120,6 +125,30 @@ fn paragraph(lines: &[&str], mut i: usize, out: &mut String) -> usize {
     }
     *out += &format!("<p>{}</p>\n", inline(&text));
     i
+}
+
+/// A 3-D scene's place in a report: `<!-- rollgen-scene ID SRC -->` alone on its line (a
+/// comment to any other markdown reader). `SRC` is the scene's data script.
+pub fn scene_marker(l: &str) -> Option<(&str, &str)> {
+    let rest = l
+        .trim()
+        .strip_prefix("<!-- rollgen-scene ")?
+        .strip_suffix(" -->")?;
+    let (id, src) = rest.split_once(' ')?;
+    let ok = |s: &str| {
+        !s.is_empty()
+            && s.chars().all(|c| c.is_ascii_alphanumeric() || "_-./".contains(c))
+            && !s.contains("..")
+    };
+    (ok(id) && ok(src)).then_some((id, src))
+}
+
+/// The data scripts of every scene marker in `md`, in order.
+pub fn scene_scripts(md: &str) -> Vec<String> {
+    md.lines()
+        .filter_map(scene_marker)
+        .map(|(_, s)| s.to_string())
+        .collect()
 }
 
 /// `![alt](src)` alone on its line.

@@ -7,7 +7,7 @@
 //! (checked by a test here and in the browser tests, which record every request).
 
 pub mod assets;
-mod markdown;
+pub mod markdown;
 mod page;
 pub mod report;
 

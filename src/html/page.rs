@@ -79,12 +79,13 @@ impl Page {
     /// `ROLLGEN_SCENES[id]`; `scene.js` draws it into the figure.
     pub fn scene(&mut self, id: &str, data_src: &str, caption: &str) {
         self.scenes.push(data_src.to_string());
-        let _ = writeln!(
-            self.body,
-            "<figure class=\"scene-figure\"><div class=\"rollgen-scene\" data-scene=\"{}\"></div><figcaption>{}</figcaption></figure>",
-            escape(id),
-            escape(caption)
-        );
+        let _ = writeln!(self.body, "{}", scene_html(id, caption));
+    }
+
+    /// Load the data script of a scene whose `<div>` came with other HTML (a report's
+    /// markdown).
+    pub fn scene_script(&mut self, data_src: &str) {
+        self.scenes.push(data_src.to_string());
     }
 
     /// How many formulas the page typesets (the browser tests compare it with what KaTeX drew).
@@ -132,6 +133,15 @@ pub fn figure_html(src: &str, caption: &str) -> String {
     format!(
         "<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1}\" loading=\"lazy\"></a><figcaption>{1}</figcaption></figure>",
         escape(src),
+        escape(caption)
+    )
+}
+
+/// A 3-D scene's figure: the `<div>` `scene.js` draws into, and its caption.
+pub fn scene_html(id: &str, caption: &str) -> String {
+    format!(
+        "<figure class=\"scene-figure\"><div class=\"rollgen-scene\" data-scene=\"{}\"></div><figcaption>{}</figcaption></figure>",
+        escape(id),
         escape(caption)
     )
 }

@@ -152,6 +152,9 @@ pub fn report_page(
     let mut page = Page::new("rollgen reproduce: report", 0);
     let head = md.split_once("\n## Derived equations").map_or(md, |(h, _)| h);
     let body = super::markdown(head, caption);
+    for src in super::markdown::scene_scripts(head) {
+        page.scene_script(&src);
+    }
     // The table of contents goes under the title.
     match body.split_once("</h1>\n") {
         Some((title, rest)) => page.html(&format!("{title}</h1>\n{}\n{rest}", contents(head))),

@@ -23,6 +23,7 @@ pub mod format;
 pub mod outputs;
 pub mod plant;
 mod prepare;
+pub mod section;
 
 pub use closed_loop::{Method, Prepared, Run};
 pub use format::{Finding, Gain, ScenarioFile};

@@ -76,10 +76,10 @@ async function checkScenes(page, file) {
     const a = await shot(0);
     assert.ok(nonBackground(a) > 500, `${file}: scene ${id} drew ${nonBackground(a)} non-background pixels`);
     if (frames > 1) {
-      const end = await page.evaluate((id) => window.rollgenScenes[id].duration, id);
+      const end = await page.evaluate((id) => { const t = window.ROLLGEN_SCENES[id].t; return t[t.length - 1]; }, id);
       const b = await shot(end);
       assert.ok(!samePixels(a, b), `${file}: scene ${id} looks the same at t = 0 and t = ${end}`);
-      const play = await page.$(`${sel} button.play`);
+      const play = await page.$(`${sel} button.rs-play`);
       await play.click();
       assert.strictEqual(await api("playing"), true, `${file}: scene ${id}: play did not start it`);
       await play.click();

@@ -558,7 +558,7 @@
     this.resize();
     this.dist0 = this.orbit.dist;
     if (window.ResizeObserver) new ResizeObserver(function () { self.resize(); }).observe(this.view);
-    function loop(now) { self.frame(now, false); requestAnimationFrame(loop); }
+    function loop(now) { if (self.stopped) return; self.frame(now, false); requestAnimationFrame(loop); }
     this.frame(performance.now(), true);
     requestAnimationFrame(loop);
     window.rollgenScenes[this.id] = {
@@ -577,6 +577,18 @@
     };
   };
 
+  // Release the WebGL context of a scene scrolled far out of view (a browser keeps at most
+  // 16 alive; a report has a scene per simulation).
+  Viewer.prototype.stop = function () {
+    this.stopped = true;
+    this.running = false;
+    if (this.renderer) { this.renderer.dispose(); this.renderer.forceContextLoss(); }
+    while (this.div.firstChild) this.div.removeChild(this.div.firstChild);
+    this.div.removeAttribute('data-drawn');
+  };
+
+  var viewers = new Map();
+
   function setup(div) {
     var id = div.getAttribute('data-scene');
     var data = (window.ROLLGEN_SCENES || {})[id];
@@ -589,16 +601,33 @@
         ' cannot be drawn. The time histories are in the figures and the CSV.');
     }
     try {
-      new Viewer(div, id, data).start();
+      var v = new Viewer(div, id, data);
+      viewers.set(div, v);
+      v.start();
     } catch (e) {
       fail(div, 'The 3-D scene could not be drawn: ' + (e && e.message ? e.message : e));
     }
   }
 
+  // Scenes start when they come near the view and stop when they leave it, when there are
+  // more than a few on the page; a page with few starts them all at once.
+  var EAGER = 4;
+
   function all() {
     addStyle();
     var divs = document.querySelectorAll('div.rollgen-scene[data-scene]');
-    for (var i = 0; i < divs.length; i++) setup(divs[i]);
+    if (divs.length <= EAGER || !window.IntersectionObserver) {
+      for (var i = 0; i < divs.length; i++) setup(divs[i]);
+      return;
+    }
+    var io = new IntersectionObserver(function (entries) {
+      entries.forEach(function (e) {
+        var v = viewers.get(e.target);
+        if (e.isIntersecting && (!v || v.stopped)) setup(e.target);
+        else if (!e.isIntersecting && v && !v.stopped) v.stop();
+      });
+    }, { rootMargin: '300px 0px' });
+    for (var j = 0; j < divs.length; j++) io.observe(divs[j]);
   }
 
   if (document.readyState === 'loading') document.addEventListener('DOMContentLoaded', all);
