@@ -321,11 +321,17 @@ pub struct PlotSpec {
     pub file: Name,
     #[serde(default)]
     pub title: String,
-    /// State or input names against time. (The path on the plane, Y against X, is drawn
-    /// on its own as `NAME_path` when the model has X and Y.)
+    /// Series against time: expressions of the run's columns (states, inputs, controller
+    /// states), `"beta"`, `"beta - pi/2"`, `"deg(phi)"` ([`super::plot::series`]). (The path
+    /// on the plane, Y against X, is drawn on its own as `NAME_path` when the model has X
+    /// and Y.)
     pub series: Vec<Name>,
+    /// The quantity in words for a figure of one panel (its unit is appended).
     #[serde(default)]
     pub ylabel: String,
+    /// Draw angles (series in rad, rad/s, …) in degrees.
+    #[serde(default)]
+    pub degrees: bool,
 }
 
 /// A scenario file read and checked, with what its errors need.
@@ -381,6 +387,13 @@ impl Loaded {
             }
         }
         Ok(x * u.scale)
+    }
+    /// The file range of the bytes `r` of the decoded string value `s` (the whole value when
+    /// its literal cannot be mapped).
+    pub fn inside(&self, s: &Name, r: std::ops::Range<usize>) -> std::ops::Range<usize> {
+        let text = &self.sources.get(self.file).text;
+        rollgen_derive::span_map::StringMap::new(text, s.span().start, s.get_ref())
+            .map_or(s.span(), |m| m.range(r))
     }
     /// The diagnostics of `items`, with this file's sources.
     pub fn fail(&self, items: Vec<Diagnostic>) -> Diagnostics {
@@ -609,6 +622,15 @@ fn check_plots(l: &Loaded, e: &mut Vec<Option<Diagnostic>>) {
                 l.at(p.file.span(), "the plot has no series")
                     .help("series = [\"STATE\", …]"),
             ));
+        }
+        for s in &p.series {
+            if let Err(x) = super::plot::series::parse(s.get_ref()) {
+                e.push(Some(
+                    l.at(l.inside(s, x.span), format!("series `{}`: {}", s.get_ref(), x.message))
+                        .label(x.label)
+                        .help("a series is an expression of the run's columns: names, numbers, + - * / ^, parentheses, pi, deg, rad, abs, sin, cos, sqrt"),
+                ));
+            }
         }
     }
 }

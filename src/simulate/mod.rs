@@ -22,11 +22,12 @@ pub mod design;
 pub mod format;
 pub mod outputs;
 pub mod plant;
+pub mod plot;
 mod prepare;
 
 pub use closed_loop::{Method, Prepared, Run};
 pub use format::{Finding, Gain, ScenarioFile};
-pub use outputs::{csv, figure, figure_with, write_outputs};
+pub use outputs::{csv, figure, figure_with, write_figure, write_outputs, PALETTE};
 pub use prepare::Derived;
 
 use format::Loaded;

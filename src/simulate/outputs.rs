@@ -7,6 +7,7 @@
 
 use super::closed_loop::Run;
 use super::format::ScenarioFile;
+use super::plot::{self, Body, Figure, Line, Panel};
 use crate::output::OutDir;
 use std::path::PathBuf;
 
@@ -70,24 +71,6 @@ pub fn font() -> bool {
     })
 }
 
-/// The finite range of the points of every series: (x0, x1, y0, y1), or `None` when there is
-/// no finite point.
-fn range(series: &[Series]) -> Option<(f64, f64, f64, f64)> {
-    let (mut x0, mut x1, mut y0, mut y1) =
-        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-    for (_, pts) in series {
-        for (x, y) in pts {
-            if x.is_finite() && y.is_finite() {
-                x0 = x0.min(*x);
-                x1 = x1.max(*x);
-                y0 = y0.min(*y);
-                y1 = y1.max(*y);
-            }
-        }
-    }
-    (x0 <= x1).then_some((x0, x1, y0, y1))
-}
-
 /// At most `max` points of a series: itself when it is that short, else the smallest and
 /// the largest value of each of `max / 2` equal slices, in their order in the slice (the
 /// envelope a plot of every point draws; rendering 10⁶ points per series is what made large
@@ -116,78 +99,208 @@ pub fn envelope(pts: &[(f64, f64)], max: usize) -> Vec<(f64, f64)> {
     out
 }
 
-fn draw<DB: plotters::prelude::DrawingBackend>(
-    root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: &[Series],
-    equal_aspect: bool,
-) -> Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
+/// The figures' colours: Okabe and Ito's colour-blind-safe set without its yellow (invisible
+/// on white), darkest first, so that the first series of every figure is the blue.
+pub const PALETTE: [plotters::style::RGBColor; 7] = [
+    plotters::style::RGBColor(0x00, 0x72, 0xB2), // blue
+    plotters::style::RGBColor(0xD5, 0x5E, 0x00), // vermillion
+    plotters::style::RGBColor(0x00, 0x9E, 0x73), // bluish green
+    plotters::style::RGBColor(0xCC, 0x79, 0xA7), // reddish purple
+    plotters::style::RGBColor(0x00, 0x00, 0x00), // black
+    plotters::style::RGBColor(0xE6, 0x9F, 0x00), // orange
+    plotters::style::RGBColor(0x56, 0xB4, 0xE9), // sky blue
+];
+
+/// Write a figure as `STEM.svg` and `STEM.png` and register its caption (nothing, with a
+/// warning, without a font).
+pub fn write_figure(
+    out: &mut OutDir,
+    stem: &str,
+    fig: &Figure,
+    caption: &str,
+) -> Result<Vec<PathBuf>, String> {
     use plotters::prelude::*;
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let (mut x0, mut x1, mut y0, mut y1) = range(series).unwrap_or((0.0, 1.0, 0.0, 1.0));
-    // A range too wide for f64 arithmetic (|x| near 1e308) is drawn as what fits.
-    let clip = |v: f64| v.clamp(-1e300, 1e300);
-    (x0, x1, y0, y1) = (clip(x0), clip(x1), clip(y0), clip(y1));
-    if !(x1 > x0) {
-        x1 = x0 + 1.0;
+    if !font() {
+        eprintln!("warning: no DejaVu Sans font found: figure {stem} skipped");
+        return Ok(vec![]);
     }
-    if !(y1 > y0) {
-        y0 -= 0.5;
-        y1 += 0.5;
+    let svg = plot::svg(fig)?;
+    let svg_path = out.write(&format!("{stem}.svg"), svg.as_bytes())?;
+    let png_path = out.write_with(&format!("{stem}.png"), |tmp| {
+        plot::render(BitMapBackend::new(tmp, plot::SIZE).into_drawing_area(), fig, true).map(|_| ())
+    })?;
+    out.caption(stem, caption);
+    Ok(vec![svg_path, png_path])
+}
+
+/// Lines of a figure from named series, each its own colour, its name shown in words.
+fn lines_of(series: &[Series]) -> Vec<Line> {
+    series
+        .iter()
+        .enumerate()
+        .map(|(k, (n, pts))| {
+            Line::new(
+                plot::text::display_words(n),
+                envelope(pts, expr::limits::MAX_PLOT_POINTS),
+                k,
+            )
+        })
+        .collect()
+}
+
+/// One series of a scenario's figure, evaluated over the run.
+struct Evaluated {
+    line: Line,
+    unit: String,
+}
+
+/// The series `s` of a `[[plot]]` over the run: its values, legend and unit (in degrees for
+/// an angle when the plot asks).
+fn evaluate(run: &Run, s: &str, degrees: bool, k: usize) -> Result<Evaluated, String> {
+    let e = plot::series::parse(s).map_err(|e| format!("`{s}`: {}", e.message))?;
+    let idx = |c: &str| run.names.iter().position(|n| n == c);
+    if let Some((c, _)) = e.names().into_iter().find(|(c, _)| idx(c).is_none()) {
+        return Err(format!(
+            "`{c}` is not a state or input; they are {}",
+            run.names.join(", ")
+        ));
     }
-    let mut pad = 0.05 * (y1 - y0);
-    if equal_aspect {
-        // A path on the plane: one metre is as long across as up (the plotting area is about
-        // 806 × 406 pixels of the 900 × 500 figure).
-        let (w, h) = (806.0, 406.0);
-        let per_px = (1.1 * (x1 - x0) / w).max(1.1 * (y1 - y0) / h);
-        let (xm, ym) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-        x0 = xm - 0.5 * per_px * w;
-        x1 = xm + 0.5 * per_px * w;
-        y0 = ym - 0.5 * per_px * h;
-        y1 = ym + 0.5 * per_px * h;
-        pad = 0.0;
+    let mut unit = e.unit(&|c| idx(c).and_then(|i| run.units.get(i).cloned()).unwrap_or_default());
+    let scale = if degrees && !e.converts() && unit.starts_with("rad") {
+        unit = plot::series::to_degrees_unit(&unit);
+        180.0 / std::f64::consts::PI
+    } else {
+        1.0
+    };
+    let cols: Vec<(&str, usize)> = e
+        .names()
+        .into_iter()
+        .filter_map(|(c, _)| Some((c, idx(c)?)))
+        .collect();
+    let pts: Vec<(f64, f64)> = run
+        .t
+        .iter()
+        .zip(&run.rows)
+        .map(|(t, r)| {
+            let v = e.eval(&|c| cols.iter().find(|x| x.0 == c).map_or(f64::NAN, |x| r[x.1]));
+            (*t, scale * v)
+        })
+        .collect();
+    let known = |c: &str| idx(c).is_some();
+    let label = e.display(&|c| plot::text::display(c, &known));
+    let line = Line::new(label, envelope(&pts, expr::limits::MAX_PLOT_POINTS), k);
+    Ok(Evaluated { line, unit })
+}
+
+/// The finite spread of a line's values.
+fn spread(l: &Line) -> Option<(f64, f64)> {
+    plot::finite_range(l.pts.iter().map(|p| p.1))
+}
+
+/// Series of one unit share a panel while each fills at least a fifth of its axis (so that
+/// β ≈ π/2 and α ≈ 0 are not both flat lines): the series in order, each into the first panel
+/// it fits, else a new one.
+pub(crate) fn group_panels(series: Vec<(Line, String)>) -> Vec<(String, Vec<Line>)> {
+    let mut panels: Vec<(String, Vec<Line>)> = Vec::new();
+    for (line, unit) in series {
+        let fits = |ls: &Vec<Line>| {
+            let all: Vec<Option<(f64, f64)>> = ls.iter().chain([&line]).map(spread).collect();
+            let union = plot::finite_range(all.iter().flatten().flat_map(|r| [r.0, r.1]));
+            let Some((lo, hi)) = union else { return true };
+            let w = hi - lo;
+            let tiny = 1e-12 * lo.abs().max(hi.abs());
+            w <= tiny || all.iter().all(|r| r.is_none_or(|r| r.1 - r.0 >= 0.2 * w))
+        };
+        match panels.iter_mut().find(|(u, ls)| *u == unit && fits(ls)) {
+            Some(p) => p.1.push(line),
+            None => panels.push((unit, vec![line])),
+        }
     }
-    if ![x0, x1, y0 - pad, y1 + pad].iter().all(|v| v.is_finite()) {
-        (x0, x1, y0, y1, pad) = (0.0, 1.0, 0.0, 1.0, 0.0);
+    panels
+}
+
+/// The label of a panel: its series' legends and their unit (`β, α [rad]`).
+fn panel_label(lines: &[Line], unit: &str, given: &str) -> String {
+    let q = if given.trim().is_empty() {
+        lines
+            .iter()
+            .map(|l| l.label.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    } else {
+        given.to_string()
+    };
+    if unit.is_empty() || q.contains('[') {
+        q
+    } else {
+        format!("{q} [{unit}]")
     }
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc(ylabel)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    for (k, (name, pts)) in series.iter().enumerate() {
-        let color = Palette99::pick(k).to_rgba();
-        let finite = envelope(pts, expr::limits::MAX_PLOT_POINTS)
-            .into_iter()
-            .filter(|(x, y)| x.is_finite() && y.is_finite());
-        chart
-            .draw_series(LineSeries::new(finite, color.stroke_width(2)))
-            .map_err(|e| e.to_string())?
-            .label(name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+}
+
+/// The figure of one `[[plot]]` of a scenario: its series against time, in panels by unit
+/// and scale.
+fn scenario_figure(sc: &ScenarioFile, run: &Run, p: &super::format::PlotSpec) -> Result<Figure, String> {
+    let mut series = Vec::new();
+    for (k, s) in p.series.iter().enumerate() {
+        let ev = evaluate(run, s.get_ref(), p.degrees, k)
+            .map_err(|m| format!("[[plot]] {}: {m}", p.file.get_ref()))?;
+        series.push((ev.line, ev.unit));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())?;
-    Ok(())
+    let grouped = group_panels(series);
+    let single = grouped.len() == 1;
+    let panels = grouped
+        .into_iter()
+        .map(|(unit, lines)| Panel {
+            ylabel: panel_label(&lines, &unit, if single { &p.ylabel } else { "" }),
+            lines,
+            notes: vec![],
+            y_range: None,
+        })
+        .collect();
+    let title = if p.title.is_empty() {
+        sc.scenario.title.clone()
+    } else {
+        p.title.clone()
+    };
+    Ok(Figure {
+        title,
+        xlabel: "time t [s]".into(),
+        body: Body::Panels(panels),
+        equal_aspect: false,
+        x_range: None,
+    })
+}
+
+/// Where a scenario's figure comes from, for its caption: `scenario NAME: TITLE (SOURCE)`.
+fn provenance(sc: &ScenarioFile) -> String {
+    let h = &sc.scenario;
+    let mut s = format!("scenario {}", h.name.get_ref());
+    if !h.title.is_empty() {
+        s += &format!(": {}", h.title);
+    }
+    if !h.source.is_empty() {
+        s += &format!(" ({})", h.source);
+    }
+    s
+}
+
+/// The caption of a scenario's figure: what it shows and where it comes from.
+fn caption(fig: &Figure, sc: &ScenarioFile) -> String {
+    let Body::Panels(ps) = &fig.body else {
+        return format!("{} ({}).", fig.title, provenance(sc));
+    };
+    let what: Vec<String> = ps.iter().map(|p| p.ylabel.clone()).collect();
+    let panels = if ps.len() > 1 {
+        format!(", in {} panels sharing the time axis", ps.len())
+    } else {
+        String::new()
+    };
+    format!(
+        "{}: {} against time{panels} ({}).",
+        fig.title,
+        what.join("; "),
+        provenance(sc)
+    )
 }
 
 /// Write `PREFIX/NAME.csv` and every plot as SVG and PNG; returns the files written.
@@ -205,43 +318,44 @@ pub fn write_outputs(
     }
     for p in &sc.plot {
         let p = p.get_ref();
-        let mut series = Vec::new();
-        for s in &p.series {
-            let ys = run.column(s.get_ref()).ok_or_else(|| {
-                format!(
-                    "[[plot]] {}: `{}` is not a state or input; they are {}",
-                    p.file.get_ref(),
-                    s.get_ref(),
-                    run.names.join(", ")
-                )
-            })?;
-            series.push((s.get_ref().clone(), run.t.iter().copied().zip(ys).collect()));
-        }
-        files.extend(figure(
-            out,
-            &format!("{prefix}{name}_{}", p.file.get_ref()),
-            &p.title,
-            "t [s]",
-            &p.ylabel,
-            &series,
-        )?);
+        let fig = scenario_figure(sc, run, p)?;
+        let stem = format!("{prefix}{name}_{}", p.file.get_ref());
+        files.extend(write_figure(out, &stem, &fig, &caption(&fig, sc))?);
     }
     // The path on the plane, to one scale on both axes.
     if let (Some(xs), Some(ys)) = (run.column("X"), run.column("Y")) {
-        files.extend(figure_with(
-            out,
-            &format!("{prefix}{name}_path"),
-            &format!("{name}: path on the plane"),
+        let title = if sc.scenario.title.is_empty() {
+            name.clone()
+        } else {
+            sc.scenario.title.clone()
+        };
+        let mut fig = Figure::single(
+            &format!("Path on the plane: {title}"),
             "X [m]",
             "Y [m]",
-            &[("path".into(), xs.into_iter().zip(ys).collect())],
-            true,
-        )?);
+            vec![Line::new(
+                "path",
+                envelope(
+                    &xs.into_iter().zip(ys).collect::<Vec<_>>(),
+                    expr::limits::MAX_PLOT_POINTS,
+                ),
+                0,
+            )],
+        );
+        fig.equal_aspect = true;
+        let cap = format!(
+            "Path on the plane, Y against X to one scale on both axes, over {} s ({}).",
+            run.t_end,
+            provenance(sc)
+        );
+        files.extend(write_figure(out, &format!("{prefix}{name}_path"), &fig, &cap)?);
     }
     Ok(files)
 }
 
-/// One figure as `STEM.svg` and `STEM.png` (nothing, with a warning, without a font).
+/// One figure as `STEM.svg` and `STEM.png` (nothing, with a warning, without a font): named
+/// series on one panel, their names shown in words; the title is its caption until the
+/// caller registers a better one.
 pub fn figure(
     out: &mut OutDir,
     stem: &str,
@@ -263,32 +377,9 @@ pub fn figure_with(
     series: &[Series],
     equal_aspect: bool,
 ) -> Result<Vec<PathBuf>, String> {
-    use plotters::prelude::*;
-    if !font() {
-        eprintln!("warning: no DejaVu Sans font found: figure {stem} skipped");
-        return Ok(vec![]);
-    }
-    let mut svg = String::new();
-    draw(
-        SVGBackend::with_string(&mut svg, (900, 500)).into_drawing_area(),
-        title,
-        xlabel,
-        ylabel,
-        series,
-        equal_aspect,
-    )?;
-    let svg_path = out.write(&format!("{stem}.svg"), svg.as_bytes())?;
-    let png_path = out.write_with(&format!("{stem}.png"), |tmp| {
-        draw(
-            BitMapBackend::new(tmp, (900, 500)).into_drawing_area(),
-            title,
-            xlabel,
-            ylabel,
-            series,
-            equal_aspect,
-        )
-    })?;
-    Ok(vec![svg_path, png_path])
+    let mut fig = Figure::single(title, xlabel, ylabel, lines_of(series));
+    fig.equal_aspect = equal_aspect;
+    write_figure(out, stem, &fig, title)
 }
 
 #[cfg(test)]

@@ -733,22 +733,33 @@ fn solver(sc: &format::ScenarioFile) -> (Dopri5, closed_loop::Method) {
     (solver, method)
 }
 
-/// Every plotted series is a column of the run.
+/// Every name in a plotted series is a column of the run (an error at the name: the whole
+/// value when the series is the name alone).
 fn check_plots(l: &Loaded, prep: &Prepared) -> Result<(), Diagnostics> {
     for p in &l.sc.plot {
         for series in &p.get_ref().series {
-            if !prep.names.iter().any(|n| n == series.get_ref()) {
-                return Err(l.fail(vec![l
-                    .at(
-                        series.span(),
-                        format!(
-                            "`{}` is not a state, input or controller state of the run",
-                            series.get_ref()
-                        ),
-                    )
-                    .label("nothing to plot")
-                    .help(format!("the columns are {}", prep.names.join(", ")))]));
-            }
+            let Ok(e) = super::plot::series::parse(series.get_ref()) else {
+                continue;
+            };
+            let Some((n, r)) = e
+                .names()
+                .into_iter()
+                .find(|(n, _)| !prep.names.iter().any(|c| c == n))
+            else {
+                continue;
+            };
+            let span = if n == series.get_ref().trim() {
+                series.span()
+            } else {
+                l.inside(series, r)
+            };
+            return Err(l.fail(vec![l
+                .at(
+                    span,
+                    format!("`{n}` is not a state, input or controller state of the run"),
+                )
+                .label("nothing to plot")
+                .help(format!("the columns are {}", prep.names.join(", ")))]));
         }
     }
     Ok(())
