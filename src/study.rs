@@ -14,6 +14,7 @@ pub mod summary;
 
 use crate::output::OutDir;
 use crate::simulate::format::{check_number, check_plain_name, Name, Number};
+use crate::simulate::plot::{Body, Figure, Line};
 use rayon::prelude::*;
 use rollgen_derive::diag::{Diagnostic, Diagnostics, FileId, Sources};
 use serde::Deserialize;
@@ -1215,25 +1216,124 @@ pub fn write_outputs(r: &StudyResult, out: &mut OutDir, prefix: &str) -> Result<
     Ok(files)
 }
 
+/// Are the cases categories rather than samples of a number: none changes a parameter, or
+/// one runs its own base scenario (another controller)? Their `x` is then only their order,
+/// and their trends are bars named by the cases.
+pub fn categorical(file: &StudyFile) -> bool {
+    let cs = || file.cases.iter().map(|c| c.get_ref());
+    cs().all(|c| c.params.is_empty()) || cs().any(|c| c.base.is_some())
+}
+
+/// The abscissa's words without a key of categories (`controller (1 = SMC, 2 = SFIC)` →
+/// `controller`), for a bar chart that names them.
+fn category_label(xl: &str) -> String {
+    match xl.rfind(" (") {
+        Some(k) if xl.ends_with(')') && xl[k..].contains('=') => xl[..k].to_string(),
+        _ => xl.to_string(),
+    }
+}
+
+/// Where a study's figure comes from, for its caption: `study NAME: TITLE (SOURCE)`.
+pub(crate) fn provenance(r: &StudyResult) -> String {
+    let h = &r.file.study;
+    let mut s = format!("study {}", h.name.get_ref());
+    if !h.title.is_empty() {
+        s += &format!(": {}", h.title);
+    }
+    if !h.source.is_empty() {
+        s += &format!(" ({})", h.source);
+    }
+    s
+}
+
+/// A figure of columns over the cases: bars named by the cases when they are categories,
+/// else lines with a marker at each case against their `x`. `series` are (legend, column,
+/// published values instead of rollgen's).
+fn cases_figure(
+    r: &StudyResult,
+    title: &str,
+    xl: &str,
+    ylabel: &str,
+    series: &[(String, String, bool)],
+) -> Figure {
+    let text = crate::simulate::plot::text::display_words;
+    if categorical(&r.file) {
+        let groups = series
+            .iter()
+            .map(|(label, col, published)| {
+                let v = r
+                    .cases
+                    .iter()
+                    .map(|c| case_value(r, c, col, *published).unwrap_or(f64::NAN))
+                    .collect();
+                (text(label), v)
+            })
+            .collect();
+        return Figure {
+            title: title.into(),
+            xlabel: category_label(xl),
+            body: Body::Bars {
+                categories: r.cases.iter().map(|c| c.case.name.clone()).collect(),
+                ylabel: text(ylabel),
+                groups,
+            },
+            equal_aspect: false,
+            x_range: None,
+        };
+    }
+    let lines = series
+        .iter()
+        .enumerate()
+        .map(|(k, (label, col, published))| {
+            let pts = if *published {
+                thesis_points(r, col)
+            } else {
+                points(r, col)
+            };
+            Line::new(text(label), pts, k)
+        })
+        .collect();
+    Figure::single(title, xl, &text(ylabel), lines)
+}
+
+/// A case's value of a column: rollgen's, or the published one.
+fn case_value(r: &StudyResult, c: &CaseResult, col: &str, published: bool) -> Option<f64> {
+    if !published {
+        return c.values.get(col).copied().filter(|v| v.is_finite());
+    }
+    r.file
+        .published
+        .iter()
+        .map(|p| p.get_ref())
+        .find(|p| p.case == c.case.name && p.column == col && p.comparable())
+        .map(|p| p.value)
+}
+
 /// The trend figures: every column against the cases' `x`, the thesis's values beside.
 fn trend_figures(r: &StudyResult, out: &mut OutDir, name: &str, xl: &str) -> Result<Vec<PathBuf>, String> {
     let mut files = Vec::new();
-    // Trends: every column against the cases' abscissa `x`, the thesis's values beside.
     for col in &r.columns {
-        let mut series = vec![("rollgen".to_string(), points(r, col))];
-        let thesis = thesis_points(r, col);
-        if !thesis.is_empty() {
-            series.push(("thesis".to_string(), thesis));
+        let mut series = vec![("rollgen".to_string(), col.clone(), false)];
+        let published = !thesis_points(r, col).is_empty();
+        if published {
+            series.push(("published".to_string(), col.clone(), true));
         }
+        let shown = crate::simulate::plot::text::display_words(col);
+        let title = format!("{}: {shown}", r.file.study.title);
+        let fig = cases_figure(r, &title, xl, col, &series);
+        let how = if categorical(&r.file) {
+            "for each case"
+        } else {
+            "against the cases' abscissa"
+        };
+        let beside = if published {
+            ", the published values beside"
+        } else {
+            ""
+        };
+        let cap = format!("{shown} {how} ({xl}){beside} ({}).", provenance(r));
         let stem = format!("{name}_trend_{}", file_slug(col));
-        files.extend(crate::simulate::figure(
-            out,
-            &stem,
-            &format!("{}: {col}", r.file.study.title),
-            xl,
-            col,
-            &series,
-        )?);
+        files.extend(crate::simulate::write_figure(out, &stem, &fig, &cap)?);
     }
     Ok(files)
 }
@@ -1254,15 +1354,33 @@ fn plot_figures(r: &StudyResult, out: &mut OutDir, name: &str, xl: &str) -> Resu
                     r.columns.join(", ")
                 ));
             }
-            series.push((col.clone(), points(r, col)));
+            series.push((col.clone(), col.clone(), false));
         }
-        files.extend(crate::simulate::figure(
+        let ylabel = if pl.ylabel.is_empty() {
+            pl.columns
+                .iter()
+                .map(|c| c.get_ref().as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        } else {
+            pl.ylabel.clone()
+        };
+        let fig = cases_figure(r, &pl.title, xl, &ylabel, &series);
+        let names: Vec<String> = series
+            .iter()
+            .map(|s| crate::simulate::plot::text::display_words(&s.0))
+            .collect();
+        let cap = format!(
+            "{}: {} over the cases ({xl}) ({}).",
+            pl.title,
+            names.join(", "),
+            provenance(r)
+        );
+        files.extend(crate::simulate::write_figure(
             out,
             &format!("{name}_{}", pl.file.get_ref()),
-            &pl.title,
-            xl,
-            &pl.ylabel,
-            &series,
+            &fig,
+            &cap,
         )?);
     }
     Ok(files)
@@ -1271,31 +1389,28 @@ fn plot_figures(r: &StudyResult, out: &mut OutDir, name: &str, xl: &str) -> Resu
 /// The frequencies figure, when there are a linear frequency column and another frequency
 /// column: every frequency column against the cases' `x`.
 fn frequency_figure(r: &StudyResult, out: &mut OutDir, name: &str, xl: &str) -> Result<Vec<PathBuf>, String> {
-    let mut files = Vec::new();
     // The linear model's nutation frequency next to the simulated peaks (and the thesis's).
     let freq_cols: Vec<&String> = r.columns.iter().filter(|c| c.ends_with("[Hz]")).collect();
-    if freq_cols.iter().any(|c| c.contains("linear")) && freq_cols.len() > 1 {
-        let mut series = Vec::new();
-        for col in &freq_cols {
-            series.push(((*col).clone(), points(r, col)));
-            let thesis = thesis_points(r, col);
-            if !thesis.is_empty() {
-                series.push((format!("thesis: {col}"), thesis));
-            }
-        }
-        files.extend(crate::simulate::figure(
-            out,
-            &format!("{name}_frequencies"),
-            &format!(
-                "{}: linear nutation frequency and simulated peaks",
-                r.file.study.title
-            ),
-            xl,
-            "frequency [Hz]",
-            &series,
-        )?);
+    if !(freq_cols.iter().any(|c| c.contains("linear")) && freq_cols.len() > 1) {
+        return Ok(vec![]);
     }
-    Ok(files)
+    let mut series = Vec::new();
+    for col in &freq_cols {
+        series.push(((*col).clone(), (*col).clone(), false));
+        if !thesis_points(r, col).is_empty() {
+            series.push((format!("published: {col}"), (*col).clone(), true));
+        }
+    }
+    let title = format!(
+        "{}: linear nutation frequency and simulated peaks",
+        r.file.study.title
+    );
+    let fig = cases_figure(r, &title, xl, "frequency [Hz]", &series);
+    let cap = format!(
+        "The linear model's nutation frequency and the spectral peaks of the simulations against the cases' abscissa ({xl}), with the published values where there are any ({}).",
+        provenance(r)
+    );
+    crate::simulate::write_figure(out, &format!("{name}_frequencies"), &fig, &cap)
 }
 
 /// The `[[overlay]]` figures: one state against time, every case a series.
@@ -1303,57 +1418,115 @@ fn overlay_figures(r: &StudyResult, out: &mut OutDir, name: &str) -> Result<Vec<
     let mut files = Vec::new();
     for ov in &r.file.overlay {
         let ov = ov.get_ref();
-        let series: Vec<(String, Vec<(f64, f64)>)> = r
+        let lines = r
             .cases
             .iter()
-            .map(|c| {
-                (
+            .enumerate()
+            .map(|(k, c)| {
+                let pts = c.histories.get(ov.state.get_ref()).cloned().unwrap_or_default();
+                Line::new(
                     c.case.name.clone(),
-                    c.histories.get(ov.state.get_ref()).cloned().unwrap_or_default(),
+                    crate::simulate::outputs::envelope(&pts, expr::limits::MAX_PLOT_POINTS),
+                    k,
                 )
             })
             .collect();
-        files.extend(crate::simulate::figure(
+        let shown = crate::simulate::plot::text::display(ov.state.get_ref(), &|_| false);
+        let ylabel = if ov.ylabel.is_empty() {
+            shown.clone()
+        } else {
+            ov.ylabel.clone()
+        };
+        let title = if ov.title.is_empty() {
+            format!("{}: {shown}", r.file.study.title)
+        } else {
+            ov.title.clone()
+        };
+        let fig = Figure::single(&title, "time t [s]", &ylabel, lines);
+        let cap = format!(
+            "{title}: {shown} against time, one line a case ({}).",
+            provenance(r)
+        );
+        files.extend(crate::simulate::write_figure(
             out,
             &format!("{name}_{}", ov.file.get_ref()),
-            &ov.title,
-            "t [s]",
-            &ov.ylabel,
-            &series,
+            &fig,
+            &cap,
         )?);
     }
     Ok(files)
 }
 
-/// The spectra figures: one per spectrum output, every case a series (up to 100 Hz).
+/// The fraction of a spectrum's energy (the sum of its squared amplitudes) its axis shows:
+/// up to twice the frequency below which this fraction of the energy lies.
+pub const SPECTRUM_ENERGY: f64 = 0.999;
+
+/// The frequency below which [`SPECTRUM_ENERGY`] of the energy of the spectrum lies.
+pub fn energy_frequency(sp: &[(f64, f64)]) -> Option<f64> {
+    let e = |a: f64| if a.is_finite() { a * a } else { 0.0 };
+    let total: f64 = sp.iter().map(|p| e(p.1)).sum();
+    if !(total > 0.0) {
+        return None;
+    }
+    let mut acc = 0.0;
+    sp.iter()
+        .find(|p| {
+            acc += e(p.1);
+            acc >= SPECTRUM_ENERGY * total
+        })
+        .map(|p| p.0)
+}
+
+/// The spectra figures: one per spectrum output, every case a series, the frequency axis up
+/// to twice where [`SPECTRUM_ENERGY`] of the energy lies (at least ten bins).
 fn spectrum_figures(r: &StudyResult, out: &mut OutDir, name: &str) -> Result<Vec<PathBuf>, String> {
     let mut files = Vec::new();
-    // Spectra: one figure per spectrum output, every case a series (up to 100 Hz).
     let n_spec = r.cases.first().map_or(0, |c| c.spectra.len());
     for k in 0..n_spec {
         let state = r.cases[0].spectra[k].0.clone();
-        let series: Vec<(String, Vec<(f64, f64)>)> = r
+        let spectra = || r.cases.iter().filter_map(|c| c.spectra.get(k)).map(|s| &s.1);
+        let df = spectra()
+            .filter_map(|s| s.get(1))
+            .map(|p| p.0)
+            .fold(0.0, f64::max);
+        let top = spectra().filter_map(|s| energy_frequency(s)).fold(0.0, f64::max);
+        let fmax = spectra()
+            .filter_map(|s| s.last())
+            .map(|p| p.0)
+            .fold(0.0, f64::max);
+        let shown_to = (2.0 * top).max(10.0 * df).min(fmax);
+        let lines = r
             .cases
             .iter()
-            .map(|c| {
-                (
-                    c.case.name.clone(),
-                    c.spectra[k]
-                        .1
-                        .iter()
-                        .copied()
-                        .filter(|(f, _)| *f <= 100.0)
-                        .collect(),
-                )
+            .enumerate()
+            .map(|(j, c)| {
+                let pts = c
+                    .spectra
+                    .get(k)
+                    .map(|s| s.1.iter().copied().filter(|p| p.0 <= shown_to).collect())
+                    .unwrap_or_default();
+                Line::new(c.case.name.clone(), pts, j)
             })
             .collect();
-        files.extend(crate::simulate::figure(
+        let shown = crate::simulate::plot::text::display(&state, &|_| false);
+        let title = format!("{}: amplitude spectrum of {shown}", r.file.study.title);
+        let mut fig = Figure::single(
+            &title,
+            "frequency f [Hz]",
+            &format!("amplitude of {shown} (its unit)"),
+            lines,
+        );
+        fig.x_range = (shown_to > 0.0).then_some((0.0, shown_to));
+        let cap = format!(
+            "Single-sided amplitude spectrum of {shown} (Hann window, mean removed), one line a case, up to {shown_to:.3} Hz: twice the frequency below which {} % of every case's energy lies ({}).",
+            100.0 * SPECTRUM_ENERGY,
+            provenance(r)
+        );
+        files.extend(crate::simulate::write_figure(
             out,
             &format!("{name}_spectrum_{state}"),
-            &format!("{}: amplitude spectrum of {state}", r.file.study.title),
-            "frequency [Hz]",
-            "amplitude",
-            &series,
+            &fig,
+            &cap,
         )?);
     }
     Ok(files)

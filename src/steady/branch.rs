@@ -124,101 +124,75 @@ impl Outputs for Branch {
         stem: &str,
         model: &str,
     ) -> Result<Vec<std::path::PathBuf>, String> {
-        use plotters::prelude::*;
-        if !crate::simulate::outputs::font() {
-            eprintln!("warning: no DejaVu Sans font found: figure {stem} skipped");
-            return Ok(vec![]);
-        }
-        let plotted = self.plotted();
-        let k = plotted.as_deref().map(|n| self.index(n));
-        let yname = plotted.unwrap_or_else(|| "largest real part of the eigenvalues [1/s]".into());
-        let title = format!("{model}: steady motions over {}", self.variable);
-        let draw = |root: DrawingArea<_, plotters::coord::Shift>| -> Result<(), String> {
-            draw_branch(self, root, &title, &yname, k)
-        };
-        let mut svg = String::new();
-        draw(SVGBackend::with_string(&mut svg, (900, 500)).into_drawing_area())?;
-        let a = out.write(&format!("{stem}.svg"), svg.as_bytes())?;
-        let b = out.write_with(&format!("{stem}.png"), |tmp| {
-            draw_branch(
-                self,
-                BitMapBackend::new(tmp, (900, 500)).into_drawing_area(),
-                &title,
-                &yname,
-                k,
-            )
-        })?;
-        Ok(vec![a, b])
+        let fig = branch_figure(self, model);
+        let plotted = self.plotted().map_or_else(
+            || "the largest real part of the eigenvalues".to_string(),
+            |n| crate::simulate::plot::text::display(&n, &|_| false),
+        );
+        let cap = format!(
+            "Steady motions of {model} over {}: {plotted} along the branch, solid where the motion is stable and dashed where it is not, with the events (folds, Hopf points, real zeros) marked and named (spec {model}).",
+            crate::simulate::plot::text::display(&self.variable, &|_| false)
+        );
+        crate::simulate::write_figure(out, stem, &fig, &cap)
     }
 }
 
-fn draw_branch<DB: plotters::prelude::DrawingBackend>(
-    b: &Branch,
-    root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
-    title: &str,
-    yname: &str,
-    k: Option<usize>,
-) -> Result<(), String>
-where
-    DB::ErrorType: 'static,
-{
-    use plotters::prelude::*;
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
-    root.fill(&WHITE).map_err(e)?;
-    // The branch with its events in place (a fold is where the curve turns).
+/// The bifurcation diagram as a figure: the branch in runs of one stability, the events as
+/// markers with their names.
+fn branch_figure(b: &Branch, model: &str) -> crate::simulate::plot::Figure {
+    use crate::simulate::plot::{Figure, Line, Marks};
+    let plotted = b.plotted();
+    let k = plotted.as_deref().map(|n| b.index(n));
+    let yname = plotted.map_or_else(
+        || "largest real part of the eigenvalues [1/s]".into(),
+        |n| crate::simulate::plot::text::display(&n, &|_| false),
+    );
     let pts = branch_points(b);
-    let xs: Vec<f64> = pts.iter().map(|p| p.lambda).collect();
     let y_of = |p: &Point| k.map_or_else(|| b.abscissa(p), |k| p.values[k]);
-    let ys: Vec<f64> = pts.iter().map(|p| y_of(p)).collect();
-    let span = axis_span;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(span(&xs), span(&ys))
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc(&b.variable)
-        .y_desc(yname)
-        .draw()
-        .map_err(e)?;
-    let blue = RGBColor(0, 114, 178);
+    let xy: Vec<(f64, f64)> = pts.iter().map(|p| (p.lambda, y_of(p))).collect();
+    let mut lines = Vec::new();
     let mut kk = 0;
     while kk + 1 < pts.len() {
         let s = pts[kk].stable;
         let j = (kk + 1..pts.len())
             .find(|j| pts[*j].stable != s)
             .unwrap_or(pts.len() - 1);
-        let seg: Vec<(f64, f64)> = (kk..=j).map(|i| (xs[i], ys[i])).collect();
-        if s {
-            chart
-                .draw_series(LineSeries::new(seg, blue.stroke_width(2)))
-                .map_err(e)?;
-        } else {
-            chart
-                .draw_series(DashedLineSeries::new(seg, 8, 6, blue.stroke_width(2)))
-                .map_err(e)?;
-        }
+        let mut l = Line::new(if s { "stable" } else { "unstable" }, xy[kk..=j].to_vec(), 0);
+        l.dashed = !s;
+        // A run of few points is still a curve, not samples: no markers on it.
+        l.marks = Marks::Never;
+        lines.push(l);
         kk = j;
     }
-    let red = RGBColor(213, 94, 0);
-    for ev in &b.events {
-        let (x, y) = (ev.point.lambda, y_of(&ev.point));
-        chart
-            .draw_series(std::iter::once(Circle::new((x, y), 5, red.filled())))
-            .map_err(e)?;
-        chart
-            .draw_series(std::iter::once(Text::new(
-                format!("{} {x:.4}", ev.kind.key()),
-                (x, y),
-                ("sans-serif", 14),
-            )))
-            .map_err(e)?;
+    let events: Vec<(f64, f64)> = b
+        .events
+        .iter()
+        .map(|ev| (ev.point.lambda, y_of(&ev.point)))
+        .collect();
+    let mut ev = Line::new("events", events, 1);
+    ev.marks = Marks::Only;
+    lines.push(ev);
+    let var = crate::simulate::plot::text::display(&b.variable, &|_| false);
+    let mut fig = Figure::single(
+        &format!("{model}: steady motions over {var}"),
+        &var,
+        &yname,
+        lines,
+    );
+    if let crate::simulate::plot::Body::Panels(ps) = &mut fig.body {
+        ps[0].notes = b
+            .events
+            .iter()
+            .map(|ev| {
+                (
+                    ev.point.lambda,
+                    y_of(&ev.point),
+                    format!("{} {:.4}", ev.kind.key(), ev.point.lambda),
+                )
+            })
+            .collect();
     }
-    root.present().map_err(e)?;
-    Ok(())
+    fig
 }
 
 /// The branch's points with its events in place.
@@ -229,17 +203,4 @@ fn branch_points(b: &Branch) -> Vec<&Point> {
         pts.extend(b.events.iter().filter(|e| e.after == i).map(|e| &e.point));
     }
     pts
-}
-
-/// An axis range over the values `v`, padded by 5 % (or around a single value).
-fn axis_span(v: &[f64]) -> std::ops::Range<f64> {
-    let (lo, hi) = v
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
-    let pad = if hi > lo {
-        0.05 * (hi - lo)
-    } else {
-        0.5 * lo.abs().max(1.0)
-    };
-    (lo - pad)..(hi + pad)
 }

@@ -357,10 +357,11 @@ pub(super) fn estimate_bytes(file: &super::StudyFile, columns: usize) -> u64 {
     (figures * (110_000 + 100 * n) + tables) as u64
 }
 
-/// Okabe–Ito blue: bars, scatter markers, the cases meeting the criterion.
-const OKABE_BLUE: plotters::style::RGBColor = plotters::style::RGBColor(0x00, 0x72, 0xB2);
-/// Okabe–Ito vermillion: the cases not meeting the criterion.
-const OKABE_VERMILLION: plotters::style::RGBColor = plotters::style::RGBColor(0xD5, 0x5E, 0x00);
+/// Okabe–Ito blue (the shared palette's first colour): bars, scatter markers, the cases
+/// meeting the criterion.
+const OKABE_BLUE: plotters::style::RGBColor = crate::simulate::PALETTE[0];
+/// Okabe–Ito vermillion (the palette's second): the cases not meeting the criterion.
+const OKABE_VERMILLION: plotters::style::RGBColor = crate::simulate::PALETTE[1];
 
 /// A set of markers in one style, with its legend entry.
 struct Group {
@@ -376,10 +377,11 @@ enum Chart {
     Markers(Vec<Group>),
 }
 
-/// One summary figure: its file stem, title, axis labels and what it draws.
+/// One summary figure: its file stem, title, caption, axis labels and what it draws.
 struct Figure {
     stem: String,
     title: String,
+    caption: String,
     xlabel: String,
     ylabel: String,
     chart: Chart,
@@ -468,17 +470,43 @@ where
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(err)?;
     let (xr, yr) = ranges(&f.chart);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(&f.title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
+    // The title in lines that fit (it ran off both edges), the ticks with the digits their
+    // step needs (a column varying in its sixth digit had every tick `1.5708`).
+    let body = crate::simulate::plot::title(&root, &f.title)?;
+    let (fx, fy) = (
+        crate::simulate::plot::tick_format((xr.start, xr.end), 8),
+        crate::simulate::plot::tick_format((yr.start, yr.end), 6),
+    );
+    let text = crate::simulate::plot::text::drawable;
+    let ywidth = [yr.start, yr.end]
+        .iter()
+        .map(|v| fy(v).chars().count())
+        .max()
+        .unwrap_or(4) as u32
+        * 8
+        + 36;
+    let mut chart = ChartBuilder::on(&body)
+        .margin_left(6)
+        .margin_right(24)
+        .margin_top(6)
+        .margin_bottom(4)
+        .x_label_area_size(46)
+        .y_label_area_size(ywidth.clamp(56, 140))
         .build_cartesian_2d(xr, yr)
         .map_err(err)?;
     chart
         .configure_mesh()
-        .x_desc(&f.xlabel)
-        .y_desc(&f.ylabel)
+        .x_labels(8)
+        .y_labels(6)
+        .max_light_lines(0)
+        .bold_line_style(BLACK.mix(0.12))
+        .axis_style(BLACK.mix(0.8))
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 15))
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .x_desc(text(&crate::simulate::plot::text::display_words(&f.xlabel)))
+        .y_desc(text(&crate::simulate::plot::text::display_words(&f.ylabel)))
         .draw()
         .map_err(err)?;
     match &f.chart {
@@ -529,7 +557,9 @@ where
         chart
             .draw_series(g.pts.iter().map(|p| marker(*p)))
             .map_err(err)?
-            .label(g.label.clone())
+            .label(crate::simulate::plot::text::drawable(
+                &crate::simulate::plot::text::display_words(&g.label),
+            ))
             .legend(move |(x, y)| {
                 EmptyElement::at((x + 10, y)) + Circle::new((0, 0), 5, fill) + Circle::new((0, 0), 5, stroke)
             });
@@ -538,8 +568,9 @@ where
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK.mix(0.4))
             .draw()
             .map_err(err)?;
     }
@@ -563,6 +594,7 @@ fn write_figure(out: &mut OutDir, f: &Figure) -> Result<Vec<PathBuf>, String> {
     let png_path = out.write_with(&format!("{}.png", f.stem), |tmp| {
         render(BitMapBackend::new(tmp, (900, 500)).into_drawing_area(), f)
     })?;
+    out.caption(&f.stem, f.caption.clone());
     Ok(vec![svg_path, png_path])
 }
 
@@ -587,6 +619,7 @@ fn distinct_slugs(names: &[String]) -> Vec<String> {
 /// [`MAX_SCATTER_PARAMETERS`] varied parameters, and the stability region.
 fn write_figures(r: &StudyResult, out: &mut OutDir, name: &str) -> Result<Vec<PathBuf>, String> {
     let title = &r.file.study.title;
+    let shown = |n: &str| crate::simulate::plot::text::display_words(n);
     let slugs = distinct_slugs(&r.columns);
     let params = varied_parameters(&r.cases.iter().map(|c| c.case.clone()).collect::<Vec<_>>());
     let pslugs = distinct_slugs(&params);
@@ -597,6 +630,12 @@ fn write_figures(r: &StudyResult, out: &mut OutDir, name: &str) -> Result<Vec<Pa
             figs.push(Figure {
                 stem: format!("{name}.summary_hist_{slug}"),
                 title: format!("{title}: {col} over {} cases", v.len()),
+                caption: format!(
+                    "Histogram of {} over the {} cases that have a value (Sturges' bins) ({}).",
+                    shown(col),
+                    v.len(),
+                    super::provenance(r)
+                ),
                 xlabel: col.clone(),
                 ylabel: "cases".into(),
                 chart: Chart::Bars(histogram_bins(&v)),
@@ -613,6 +652,12 @@ fn write_figures(r: &StudyResult, out: &mut OutDir, name: &str) -> Result<Vec<Pa
             figs.push(Figure {
                 stem: format!("{name}.summary_scatter_{pslug}_{slug}"),
                 title: format!("{title}: {col} against {p}"),
+                caption: format!(
+                    "{} of each case against its value of the parameter {} ({}).",
+                    shown(col),
+                    shown(p),
+                    super::provenance(r)
+                ),
                 xlabel: p.clone(),
                 ylabel: col.clone(),
                 chart: Chart::Markers(vec![Group {
@@ -648,9 +693,18 @@ fn region_figure(r: &StudyResult, params: &[String], name: &str) -> Option<Figur
         }
     }
     let crit = format!("{} ({})", c.name.get_ref(), c.condition());
+    let shown = |n: &str| crate::simulate::plot::text::display_words(n);
     Some(Figure {
         stem: format!("{name}.summary_region"),
         title: format!("{}: {} over {px} and {py}", r.file.study.title, c.name.get_ref()),
+        caption: format!(
+            "The cases at their values of {} and {}: filled where the criterion `{}` ({}) holds, hollow where it does not ({}).",
+            shown(px),
+            shown(py),
+            c.name.get_ref(),
+            shown(&c.condition()),
+            super::provenance(r)
+        ),
         xlabel: px.clone(),
         ylabel: py.clone(),
         chart: Chart::Markers(vec![

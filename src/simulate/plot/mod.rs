@@ -30,8 +30,17 @@ pub struct Line {
     /// Index into [`PALETTE`] (taken modulo its length).
     pub color: usize,
     pub dashed: bool,
+    pub marks: Marks,
+}
+
+/// Where a line has markers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Marks {
+    /// At each point when it has at most [`MAX_MARKED_POINTS`] (samples, not a curve).
+    Auto,
+    Never,
     /// Markers only, no line (a scatter).
-    pub markers_only: bool,
+    Only,
 }
 
 impl Line {
@@ -41,7 +50,14 @@ impl Line {
             pts,
             color,
             dashed: false,
-            markers_only: false,
+            marks: Marks::Auto,
+        }
+    }
+    fn marked(&self) -> bool {
+        match self.marks {
+            Marks::Auto => self.pts.len() <= MAX_MARKED_POINTS,
+            Marks::Never => false,
+            Marks::Only => true,
         }
     }
 }
@@ -268,10 +284,7 @@ fn panel_ranges(f: &Figure, ps: &[Panel], p: &Panel, size: (u32, u32)) -> ((f64,
     let x = match f.x_range {
         Some(r) => axis(Some(r), 0.0),
         None => {
-            let marked = ps
-                .iter()
-                .flat_map(|p| &p.lines)
-                .any(|l| l.markers_only || l.pts.len() <= MAX_MARKED_POINTS);
+            let marked = ps.iter().flat_map(|p| &p.lines).any(Line::marked);
             axis(finite_range(all().map(|p| p.0)), if marked { 0.05 } else { 0.0 })
         }
     };
@@ -604,7 +617,7 @@ where
     DB::ErrorType: 'static,
 {
     let c = color(l.color);
-    if !l.markers_only {
+    if l.marks != Marks::Only {
         for piece in frame.pieces(&l.pts) {
             if l.dashed {
                 for d in dashes(&piece) {
@@ -615,7 +628,7 @@ where
             }
         }
     }
-    if l.markers_only || l.pts.len() <= MAX_MARKED_POINTS {
+    if l.marked() {
         for p in l.pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()) {
             if let Some(q) = frame.inside(*p) {
                 root.draw(&Circle::new(q, 4, c.filled())).map_err(e)?;
@@ -664,8 +677,8 @@ where
     }
     for l in &p.lines {
         let c = color(l.color);
-        let marked = l.markers_only || l.pts.len() <= MAX_MARKED_POINTS;
-        let line = !l.markers_only;
+        let marked = l.marked();
+        let line = l.marks != Marks::Only;
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
             .map_err(e)?
