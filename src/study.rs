@@ -1461,17 +1461,23 @@ fn overlay_figures(r: &StudyResult, out: &mut OutDir, name: &str) -> Result<Vec<
 /// up to twice the frequency below which this fraction of the energy lies.
 pub const SPECTRUM_ENERGY: f64 = 0.999;
 
-/// The frequency below which [`SPECTRUM_ENERGY`] of the energy of the spectrum lies.
-pub fn energy_frequency(sp: &[(f64, f64)]) -> Option<f64> {
-    let e = |a: f64| if a.is_finite() { a * a } else { 0.0 };
-    let total: f64 = sp.iter().map(|p| e(p.1)).sum();
-    if !(total > 0.0) {
+/// The frequency below which [`SPECTRUM_ENERGY`] of the energy of the spectra together lies
+/// (every case's bins in one sum: a case of little energy does not widen the axis).
+pub fn energy_frequency<'a>(spectra: impl Iterator<Item = &'a Vec<(f64, f64)>>) -> Option<f64> {
+    let mut bins: Vec<(f64, f64)> = spectra
+        .flatten()
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .map(|p| (p.0, p.1 * p.1))
+        .collect();
+    bins.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = bins.iter().map(|p| p.1).sum();
+    if !(total > 0.0 && total.is_finite()) {
         return None;
     }
     let mut acc = 0.0;
-    sp.iter()
+    bins.iter()
         .find(|p| {
-            acc += e(p.1);
+            acc += p.1;
             acc >= SPECTRUM_ENERGY * total
         })
         .map(|p| p.0)
@@ -1489,7 +1495,7 @@ fn spectrum_figures(r: &StudyResult, out: &mut OutDir, name: &str) -> Result<Vec
             .filter_map(|s| s.get(1))
             .map(|p| p.0)
             .fold(0.0, f64::max);
-        let top = spectra().filter_map(|s| energy_frequency(s)).fold(0.0, f64::max);
+        let top = energy_frequency(spectra()).unwrap_or(0.0);
         let fmax = spectra()
             .filter_map(|s| s.last())
             .map(|p| p.0)
@@ -1518,7 +1524,7 @@ fn spectrum_figures(r: &StudyResult, out: &mut OutDir, name: &str) -> Result<Vec
         );
         fig.x_range = (shown_to > 0.0).then_some((0.0, shown_to));
         let cap = format!(
-            "Single-sided amplitude spectrum of {shown} (Hann window, mean removed), one line a case, up to {shown_to:.3} Hz: twice the frequency below which {} % of every case's energy lies ({}).",
+            "Single-sided amplitude spectrum of {shown} (Hann window, mean removed), one line a case, up to {shown_to:.3} Hz: twice the frequency below which {} % of the cases' energy lies ({}).",
             100.0 * SPECTRUM_ENERGY,
             provenance(r)
         );

@@ -386,6 +386,94 @@ pub fn figure_with(
 mod tests {
     use super::envelope;
 
+    fn line(pts: &[f64]) -> super::Line {
+        super::Line::new(
+            "l",
+            pts.iter().enumerate().map(|(i, y)| (i as f64, *y)).collect(),
+            0,
+        )
+    }
+
+    #[test]
+    fn series_of_different_scales_or_units_get_their_own_panels() {
+        let group = |s: Vec<(super::Line, &str)>| {
+            let g = super::group_panels(s.into_iter().map(|(l, u)| (l, u.to_string())).collect());
+            g.iter().map(|(u, ls)| (u.clone(), ls.len())).collect::<Vec<_>>()
+        };
+        // β near π/2 and α near 0: both would be flat on one axis.
+        let beta = line(&[1.396, 1.58, 1.571, 1.5708]);
+        let alpha = line(&[0.0, 0.02, 0.01, 0.0]);
+        assert_eq!(
+            group(vec![(beta.clone(), "rad"), (alpha.clone(), "rad")]),
+            [("rad".into(), 1), ("rad".into(), 1)]
+        );
+        // Two angles of one scale share a panel; a rate does not join them.
+        let other = line(&[1.40, 1.45, 1.5, 1.55]);
+        let rate = line(&[1.40, 1.45, 1.5, 1.55]);
+        let g = group(vec![
+            (beta, "rad"),
+            (other, "rad"),
+            (rate, "rad/s"),
+            (alpha, "rad"),
+        ]);
+        assert_eq!(g, [("rad".into(), 2), ("rad/s".into(), 1), ("rad".into(), 1)]);
+        // Constant and empty series do not split a panel of their own scale.
+        let g = group(vec![
+            (line(&[0.0, 0.0]), "m"),
+            (line(&[]), "m"),
+            (line(&[f64::NAN]), "m"),
+        ]);
+        assert_eq!(g, [("m".into(), 3)]);
+    }
+
+    #[test]
+    fn series_expressions_are_checked_where_they_are_written() {
+        let text = "[scenario]\nname = \"s\"\nspec = \"x.toml\"\nduration = 1.0\n[[plot]]\nfile = \"p\"\nseries = [\"beta\", \"beta - * 2\", \"foo(x)\"]\n";
+        let Err(d) = super::super::format::load_text(std::path::Path::new("s.toml"), text.to_string()) else {
+            panic!("bad series accepted");
+        };
+        let at: Vec<_> = d
+            .items
+            .iter()
+            .map(|i| (i.at.clone().unwrap().1, i.message.clone()))
+            .collect();
+        let col = |needle: &str| text.find(needle).unwrap();
+        assert_eq!(at.len(), 2, "{at:?}");
+        // `*` in `"beta - * 2"`, the function name in `"foo(x)"`, at their bytes in the file.
+        assert_eq!(at[0].0, col("* 2")..col("* 2") + 1);
+        assert!(
+            at[0].1.contains("`*` is not part of a series expression"),
+            "{}",
+            at[0].1
+        );
+        assert_eq!(at[1].0, col("foo")..col("foo") + 3);
+        assert!(at[1].1.contains("not a function"));
+        let shown = d.render();
+        assert!(shown.contains("s.toml:7:"), "{shown}");
+    }
+
+    #[test]
+    fn an_unknown_name_in_a_series_is_shown_at_the_name() {
+        let dir = std::env::temp_dir().join(format!("rollgen-series-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let spec = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("model-specs/gyrover_system2.toml");
+        let text = format!(
+            "[scenario]\nname = \"s\"\nspec = {:?}\nduration = 0.1\n[[plot]]\nfile = \"p\"\nseries = [\"beta - nosuch\"]\n",
+            spec.display().to_string()
+        );
+        let path = dir.join("s.toml");
+        std::fs::write(&path, text).unwrap();
+        let Err(e) = crate::simulate::prepare(&path) else {
+            panic!("an unknown column accepted");
+        };
+        std::fs::remove_dir_all(&dir).ok();
+        assert!(e.contains("s.toml:7:19"), "{e}");
+        assert!(
+            e.contains("`nosuch` is not a state, input or controller state of the run"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn the_envelope_keeps_short_series_and_the_extremes_of_long_ones() {
         let short: Vec<(f64, f64)> = (0..100).map(|i| (i as f64, (i as f64).sin())).collect();

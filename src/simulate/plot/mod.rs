@@ -15,6 +15,7 @@ pub mod text;
 use super::outputs::PALETTE;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// A series with at most this many points is drawn with a marker at each point.
 pub const MAX_MARKED_POINTS: usize = 60;
@@ -391,9 +392,15 @@ where
         }
         for (x, y, t) in &p.notes {
             if let Some(px) = frame.inside((*x, *y)) {
-                let style = ("sans-serif", 13).into_font().color(&BLACK);
-                root.draw(&Text::new(text::drawable(t), (px.0 + 7, px.1 + 4), style))
-                    .map_err(e)?;
+                // Right of the point, or left of it near the right edge.
+                let right = px.0 > frame.px.1 - 160;
+                let h = if right { HPos::Right } else { HPos::Left };
+                let style = ("sans-serif", 13)
+                    .into_font()
+                    .color(&BLACK)
+                    .pos(Pos::new(h, VPos::Top));
+                let at = (if right { px.0 - 7 } else { px.0 + 7 }, px.1 + 4);
+                root.draw(&Text::new(text::drawable(t), at, style)).map_err(e)?;
             }
         }
         legend(chart, p, ranges)?;
@@ -675,18 +682,26 @@ where
     if p.lines.len() < 2 {
         return Ok(());
     }
+    let mut seen: Vec<&str> = Vec::new();
     for l in &p.lines {
+        // A label once (a branch is runs of `stable` and `unstable`).
+        if seen.contains(&l.label.as_str()) {
+            continue;
+        }
+        seen.push(&l.label);
         let c = color(l.color);
-        let marked = l.marked();
-        let line = l.marks != Marks::Only;
+        let dot = c.mix(if l.marked() { 1.0 } else { 0.0 }).filled();
+        let bar = c.mix(if l.marks == Marks::Only { 0.0 } else { 1.0 }).filled();
+        let first = if l.dashed { 8 } else { 20 };
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
             .map_err(e)?
             .label(text::drawable(&l.label))
             .legend(move |(x, y)| {
-                let bar = Rectangle::new([(x, y - 1), (x + if line { 20 } else { 0 }, y + 1)], c.filled());
-                let dot = Circle::new((x + 10, y), if marked { 4 } else { 0 }, c.filled());
-                EmptyElement::at((0, 0)) + bar + dot
+                EmptyElement::at((0, 0))
+                    + Rectangle::new([(x, y - 1), (x + first, y + 1)], bar)
+                    + Rectangle::new([(x + 12, y - 1), (x + 20, y + 1)], bar)
+                    + Circle::new((x + 10, y), 4, dot)
             });
     }
     chart
