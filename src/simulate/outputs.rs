@@ -165,7 +165,25 @@ fn evaluate(run: &Run, s: &str, degrees: bool, k: usize) -> Result<Evaluated, St
             run.names.join(", ")
         ));
     }
-    let mut unit = e.unit(&|c| idx(c).and_then(|i| run.units.get(i).cloned()).unwrap_or_default());
+    let unit_of = |c: &str| idx(c).and_then(|i| run.units.get(i).cloned()).unwrap_or_default();
+    // A controller's integral `int_X` is in X's unit times seconds.
+    let unit_of = |c: &str| match (unit_of(c), c.strip_prefix("int_")) {
+        (u, Some(x)) if u.is_empty() && idx(x).is_some() => {
+            let ux = unit_of(x);
+            ux.strip_suffix("/s").map_or_else(
+                || {
+                    if ux.is_empty() {
+                        ux.clone()
+                    } else {
+                        format!("{ux} s")
+                    }
+                },
+                str::to_string,
+            )
+        }
+        (u, _) => u,
+    };
+    let mut unit = e.unit(&unit_of);
     let scale = if degrees && !e.converts() && unit.starts_with("rad") {
         unit = plot::series::to_degrees_unit(&unit);
         180.0 / std::f64::consts::PI

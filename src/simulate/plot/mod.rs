@@ -330,6 +330,7 @@ fn panel_chart<'a, DB: DrawingBackend>(
     (x, y): ((f64, f64), (f64, f64)),
     ylabel: &str,
     xlabel: Option<&str>,
+    ywidth: u32,
 ) -> Result<Chart<'a, DB>, Err>
 where
     DB::ErrorType: 'static,
@@ -341,7 +342,7 @@ where
         .margin_top(6)
         .margin_bottom(4)
         .x_label_area_size(if xlabel.is_some() { 46 } else { 0 })
-        .y_label_area_size(label_width(y, ny))
+        .y_label_area_size(ywidth)
         .build_cartesian_2d(x.0..x.1, y.0..y.1)
         .map_err(e)?;
     let (fx, fy) = (tick_format(x, nx), tick_format(y, ny));
@@ -380,11 +381,19 @@ where
     let empty = [Panel::default()];
     let ps = if ps.is_empty() { &empty[..] } else { ps };
     let areas = body.split_evenly((ps.len(), 1));
-    for (k, (p, area)) in ps.iter().zip(&areas).enumerate() {
+    // One width for every panel's tick labels, so that their time axes line up.
+    let ranges: Vec<_> = ps
+        .iter()
+        .zip(&areas)
+        .map(|(p, a)| {
+            let size = a.dim_in_pixel();
+            panel_ranges(f, ps, p, (size.0.saturating_sub(110), size.1.saturating_sub(56)))
+        })
+        .collect();
+    let ywidth = ranges.iter().map(|r| label_width(r.1, 6)).max().unwrap_or(56);
+    for (k, ((p, area), ranges)) in ps.iter().zip(&areas).zip(ranges).enumerate() {
         let last = k + 1 == ps.len();
-        let size = area.dim_in_pixel();
-        let ranges = panel_ranges(f, ps, p, (size.0.saturating_sub(110), size.1.saturating_sub(56)));
-        let chart = panel_chart(area, ranges, &p.ylabel, last.then_some(f.xlabel.as_str()))?;
+        let chart = panel_chart(area, ranges, &p.ylabel, last.then_some(f.xlabel.as_str()), ywidth)?;
         let frame = Frame::of(&chart, ranges);
         rects.push((frame.px, frame.py));
         for l in &p.lines {

@@ -101,6 +101,10 @@ fn rate_of<'a>(name: &'a str, known: &dyn Fn(&str) -> bool) -> Option<&'a str> {
 /// `d²β/dt²`, words as words, any other name as its symbol. `known` says which names are
 /// columns (so that `thetad` is the rate of `theta` only where `theta` is one, or Greek).
 pub fn display(name: &str, known: &dyn Fn(&str) -> bool) -> String {
+    // A controller's integral of a column (`int_thetad`, integral state feedback).
+    if let Some(x) = name.strip_prefix("int_").filter(|x| known(x)) {
+        return format!("∫{}", display(x, known));
+    }
     if is_words(name) {
         return name.replace('_', " ");
     }
@@ -191,6 +195,7 @@ mod tests {
         // `d` ending a name that is no rate stays.
         assert_eq!(display("speed", &known), "speed");
         assert_eq!(display("critical_torque", &known), "critical torque");
+        assert_eq!(display("int_betad", &|n| n == "betad" || n == "beta"), "∫dβ/dt");
         assert_eq!(display_words("phi overshoot [%]"), "φ overshoot [%]");
         assert_eq!(display_words("gammad final"), "dγ/dt final");
         assert_eq!(
