@@ -1551,3 +1551,56 @@ fn file_slug(col: &str) -> String {
     }
     out.trim_matches('_').to_string()
 }
+
+#[cfg(test)]
+mod figure_tests {
+    use super::*;
+
+    fn file(cases: &str) -> StudyFile {
+        let text = format!("[study]\nname = \"s\"\nbase = \"b.toml\"\n{cases}\n[[output]]\nkind = \"final\"\nstate = \"x\"\n");
+        toml::from_str(&text).unwrap()
+    }
+
+    #[test]
+    fn cases_without_parameters_or_with_their_own_base_are_categories() {
+        let controllers =
+            file("[[case]]\nname = \"SMC\"\nx = 1\n[[case]]\nname = \"SFIC\"\nbase = \"c.toml\"\nx = 2\n");
+        assert!(categorical(&controllers));
+        let own_base = file("[[case]]\nname = \"a\"\nx = 1\nparams = { m = 1.0 }\n[[case]]\nname = \"b\"\nbase = \"c.toml\"\nx = 2\nparams = { m = 2.0 }\n");
+        assert!(categorical(&own_base));
+        let sampled = file("[[case]]\nname = \"a\"\nx = 1\nparams = { m = 1.0 }\n[[case]]\nname = \"b\"\nx = 2\nparams = { m = 2.0 }\n");
+        assert!(!categorical(&sampled));
+        assert_eq!(category_label("controller (1 = SMC, 2 = SFIC)"), "controller");
+        assert_eq!(category_label("slope φ [°]"), "slope φ [°]");
+        assert_eq!(category_label("mass (kg)"), "mass (kg)");
+    }
+
+    #[test]
+    fn the_spectrum_axis_ends_where_the_energy_does() {
+        // All the energy below 3 Hz, a trace of it at 90 Hz: the axis ends near 3 Hz.
+        let sp: Vec<(f64, f64)> = (0..1000)
+            .map(|k| {
+                let f = k as f64 * 0.1;
+                let a = if (2.4..2.8).contains(&f) {
+                    1.0
+                } else if (89.9..90.1).contains(&f) {
+                    1e-3
+                } else {
+                    1e-6
+                };
+                (f, a)
+            })
+            .collect();
+        let f = energy_frequency([sp.clone()].iter()).unwrap();
+        assert!((2.4..=2.8).contains(&f), "{f}");
+        // A case of little energy does not widen it: the bins of all cases are summed.
+        let small: Vec<(f64, f64)> = sp
+            .iter()
+            .map(|p| (p.0, if p.0 > 80.0 { 1e-3 } else { 0.0 }))
+            .collect();
+        let f2 = energy_frequency([sp.clone(), small].iter()).unwrap();
+        assert!(f2 < 3.0, "{f2}");
+        assert_eq!(energy_frequency([vec![(0.0, 0.0), (1.0, f64::NAN)]].iter()), None);
+        assert_eq!(energy_frequency(std::iter::empty()), None);
+    }
+}

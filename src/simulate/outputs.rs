@@ -471,6 +471,61 @@ mod tests {
     }
 
     #[test]
+    fn a_scenarios_figures_have_panels_captions_and_degrees() {
+        assert!(super::font(), "DejaVu Sans is needed");
+        let text = "[scenario]\nname = \"s\"\ntitle = \"Lean on the incline\"\nsource = \"thesis §4.3\"\nspec = \"x.toml\"\nduration = 1.0\n[[plot]]\nfile = \"lean\"\ntitle = \"Lean β̇\"\nseries = [\"beta\", \"alpha\", \"deg(beta) - 90\"]\ndegrees = true\n";
+        let sc = super::super::format::load_text(std::path::Path::new("s.toml"), text.to_string())
+            .unwrap()
+            .sc;
+        let t: Vec<f64> = (0..101).map(|i| i as f64 * 0.01).collect();
+        let run = super::Run {
+            model: None,
+            plant: "m".into(),
+            model_name: "m".into(),
+            note: None,
+            names: ["X", "Y", "alpha", "beta"].map(String::from).to_vec(),
+            units: ["m", "m", "rad", "rad"].map(String::from).to_vec(),
+            rows: t
+                .iter()
+                .map(|t| vec![t.cos(), t.sin(), 0.01 * t, 1.4 + 0.17 * t])
+                .collect(),
+            t,
+            events: vec![],
+            gains: vec![],
+            steps: 0,
+            evaluations: 0,
+            t_end: 1.0,
+            drift: None,
+        };
+        let d = std::env::temp_dir().join(format!("rollgen-figs-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        let mut out = crate::output::OutDir::open(&d, false).unwrap();
+        let files = super::write_outputs(&sc, &run, &mut out, "sim/").unwrap();
+        assert_eq!(files.len(), 5, "{files:?}");
+        let cap = out.caption_of("sim/s_lean").unwrap().to_string();
+        assert!(
+            cap.contains("scenario s: Lean on the incline (thesis §4.3)"),
+            "{cap}"
+        );
+        // β and α in degrees, in two panels; the expression already in degrees is not converted twice.
+        assert!(
+            cap.contains("β [deg]; α [deg]; β − 90 [deg] against time, in 3 panels"),
+            "{cap}"
+        );
+        assert!(cap.contains("deg") && !cap.contains("rad"), "{cap}");
+        assert!(out
+            .caption_of("sim/s_path")
+            .unwrap()
+            .contains("one scale on both axes"));
+        let svg = std::fs::read_to_string(d.join("sim/s_lean.svg")).unwrap();
+        assert!(
+            svg.contains("Lean dβ/dt") && !svg.contains('\u{307}'),
+            "the title without combining dots"
+        );
+        std::fs::remove_dir_all(&d).ok();
+    }
+
+    #[test]
     fn an_unknown_name_in_a_series_is_shown_at_the_name() {
         let dir = std::env::temp_dir().join(format!("rollgen-series-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
