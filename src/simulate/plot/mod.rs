@@ -318,7 +318,8 @@ fn panel_ranges(f: &Figure, ps: &[Panel], p: &Panel, size: (u32, u32)) -> ((f64,
     }
 }
 
-type Chart<'a, DB> = ChartContext<
+/// A chart of two f64 axes.
+pub type Chart<'a, DB> = ChartContext<
     'a,
     DB,
     Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
@@ -426,7 +427,8 @@ pub struct Frame {
 }
 
 impl Frame {
-    fn of<DB: DrawingBackend>(chart: &Chart<'_, DB>, (x, y): ((f64, f64), (f64, f64))) -> Frame {
+    /// The plotting area of `chart`, whose axes span `x` and `y`.
+    pub fn of<DB: DrawingBackend>(chart: &Chart<'_, DB>, (x, y): ((f64, f64), (f64, f64))) -> Frame {
         let (rx, ry) = chart.plotting_area().get_pixel_range();
         Frame {
             x,
