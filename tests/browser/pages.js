@@ -1,7 +1,7 @@
 // The checks every rollgen page must pass in a real browser.
 "use strict";
 const assert = require("assert");
-const { open, nonBackground, samePixels } = require("./lib");
+const { open } = require("./lib");
 
 // Load `file` and check: no console errors, nothing fetched but files, every formula typeset
 // (none failed, as many as the page says it has), every figure loaded, the tables sort, and
@@ -65,25 +65,60 @@ async function checkScenes(page, file) {
   const ids = await page.$$eval(".rollgen-scene", (d) => d.map((x) => x.dataset.scene));
   for (const id of ids) {
     const sel = `.rollgen-scene[data-scene="${id}"]`;
+    // A page with many scenes starts each when it comes near the view.
+    await page.$eval(sel, (d) => d.scrollIntoView({ block: "center" }));
     await page.waitForSelector(`${sel}[data-drawn="1"]`, { timeout: 30000 });
-    const canvas = await page.$(`${sel} canvas`);
-    assert.ok(canvas, `${file}: scene ${id} has no canvas`);
-    await canvas.scrollIntoViewIfNeeded();
+    assert.ok(await page.$(`${sel} canvas`), `${file}: scene ${id} has no canvas`);
     const api = (f, ...a) => page.evaluate(([id, f, a]) => { const s = window.rollgenScenes[id]; return s[f](...a); }, [id, f, a]);
     await api("pause");
     const frames = await page.evaluate((id) => window.rollgenScenes[id].frames, id);
-    const shot = async (t) => { await api("setTime", t); await page.waitForTimeout(150); return canvas.screenshot(); };
-    const a = await shot(0);
-    assert.ok(nonBackground(a) > 500, `${file}: scene ${id} drew ${nonBackground(a)} non-background pixels`);
+    // The canvas read back in the page (scaled to 200 px wide): faster than a screenshot.
+    const pixels = (t) => page.evaluate(([sel, id, t]) => new Promise((done) => {
+      window.rollgenScenes[id].setTime(t);
+      requestAnimationFrame(() => requestAnimationFrame(() => {
+        const c = document.querySelector(sel + " canvas");
+        const w = 200, h = Math.max(1, Math.round(200 * c.height / c.width));
+        const x = document.createElement("canvas"); x.width = w; x.height = h;
+        const g = x.getContext("2d"); g.drawImage(c, 0, 0, w, h);
+        const d = g.getImageData(0, 0, w, h).data;
+        let n = 0; const sum = [];
+        for (let i = 0; i < d.length; i += 4) {
+          if (Math.abs(d[i] - d[0]) + Math.abs(d[i + 1] - d[1]) + Math.abs(d[i + 2] - d[2]) > 24) n++;
+          sum.push(d[i] + d[i + 1] + d[i + 2]);
+        }
+        done({ n, total: w * h, sum });
+      }));
+    }), [sel, id, t]);
+    const a = await pixels(await page.evaluate((id) => window.ROLLGEN_SCENES[id].t[0], id));
+    assert.ok(a.n > a.total / 100, `${file}: scene ${id} drew ${a.n} of ${a.total} pixels off the background`);
     if (frames > 1) {
       const end = await page.evaluate((id) => { const t = window.ROLLGEN_SCENES[id].t; return t[t.length - 1]; }, id);
-      const b = await shot(end);
-      assert.ok(!samePixels(a, b), `${file}: scene ${id} looks the same at t = 0 and t = ${end}`);
-      const play = await page.$(`${sel} button.rs-play`);
-      await play.click();
-      assert.strictEqual(await api("playing"), true, `${file}: scene ${id}: play did not start it`);
-      await play.click();
-      assert.strictEqual(await api("playing"), false, `${file}: scene ${id}: pause did not stop it`);
+      const b = await pixels(end);
+      const changed = a.sum.filter((v, i) => Math.abs(v - b.sum[i]) > 24).length;
+      assert.ok(changed > 0, `${file}: scene ${id} looks the same at its start and at t = ${end}`);
+      // The controls: the time slider moves the scene, the speed select slows it, the
+      // button plays and pauses.
+      const t0 = await page.evaluate((id) => window.ROLLGEN_SCENES[id].t[0], id);
+      await page.$eval(`${sel} input.rs-slider`, (e) => { e.value = "500"; e.dispatchEvent(new Event("input")); });
+      const mid = await api("time");
+      assert.ok(Math.abs(mid - (t0 + end) / 2) <= 1e-6 * Math.max(1, Math.abs(end)), `${file}: scene ${id}: the slider at half way set t = ${mid}`);
+      await page.selectOption(`${sel} select.rs-speed`, "0.25");
+      await api("setTime", t0);
+      // Two clicks in one task (no animation frame between them): play, then pause.
+      const [on, off] = await page.$eval(`${sel} button.rs-play`, (b, id) => {
+        const s = window.rollgenScenes[id];
+        b.click(); const a = s.playing(); b.click(); return [a, s.playing()];
+      }, id);
+      assert.deepStrictEqual([on, off], [true, false], `${file}: scene ${id}: the button did not play then pause`);
+      // Playing advances the time; a paused scene keeps it.
+      await page.$eval(`${sel} button.rs-play`, (b) => b.click());
+      await page.waitForTimeout(300);
+      const moved = await page.$eval(`${sel} button.rs-play`, (b, id) => {
+        const s = window.rollgenScenes[id]; const t = s.time(); if (s.playing()) b.click(); return t;
+      }, id);
+      assert.ok(moved > t0, `${file}: scene ${id}: time did not advance while playing`);
+      await page.waitForTimeout(200);
+      assert.strictEqual(await api("time"), moved, `${file}: scene ${id}: time moved while paused`);
     }
   }
   return ids.length;

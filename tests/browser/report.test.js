@@ -24,7 +24,7 @@ async function reportSnapshots(page) {
   await eq.evaluate((d) => { d.open = true; d.scrollIntoView(); });
   await page.waitForTimeout(200);
   const box = await eq.boundingBox();
-  out.push(compareSnapshot("bicycle-equations", await page.screenshot({ clip: { x: box.x, y: box.y, width: Math.min(box.width, 1200), height: Math.min(box.height, 900) } })));
+  out.push(compareSnapshot("bicycle-equations", await page.screenshot({ clip: { x: Math.round(box.x), y: Math.round(box.y), width: 1100, height: 800 } })));
   const bode = await page.$("figure img[src*='_bode_']");
   if (!bode) throw new Error("index.html shows no Bode plot (an image whose name has _bode_)");
   await bode.scrollIntoViewIfNeeded();
