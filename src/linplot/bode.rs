@@ -90,25 +90,29 @@ pub fn bode_data(m: &Model, o: usize, i: usize) -> Vec<(f64, f64, f64)> {
     pts.iter().zip(ph).map(|(p, d)| (p.0, p.1, d)).collect()
 }
 
-/// The two panels of one Bode plot.
-fn draw<DB: plotters::prelude::DrawingBackend>(
+/// The two panels of one Bode plot; their plotting areas. The frequency axis is
+/// logarithmic: the lines are clipped in `log10 ω`, in which the axis maps linearly to
+/// pixels.
+pub fn draw<DB: plotters::prelude::DrawingBackend>(
     root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     pts: &[(f64, f64, f64)],
-) -> Result<(), String>
+    raster: bool,
+) -> Result<Vec<draw::PixelRect>, String>
 where
     DB::ErrorType: 'static,
 {
     use plotters::prelude::*;
     root.fill(&WHITE).map_err(draw::err)?;
-    let root = root.titled(title, ("sans-serif", 20)).map_err(draw::err)?;
-    let (top, bottom) = root.split_vertically(320);
+    let body = crate::simulate::plot::title(&root, title)?;
     let (w0, w1) = (pts[0].0, pts[pts.len() - 1].0.max(pts[0].0 * 10.0));
-    let panels = [(top, "|H| [dB]", 1usize), (bottom, "phase [°]", 2)];
+    let areas = body.split_evenly((2, 1));
+    let panels = [(&areas[0], "|H| [dB]", 1usize), (&areas[1], "phase [°]", 2)];
+    let mut rects = Vec::new();
     for (k, (area, ylabel, col)) in panels.into_iter().enumerate() {
         let val = |p: &(f64, f64, f64)| if col == 1 { p.1 } else { p.2 };
         let (y0, y1) = draw::bounds(pts.iter().map(val));
-        let mut chart = ChartBuilder::on(&area)
+        let mut chart = ChartBuilder::on(area)
             .margin(10)
             .x_label_area_size(40)
             .y_label_area_size(70)
@@ -122,17 +126,20 @@ where
             .y_label_formatter(&|y| draw::tick_in(*y, y1 - y0))
             .draw()
             .map_err(draw::err)?;
-        let line = pts.iter().map(|p| (p.0, val(p)));
-        chart
-            .draw_series(LineSeries::new(line, draw::colour(k).stroke_width(2)))
-            .map_err(draw::err)?;
+        let ranges = ((w0.log10(), w1.log10()), (y0, y1));
+        let frame = crate::simulate::plot::Frame::at(chart.plotting_area(), ranges);
+        let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.0.log10(), val(p))).collect();
+        draw::line(&root, &frame, &line, k, raster)?;
+        rects.push(frame.rect());
     }
-    root.present().map_err(draw::err)
+    root.present().map_err(draw::err)?;
+    Ok(rects)
 }
 
 /// Every input–output pair's Bode plot of one model.
 pub(crate) fn write(m: &Model, ctx: &Ctx, out: &mut OutDir, pre: &str) -> Result<Vec<PathBuf>, String> {
     let mut files = Vec::new();
+    let known = m.names();
     for (o, oname) in m.outputs.iter().enumerate() {
         for (i, iname) in m.inputs.iter().enumerate() {
             let pts = bode_data(m, o, i);
@@ -144,6 +151,7 @@ pub(crate) fn write(m: &Model, ctx: &Ctx, out: &mut OutDir, pre: &str) -> Result
                 continue;
             }
             let stem = format!("{pre}_bode_{}_{}", part(iname), part(oname));
+            let (iname, oname) = (&draw::name(iname, &known), &draw::name(oname, &known));
             let title = format!("{}: {iname} → {oname}", ctx.stem);
             let zeros = draw::clist(&m.zeros[o][i]);
             let caption = format!(
@@ -154,9 +162,13 @@ pub(crate) fn write(m: &Model, ctx: &Ctx, out: &mut OutDir, pre: &str) -> Result
                 draw::tick(pts[pts.len() - 1].0),
                 draw::clist(&m.poles)
             );
-            files.extend(write_both!(out, &stem, (900, 680), caption, |root| draw(
-                root, &title, &pts
-            ))?);
+            files.extend(write_both!(
+                out,
+                &stem,
+                (900, 680),
+                caption,
+                |root, raster| draw(root, &title, &pts, raster)
+            )?);
         }
     }
     Ok(files)

@@ -1,22 +1,65 @@
-//! What the figures share: the Okabe–Ito palette, writing one drawing as SVG and PNG, the
-//! ranges of axes (equal scales for the complex plane) and tick labels.
+//! What the figures share: the lines drawn through the plot module's clipped stroke in the
+//! shared palette ([`crate::simulate::PALETTE`]), names as the spec's symbols, writing one
+//! drawing as SVG and PNG, the ranges of axes (equal scales for the complex plane) and tick
+//! labels.
 
-use plotters::style::RGBColor;
+use crate::simulate::plot::{self, Frame};
+use crate::simulate::PALETTE;
+use plotters::coord::Shift;
+use plotters::prelude::{DrawingArea, DrawingBackend};
+use plotters::style::{Color, RGBColor};
 
-/// Okabe–Ito, without its yellow: blue, vermillion, bluish green, reddish purple, sky blue,
-/// orange, black.
-pub const PALETTE: [RGBColor; 7] = [
-    RGBColor(0x00, 0x72, 0xB2),
-    RGBColor(0xD5, 0x5E, 0x00),
-    RGBColor(0x00, 0x9E, 0x73),
-    RGBColor(0xCC, 0x79, 0xA7),
-    RGBColor(0x56, 0xB4, 0xE9),
-    RGBColor(0xE6, 0x9F, 0x00),
-    RGBColor(0x00, 0x00, 0x00),
-];
+pub use crate::simulate::plot::{color as colour, PixelRect};
 
-pub fn colour(k: usize) -> RGBColor {
-    PALETTE[k % PALETTE.len()]
+/// Draw `pts` (data coordinates, those of `frame`: a logarithmic axis's values as their
+/// logarithms) two pixels wide in palette colour `k` on `root`, clipped to `frame`'s
+/// plotting area; `raster` for the bitmap back end.
+pub fn line<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    frame: &Frame,
+    pts: &[(f64, f64)],
+    k: usize,
+    raster: bool,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    for piece in frame.pieces(pts) {
+        plot::stroke(root, &piece, colour(k), raster)?;
+    }
+    Ok(())
+}
+
+/// The colour of the complex plane's axes (black at 40 % on white).
+pub const AXIS: RGBColor = RGBColor(153, 153, 153);
+
+/// Draw `pts` one pixel wide in `c` on `root`, clipped to `frame`'s plotting area, each
+/// segment left to right (the bitmap back end draws a right-to-left horizontal line as
+/// nothing).
+pub fn thin<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    frame: &Frame,
+    pts: &[(f64, f64)],
+    c: RGBColor,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    use plotters::prelude::PathElement;
+    for piece in frame.pieces(pts) {
+        for w in piece.windows(2) {
+            let seg = if w[0] <= w[1] { [w[0], w[1]] } else { [w[1], w[0]] };
+            root.draw(&PathElement::new(seg.to_vec(), c.stroke_width(1)))
+                .map_err(err)?;
+        }
+    }
+    Ok(())
+}
+
+/// An input's or output's name as the figures show it (`beta_a` → β_a, `alphad` → dα/dt),
+/// `known` the model's names (a name with `d` appended to one of them is its rate).
+pub fn name(s: &str, known: &[String]) -> String {
+    plot::text::display(s, &|c| known.iter().any(|k| k == c))
 }
 
 /// The colour a fraction `t` ∈ [0, 1] of the way from blue (#0072B2) to vermillion (#D55E00).
@@ -27,21 +70,23 @@ pub fn ramp(t: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-/// Draw with `$draw(root)` into `STEM.svg` and `STEM.png` of size `$size` and register the
+/// Draw with `$draw(root, raster)` (`raster` for the PNG) into `STEM.svg` and `STEM.png` of size `$size` and register the
 /// caption; evaluates to the two paths.
 macro_rules! write_both {
-    ($out:expr, $stem:expr, $size:expr, $caption:expr, |$root:ident| $draw:expr) => {{
+    ($out:expr, $stem:expr, $size:expr, $caption:expr, |$root:ident, $raster:ident| $draw:expr) => {{
         use plotters::prelude::*;
         let stem: &str = $stem;
         let mut svg = String::new();
         {
             let $root = SVGBackend::with_string(&mut svg, $size).into_drawing_area();
+            let $raster = false;
             $draw?;
         }
         let s = $out.write(&format!("{stem}.svg"), svg.as_bytes())?;
         let p = $out.write_with(&format!("{stem}.png"), |tmp| {
             let $root = BitMapBackend::new(tmp, $size).into_drawing_area();
-            $draw
+            let $raster = true;
+            $draw.map(|_| ())
         })?;
         $out.caption(stem, $caption);
         Ok::<Vec<std::path::PathBuf>, String>(vec![s, p])

@@ -42,9 +42,9 @@ where
 {
     use plotters::prelude::*;
     root.fill(&WHITE).map_err(draw::err)?;
-    let root = root.titled(title, ("sans-serif", 20)).map_err(draw::err)?;
+    let body = crate::simulate::plot::title(&root, title)?;
     let build = |x: (f64, f64), y: (f64, f64)| {
-        ChartBuilder::on(&root)
+        ChartBuilder::on(&body)
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(80)
@@ -64,13 +64,9 @@ where
         .y_label_formatter(&|y| draw::tick_in(*y, yr.1 - yr.0))
         .draw()
         .map_err(draw::err)?;
-    let axis = draw::colour(6).mix(0.4);
-    chart
-        .draw_series(LineSeries::new([(xr.0, 0.0), (xr.1, 0.0)], axis))
-        .map_err(draw::err)?;
-    chart
-        .draw_series(LineSeries::new([(0.0, yr.0), (0.0, yr.1)], axis))
-        .map_err(draw::err)?;
+    let frame = crate::simulate::plot::Frame::of(&chart, (xr, yr));
+    draw::thin(&root, &frame, &[(xr.0, 0.0), (xr.1, 0.0)], draw::AXIS)?;
+    draw::thin(&root, &frame, &[(0.0, yr.0), (0.0, yr.1)], draw::AXIS)?;
     chart
         .draw_series(
             pts.iter()
@@ -78,12 +74,13 @@ where
         )
         .map_err(draw::err)?;
     let [first, last] = ends(sw);
+    let par = super::draw::name(&sw.parameter, &[]);
     let (p0, p1) = (sw.points[0].0, sw.points[sw.points.len() - 1].0);
     let (c0, c1) = (draw::ramp(0.0), draw::ramp(1.0));
     chart
         .draw_series(first.iter().map(|p| Circle::new(*p, 7, c0.stroke_width(2))))
         .map_err(draw::err)?
-        .label(format!("start: {} = {}", sw.parameter, draw::tick(p0)))
+        .label(format!("start: {par} = {}", draw::tick(p0)))
         .legend(move |(x, y)| Circle::new((x + 10, y), 6, c0.stroke_width(2)));
     chart
         .draw_series(
@@ -91,7 +88,7 @@ where
                 .map(|p| EmptyElement::at(*p) + Rectangle::new([(-6, -6), (6, 6)], c1.filled())),
         )
         .map_err(draw::err)?
-        .label(format!("end: {} = {}", sw.parameter, draw::tick(p1)))
+        .label(format!("end: {par} = {}", draw::tick(p1)))
         .legend(move |(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], c1.filled()));
     chart
         .configure_series_labels()
@@ -109,26 +106,19 @@ pub(crate) fn write(sw: &Sweep, ctx: &Ctx, out: &mut OutDir, pre: &str) -> Resul
         return Ok(vec![]);
     }
     let stem = format!("{pre}_locus");
+    let par = &draw::name(&sw.parameter, &[]);
     let (p0, p1) = (sw.points[0].0, sw.points[sw.points.len() - 1].0);
     let title = format!(
         "{}: eigenvalues over {} = {}..{}",
         ctx.stem,
-        sw.parameter,
+        par,
         draw::tick(p0),
         draw::tick(p1)
     );
     let mut crossings: Vec<String> = sw
         .crossings
         .iter()
-        .map(|c| {
-            format!(
-                "{} = {:.9} ({} → {})",
-                sw.parameter,
-                c.value,
-                c.from.name(),
-                c.to.name()
-            )
-        })
+        .map(|c| format!("{} = {:.9} ({} → {})", par, c.value, c.from.name(), c.to.name()))
         .collect();
     if crossings.is_empty() {
         crossings.push("none in the range".into());
@@ -137,11 +127,13 @@ pub(crate) fn write(sw: &Sweep, ctx: &Ctx, out: &mut OutDir, pre: &str) -> Resul
         "Root locus of {}: the eigenvalues of A at {} values of {} evenly spaced over {}..{} (the other parameters {}), coloured from blue (start, ○) to vermillion (end, ■); changes of stability: {}",
         ctx.what,
         sw.points.len(),
-        sw.parameter,
+        par,
         draw::tick(p0),
         draw::tick(p1),
         ctx.at.trim_start_matches("at "),
         crossings.join(", ")
     );
-    write_both!(out, &stem, (800, 720), caption, |root| draw(root, &title, sw))
+    write_both!(out, &stem, (800, 720), caption, |root, _raster| draw(
+        root, &title, sw
+    ))
 }

@@ -105,6 +105,11 @@ impl Model {
     pub fn n(&self) -> usize {
         self.a.nrows()
     }
+
+    /// The inputs' and outputs' names.
+    pub fn names(&self) -> Vec<String> {
+        self.inputs.iter().chain(&self.outputs).cloned().collect()
+    }
 }
 
 /// Coefficients (low order first) of `det(sI − M)` from its eigenvalues.

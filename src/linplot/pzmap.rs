@@ -17,8 +17,11 @@ pub fn marks(m: &Model) -> Marks {
     let fin = |z: &nalgebra::Complex<f64>| z.re.is_finite() && z.im.is_finite();
     let poles = m.poles.iter().filter(|z| fin(z)).map(|z| (z.re, z.im)).collect();
     let mut zeros = Vec::new();
+    let known = m.names();
     for (o, oname) in m.outputs.iter().enumerate() {
+        let oname = draw::name(oname, &known);
         for (i, iname) in m.inputs.iter().enumerate() {
+            let iname = draw::name(iname, &known);
             let z: Vec<(f64, f64)> = m.zeros[o][i]
                 .iter()
                 .filter(|z| fin(z))
@@ -43,9 +46,9 @@ where
 {
     use plotters::prelude::*;
     root.fill(&WHITE).map_err(draw::err)?;
-    let root = root.titled(title, ("sans-serif", 20)).map_err(draw::err)?;
+    let body = crate::simulate::plot::title(&root, title)?;
     let build = |x: (f64, f64), y: (f64, f64)| {
-        ChartBuilder::on(&root)
+        ChartBuilder::on(&body)
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(80)
@@ -69,14 +72,10 @@ where
         .y_label_formatter(&|y| draw::tick_in(*y, yr.1 - yr.0))
         .draw()
         .map_err(draw::err)?;
-    let black = draw::colour(6);
-    let axis = black.mix(0.4);
-    chart
-        .draw_series(LineSeries::new([(xr.0, 0.0), (xr.1, 0.0)], axis))
-        .map_err(draw::err)?;
-    chart
-        .draw_series(LineSeries::new([(0.0, yr.0), (0.0, yr.1)], axis))
-        .map_err(draw::err)?;
+    let black = draw::colour(4);
+    let frame = crate::simulate::plot::Frame::of(&chart, (xr, yr));
+    draw::thin(&root, &frame, &[(xr.0, 0.0), (xr.1, 0.0)], draw::AXIS)?;
+    draw::thin(&root, &frame, &[(0.0, yr.0), (0.0, yr.1)], draw::AXIS)?;
     chart
         .draw_series(mk.poles.iter().map(|p| Cross::new(*p, 7, black.stroke_width(2))))
         .map_err(draw::err)?
@@ -107,8 +106,11 @@ pub(crate) fn write(m: &Model, ctx: &Ctx, out: &mut OutDir, pre: &str) -> Result
     let stem = format!("{pre}_pzmap");
     let title = format!("{}: poles and zeros", ctx.stem);
     let mut zs = Vec::new();
+    let known = m.names();
     for (o, oname) in m.outputs.iter().enumerate() {
+        let oname = draw::name(oname, &known);
         for (i, iname) in m.inputs.iter().enumerate() {
+            let iname = draw::name(iname, &known);
             zs.push(format!("{iname} → {oname}: {}", draw::clist(&m.zeros[o][i])));
         }
     }
@@ -123,5 +125,7 @@ pub(crate) fn write(m: &Model, ctx: &Ctx, out: &mut OutDir, pre: &str) -> Result
         ctx.at,
         draw::clist(&m.poles)
     );
-    write_both!(out, &stem, (800, 720), caption, |root| draw(root, &title, &mk))
+    write_both!(out, &stem, (800, 720), caption, |root, _raster| draw(
+        root, &title, &mk
+    ))
 }

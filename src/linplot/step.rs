@@ -69,7 +69,7 @@ pub fn dc_gain(m: &Model) -> Option<DMatrix<f64>> {
 /// the fastest-growing mode (cut later at a bound); 6 / the smallest nonzero |pole| or 10 s
 /// when nothing else decides. Steps: about 0.2 / |fastest pole| each, 1000 to 100000 (drawn
 /// as the envelope of 4000 points, so a fast oscillation shows as its band, not aliased).
-fn horizon(m: &Model) -> (f64, usize, String) {
+pub(super) fn horizon(m: &Model) -> (f64, usize, String) {
     let eps = control::margin(&m.a);
     let sigma = m.poles.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
     let slow = m
@@ -130,7 +130,7 @@ fn horizon(m: &Model) -> (f64, usize, String) {
 
 /// An unstable response cut where some |y| first exceeds 1000 times the largest |y| of the
 /// first e-folding time `1/σ`; the time of the cut, if any.
-fn cut(st: &mut Step, sigma: f64) -> Option<f64> {
+pub(super) fn cut(st: &mut Step, sigma: f64) -> Option<f64> {
     let early = st.t.iter().take_while(|t| **t <= 1.0 / sigma).count().max(2);
     let peak =
         st.y.iter()
@@ -147,23 +147,25 @@ fn cut(st: &mut Step, sigma: f64) -> Option<f64> {
     st.t.last().copied()
 }
 
-/// One step response: the response and, for a stable model, the final value.
-fn draw<DB: plotters::prelude::DrawingBackend>(
+/// One step response: the response and, for a stable model, the final value; the plotting
+/// area.
+pub fn draw<DB: plotters::prelude::DrawingBackend>(
     root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     ylabel: &str,
     pts: &[(f64, f64)],
     fin: Option<f64>,
-) -> Result<(), String>
+    raster: bool,
+) -> Result<draw::PixelRect, String>
 where
     DB::ErrorType: 'static,
 {
     use plotters::prelude::*;
     root.fill(&WHITE).map_err(draw::err)?;
+    let body = crate::simulate::plot::title(&root, title)?;
     let t1 = pts.last().map_or(1.0, |p| p.0).max(1e-300);
     let (y0, y1) = draw::bounds(pts.iter().map(|p| p.1).chain(fin).chain([0.0]));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
+    let mut chart = ChartBuilder::on(&body)
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(80)
@@ -177,29 +179,37 @@ where
         .y_label_formatter(&|y| draw::tick_in(*y, y1 - y0))
         .draw()
         .map_err(draw::err)?;
-    let c0 = draw::colour(0);
+    let frame = crate::simulate::plot::Frame::of(&chart, ((0.0, t1), (y0, y1)));
     let drawn = crate::simulate::outputs::envelope(pts, 4000);
+    draw::line(&root, &frame, &drawn, 0, raster)?;
+    if let Some(f) = fin {
+        draw::line(&root, &frame, &[(0.0, f), (t1, f)], 1, raster)?;
+    }
+    let (c0, c1) = (draw::colour(0), draw::colour(1));
+    let bar = |c: RGBColor| move |(x, y): (i32, i32)| Rectangle::new([(x, y), (x + 20, y + 1)], c.filled());
+    let none = || std::iter::empty::<Circle<(f64, f64), i32>>();
     chart
-        .draw_series(LineSeries::new(drawn, c0.stroke_width(2)))
+        .draw_series(none())
         .map_err(draw::err)?
         .label("step response")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c0.stroke_width(2)));
-    if let Some(f) = fin {
-        let c1 = draw::colour(1);
+        .legend(bar(c0));
+    if fin.is_some() {
         chart
-            .draw_series(LineSeries::new([(0.0, f), (t1, f)], c1.stroke_width(1)))
+            .draw_series(none())
             .map_err(draw::err)?
             .label("final value −CA⁻¹B + D")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c1.stroke_width(1)));
+            .legend(bar(c1));
     }
     chart
         .configure_series_labels()
         .position(draw::legend_corner(pts, (0.0, t1), (y0, y1)))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK.mix(0.4))
         .draw()
         .map_err(draw::err)?;
-    root.present().map_err(draw::err)
+    root.present().map_err(draw::err)?;
+    Ok(frame.rect())
 }
 
 /// What a step response's caption says about the model's stability and its final values.
@@ -225,6 +235,16 @@ fn stability_note(m: &Model, dc: &Option<DMatrix<f64>>, cut_at: Option<f64>, o: 
     }
 }
 
+/// The ordinate of a step response of the output shown as `y`: `δβ (deviation)`, or
+/// `δ(dα/dt) (deviation)` for a rate.
+fn deviation(y: &str) -> String {
+    if y.contains(['/', ' ']) {
+        format!("δ({y}) (deviation)")
+    } else {
+        format!("δ{y} (deviation)")
+    }
+}
+
 /// Every input–output pair's step response of one model.
 pub(crate) fn write(m: &Model, ctx: &Ctx, out: &mut OutDir, pre: &str) -> Result<Vec<PathBuf>, String> {
     if m.outputs.is_empty() || m.inputs.is_empty() {
@@ -237,6 +257,7 @@ pub(crate) fn write(m: &Model, ctx: &Ctx, out: &mut OutDir, pre: &str) -> Result
     let sigma = m.poles.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
     let stable = sigma < -eps;
     let mut files = Vec::new();
+    let known = m.names();
     for (i, iname) in m.inputs.iter().enumerate() {
         let mut st = step_response(m, i, h, steps);
         let cut_at = if sigma > eps { cut(&mut st, sigma) } else { None };
@@ -244,6 +265,7 @@ pub(crate) fn write(m: &Model, ctx: &Ctx, out: &mut OutDir, pre: &str) -> Result
             let pts: Vec<(f64, f64)> = st.t.iter().copied().zip(st.y[o].iter().copied()).collect();
             let fin = dc.as_ref().filter(|_| stable).map(|g| g[(o, i)]);
             let stem = format!("{pre}_step_{}_{}", part(iname), part(oname));
+            let (iname, oname) = (&draw::name(iname, &known), &draw::name(oname, &known));
             let title = format!("{}: {oname} after a unit step of {iname}", ctx.stem);
             let caption = format!(
                 "Step response of {oname} to a unit step of {iname} from the zero state, of {}, {}; exact at the samples (matrix exponential of [[A, B], [0, 0]] h, h = {} s); horizon {why}; {}",
@@ -252,10 +274,14 @@ pub(crate) fn write(m: &Model, ctx: &Ctx, out: &mut OutDir, pre: &str) -> Result
                 draw::tick(h),
                 stability_note(m, &dc, cut_at, o, i)
             );
-            let ylabel = format!("δ{oname} (deviation)");
-            files.extend(write_both!(out, &stem, (900, 500), caption, |root| draw(
-                root, &title, &ylabel, &pts, fin
-            ))?);
+            let ylabel = deviation(oname);
+            files.extend(write_both!(
+                out,
+                &stem,
+                (900, 500),
+                caption,
+                |root, raster| draw(root, &title, &ylabel, &pts, fin, raster)
+            )?);
         }
     }
     Ok(files)

@@ -375,7 +375,7 @@ fn linplot_writes_captioned_deterministic_figures() {
     assert!(o2
         .caption_of("disk_ground_lean_locus")
         .unwrap()
-        .contains("Omega0 = 4.38582"));
+        .contains("Ω_0 = 4.38582"));
     drop((o1, o2));
     let _ = (std::fs::remove_dir_all(&d1), std::fs::remove_dir_all(&d2));
 }
@@ -408,4 +408,90 @@ fn linplot_numeric_zeros_of_a_dag_model_agree_with_the_exact_ones() {
         }
     }
     assert!(checked >= 6, "{checked}");
+}
+
+/// Is the pixel at (x, y) of an RGB image `w` wide (mostly) palette colour `k`?
+fn is_colour(rgb: &[u8], w: u32, (x, y): (i32, i32), k: usize) -> bool {
+    let i = 3 * (y as usize * w as usize + x as usize);
+    let c = draw::colour(k);
+    let d = (rgb[i] as i32 - c.0 as i32).abs()
+        + (rgb[i + 1] as i32 - c.1 as i32).abs()
+        + (rgb[i + 2] as i32 - c.2 as i32).abs();
+    d < 90
+}
+
+/// The pixels of palette colours `ks` outside every rectangle of `rects` (widened by the
+/// two-pixel stroke's extra pixel).
+fn coloured_outside(rgb: &[u8], size: (u32, u32), rects: &[draw::PixelRect], ks: &[usize]) -> usize {
+    let mut n = 0;
+    for y in 0..size.1 as i32 {
+        for x in 0..size.0 as i32 {
+            let near = rects
+                .iter()
+                .any(|r| x >= r.0 .0 - 1 && x <= r.0 .1 + 1 && y >= r.1 .0 - 1 && y <= r.1 .1 + 1);
+            if !near && ks.iter().any(|k| is_colour(rgb, size.0, (x, y), *k)) {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+#[test]
+fn linplot_lines_stay_inside_their_plotting_areas_without_gaps() {
+    use plotters::prelude::*;
+    assert!(crate::simulate::outputs::font(), "the tests need DejaVu Sans");
+    // A sharp resonance (ζ = 5e-5): the magnitude spikes up and back down at ω = 10.
+    let m = msd(1.0, 0.001, 100.0);
+    let pts = bode::bode_data(&m, 0, 0);
+    let size = (900, 680);
+    let mut rgb = vec![0u8; (size.0 * size.1 * 3) as usize];
+    let area = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+    let rects = bode::draw(area, "u → x", &pts, true).unwrap();
+    assert_eq!(rects.len(), 2);
+    assert_eq!(coloured_outside(&rgb, size, &rects, &[0, 1]), 0);
+    // No gap: every column of each panel holds some of its line.
+    for (k, ((x0, x1), (y0, y1))) in rects.iter().enumerate() {
+        assert!(x1 - x0 > 500 && y1 - y0 > 150, "{rects:?}");
+        let gaps: Vec<i32> = (x0 + 1..*x1)
+            .filter(|x| !(*y0..=*y1).any(|y| is_colour(&rgb, size.0, (*x, y), k)))
+            .collect();
+        assert!(gaps.is_empty(), "panel {k}: columns without the line: {gaps:?}");
+    }
+    // A lightly damped step response drawn as its envelope (a zigzag of sharp reversals:
+    // plotters' wide stroke drew thousands of pixels outside here), with its final value;
+    // an unstable model's (poles ±2), cut at the blow-up.
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 4.0, 0.0]);
+    let (b, c) = (
+        DMatrix::from_row_slice(2, 1, &[0.0, 1.0]),
+        DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
+    );
+    let unstable = Model::new(
+        [a, b, c, DMatrix::zeros(1, 1)],
+        vec!["u".into()],
+        vec!["x".into()],
+    )
+    .unwrap();
+    for (m, sigma, fin) in [
+        (msd(1.0, 0.01, 100.0), None, Some(0.01)),
+        (unstable, Some(2.0), None),
+    ] {
+        let (t, steps, _) = step::horizon(&m);
+        let mut st = step_response(&m, 0, t / steps as f64, steps);
+        if let Some(s) = sigma {
+            assert!(step::cut(&mut st, s).is_some());
+        }
+        let pts: Vec<(f64, f64)> = st.t.iter().copied().zip(st.y[0].iter().copied()).collect();
+        let size = (900, 500);
+        let mut rgb = vec![0u8; (size.0 * size.1 * 3) as usize];
+        let area = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        let rect = step::draw(area, "x after a step of u", "δx", &pts, fin, true).unwrap();
+        assert_eq!(coloured_outside(&rgb, size, &[rect], &[0, 1]), 0, "{sigma:?}");
+        let ((x0, x1), (y0, y1)) = rect;
+        let inside = (x0..=x1)
+            .flat_map(|x| (y0..=y1).map(move |y| (x, y)))
+            .filter(|p| is_colour(&rgb, size.0, *p, 0))
+            .count();
+        assert!(inside > 500, "{inside} pixels of the line");
+    }
 }

@@ -428,14 +428,27 @@ pub struct Frame {
 
 impl Frame {
     /// The plotting area of `chart`, whose axes span `x` and `y`.
-    pub fn of<DB: DrawingBackend>(chart: &Chart<'_, DB>, (x, y): ((f64, f64), (f64, f64))) -> Frame {
-        let (rx, ry) = chart.plotting_area().get_pixel_range();
+    pub fn of<DB: DrawingBackend>(chart: &Chart<'_, DB>, ranges: ((f64, f64), (f64, f64))) -> Frame {
+        Frame::at(chart.plotting_area(), ranges)
+    }
+    /// The plotting area `area` of any coordinates mapped linearly to pixels, whose axes span
+    /// `x` and `y` in those coordinates (for a logarithmic axis, the logarithms of its ends:
+    /// the points given to [`Frame::pieces`] then carry the logarithms too).
+    pub fn at<DB: DrawingBackend, CT: plotters::coord::CoordTranslate>(
+        area: &DrawingArea<DB, CT>,
+        (x, y): ((f64, f64), (f64, f64)),
+    ) -> Frame {
+        let (rx, ry) = area.get_pixel_range();
         Frame {
             x,
             y,
             px: (rx.start, rx.end - 1),
             py: (ry.start, ry.end - 1),
         }
+    }
+    /// The plotting area's pixels.
+    pub fn rect(&self) -> PixelRect {
+        (self.px, self.py)
     }
     /// The pixel of a point inside the data ranges (nothing outside).
     fn to_px(&self, (x, y): (f64, f64)) -> (i32, i32) {
