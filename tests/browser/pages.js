@@ -65,8 +65,10 @@ async function checkScenes(page, file) {
   const ids = await page.$$eval(".rollgen-scene", (d) => d.map((x) => x.dataset.scene));
   for (const id of ids) {
     const sel = `.rollgen-scene[data-scene="${id}"]`;
-    // A page with many scenes starts each when it comes near the view.
+    // A page with many scenes starts each with the button in its place.
     await page.$eval(sel, (d) => d.scrollIntoView({ block: "center" }));
+    const start = await page.$(`${sel} button.rs-start`);
+    if (start) await start.click();
     await page.waitForSelector(`${sel}[data-drawn="1"]`, { timeout: 30000 });
     assert.ok(await page.$(`${sel} canvas`), `${file}: scene ${id} has no canvas`);
     const api = (f, ...a) => page.evaluate(([id, f, a]) => { const s = window.rollgenScenes[id]; return s[f](...a); }, [id, f, a]);

@@ -26,7 +26,8 @@
       '.rollgen-scene .rs-time{font-family:"DejaVu Sans Mono",Menlo,monospace;white-space:nowrap}' +
       '.rollgen-scene .rs-label{position:absolute;left:0.5rem;top:0.4rem;font-size:0.8rem;color:#333;pointer-events:none}' +
       '.rollgen-scene details.rs-notes{position:absolute;right:0.5rem;top:0.4rem;max-width:45%;font-size:0.78rem;background:rgba(255,255,255,0.85);padding:0.2rem 0.4rem}' +
-      '.rollgen-scene .rs-failed{padding:1rem;color:#8a1c1c}';
+      '.rollgen-scene .rs-failed{padding:1rem;color:#8a1c1c}' +
+      '.rollgen-scene .rs-start{position:absolute;left:50%;top:50%;transform:translate(-50%,-50%);font-size:1rem;padding:0.6rem 1.2rem;cursor:pointer}';
     document.head.appendChild(s);
   }
 
@@ -557,7 +558,10 @@
     this.mouse();
     this.resize();
     this.dist0 = this.orbit.dist;
-    if (window.ResizeObserver) new ResizeObserver(function () { self.resize(); }).observe(this.view);
+    if (window.ResizeObserver) {
+      this.ro = new ResizeObserver(function () { self.resize(); });
+      this.ro.observe(this.view);
+    }
     function loop(now) { if (self.stopped) return; self.frame(now, false); requestAnimationFrame(loop); }
     this.frame(performance.now(), true);
     requestAnimationFrame(loop);
@@ -582,7 +586,16 @@
   Viewer.prototype.stop = function () {
     this.stopped = true;
     this.running = false;
+    if (this.scene) {
+      this.scene.traverse(function (o) {
+        if (o.geometry) o.geometry.dispose();
+        if (o.material) [].concat(o.material).forEach(function (m) { m.dispose(); });
+      });
+    }
     if (this.renderer) { this.renderer.dispose(); this.renderer.forceContextLoss(); }
+    if (this.ro) this.ro.disconnect();
+    this.scene = this.renderer = this.ro = null;
+    viewers.delete(this.div);
     while (this.div.firstChild) this.div.removeChild(this.div.firstChild);
     this.div.removeAttribute('data-drawn');
   };
@@ -609,25 +622,40 @@
     }
   }
 
-  // Scenes start when they come near the view and stop when they leave it, when there are
-  // more than a few on the page; a page with few starts them all at once.
-  var EAGER = 4;
+  // A page with many scenes (a report has one per simulation) starts each when asked, with
+  // a button in its place, and keeps at most ALIVE drawing: a browser keeps only so many
+  // WebGL contexts, and each costs memory. A page with few starts them all at once.
+  var EAGER = 4, ALIVE = 3, alive = [];
+
+  function start(div) {
+    var v = viewers.get(div);
+    if (v && !v.stopped) return;
+    while (alive.length >= ALIVE) {
+      var old = alive.shift();
+      old.stop();
+      poster(old.div);
+    }
+    while (div.firstChild) div.removeChild(div.firstChild);
+    setup(div);
+    v = viewers.get(div);
+    if (v && !v.stopped) alive.push(v);
+  }
+
+  function poster(div) {
+    var b = el('button', 'rs-start', '\u25B6 show the 3-D view');
+    b.type = 'button';
+    b.addEventListener('click', function () { start(div); });
+    div.appendChild(b);
+    div.setAttribute('data-drawn', 'waiting');
+  }
 
   function all() {
     addStyle();
     var divs = document.querySelectorAll('div.rollgen-scene[data-scene]');
-    if (divs.length <= EAGER || !window.IntersectionObserver) {
-      for (var i = 0; i < divs.length; i++) setup(divs[i]);
-      return;
+    for (var i = 0; i < divs.length; i++) {
+      if (divs.length <= EAGER) setup(divs[i]);
+      else poster(divs[i]);
     }
-    var io = new IntersectionObserver(function (entries) {
-      entries.forEach(function (e) {
-        var v = viewers.get(e.target);
-        if (e.isIntersecting && (!v || v.stopped)) setup(e.target);
-        else if (!e.isIntersecting && v && !v.stopped) v.stop();
-      });
-    }, { rootMargin: '300px 0px' });
-    for (var j = 0; j < divs.length; j++) io.observe(divs[j]);
   }
 
   if (document.readyState === 'loading') document.addEventListener('DOMContentLoaded', all);
