@@ -150,6 +150,10 @@ enum Cmd {
         /// root locus over the swept parameter. E.g. --plots figs.
         #[arg(long, value_name = "DIR")]
         plots: Option<PathBuf>,
+        /// Write DIR/index.html: the linear models typeset (KaTeX, bundled: it opens from the
+        /// file system), the analysis, and the plots of --plots, into DIR. E.g. --html page.
+        #[arg(long, value_name = "DIR", conflicts_with = "plots")]
+        html: Option<PathBuf>,
         /// Sweep even when the sweep is estimated to take over 60 s (MAX_WALL_SECONDS).
         #[arg(long)]
         allow_long: bool,
@@ -583,6 +587,7 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             sweep,
             points,
             plots,
+            html,
             allow_long,
             poles,
             lqr,
@@ -598,7 +603,7 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             q_diag,
             r_diag,
         }
-        .run(&spec, allow_long, plots.as_deref(), io),
+        .run(&spec, allow_long, plots.as_deref(), html.as_deref(), io),
         Cmd::Check { specs, errata } => check(&specs, errata, io),
     }
 }
@@ -743,9 +748,20 @@ fn print_and_write_study(
     io: &mut Io,
 ) -> Result<(), String> {
     put!(io.out, "{}", crate::study::markdown(r));
-    for f in crate::study::write_outputs(r, dir, "")? {
+    let files = crate::study::write_outputs(r, dir, "")?;
+    for f in &files {
         putln!(io.out, "wrote {}", f.display());
     }
+    let root = dir.root().to_path_buf();
+    let md = crate::study::markdown(r)
+        + "\n"
+        + &crate::study::summary::report_markdown(r)
+        + &figure_links(&files, &root);
+    let title = r.file.study.name.get_ref().clone();
+    let html = crate::html::report::markdown_page(&title, &md, &|s| dir.caption_of(s).map(str::to_string));
+    crate::html::write_assets(dir)?;
+    let page = dir.write(&format!("{title}.html"), html.as_bytes())?;
+    putln!(io.out, "wrote {}", page.display());
     Ok(())
 }
 
@@ -817,6 +833,22 @@ fn view(
     Ok(())
 }
 
+/// `simulate`'s page, `DIR/NAME.html`: the run's section with its figures and 3-D scene.
+fn simulate_page(
+    sc: &crate::simulate::ScenarioFile,
+    run: &crate::simulate::Run,
+    files: &[PathBuf],
+    scene: Option<&Path>,
+    dir: &mut crate::output::OutDir,
+) -> Result<PathBuf, String> {
+    let name = sc.scenario.name.get_ref();
+    let root = dir.root().to_path_buf();
+    let md = format!("# {name}\n\n") + &crate::simulate::section::markdown(sc, run, files, &root, scene);
+    let html = crate::html::report::markdown_page(name, &md, &|s| dir.caption_of(s).map(str::to_string));
+    crate::html::write_assets(dir)?;
+    dir.write(&format!("{name}.html"), html.as_bytes())
+}
+
 /// `rollgen simulate`: run one scenario, write its outputs and print a summary of the run.
 fn simulate(
     scenario: &Path,
@@ -840,18 +872,15 @@ fn simulate(
         putln!(io.err, "{n}");
     }
     let mut files = crate::simulate::write_outputs(&sc, &run, &mut dir, "")?;
-    match crate::simulate::scene(scenario, &run) {
-        Ok(scene) => {
-            let name = sc.scenario.name.get_ref();
-            files.push(crate::scene::write_scene(
-                &mut dir,
-                &format!("{name}.scene.js"),
-                name,
-                &scene,
-            )?);
+    let scene = match crate::simulate::section::write_scene(scenario, &sc, &run, &mut dir, "") {
+        Ok(p) => Some(p),
+        Err(e) => {
+            putln!(io.err, "note: no 3-D scene of this run: {e}");
+            None
         }
-        Err(e) => putln!(io.err, "note: no 3-D scene of this run: {e}"),
-    }
+    };
+    files.extend(scene.clone());
+    files.push(simulate_page(&sc, &run, &files, scene.as_deref(), &mut dir)?);
     putln!(
         io.out,
         "{}: {} to t = {:.3} s in {} steps ({} evaluations)",
@@ -943,10 +972,21 @@ struct AnalyzeArgs {
 
 impl AnalyzeArgs {
     /// `rollgen analyze`: the analyses of one spec's linear models, with sweeps and designs.
-    fn run(self, spec: &Path, allow_long: bool, plots: Option<&Path>, io: &mut Io) -> Result<(), String> {
+    fn run(
+        self,
+        spec: &Path,
+        allow_long: bool,
+        plots: Option<&Path>,
+        html: Option<&Path>,
+        io: &mut Io,
+    ) -> Result<(), String> {
         crate::cost::allow_long(allow_long);
         let opts = self.options()?;
-        put!(io.out, "{}", crate::analyze_with_plots(spec, &opts, plots)?);
+        let text = crate::analyze_with_pages(spec, &opts, html.or(plots), html.is_some())?;
+        put!(io.out, "{text}");
+        if let Some(d) = html {
+            putln!(io.err, "wrote {}", d.join("index.html").display());
+        }
         Ok(())
     }
 

@@ -246,6 +246,17 @@ pub fn analyze(spec: &Path, o: &AnalyzeOptions) -> Result<String, String> {
 /// (`linplot`: Bode plots, step responses, pole–zero maps, and the root locus over the sweep
 /// when there is one) written into `DIR`.
 pub fn analyze_with_plots(spec: &Path, o: &AnalyzeOptions, plots: Option<&Path>) -> Result<String, String> {
+    analyze_with_pages(spec, o, plots, false)
+}
+
+/// [`analyze_with_plots`]; with `html`, also `DIR/index.html` (the models typeset, the
+/// analysis, the plots) and its assets in the plots' folder.
+pub fn analyze_with_pages(
+    spec: &Path,
+    o: &AnalyzeOptions,
+    plots: Option<&Path>,
+    html: bool,
+) -> Result<String, String> {
     use rollgen_derive::{control, linear_report as lr};
     let (mut sys, eqs) = rollgen_derive::derive_file(spec).map_err(|d| d.render())?;
     let la = rollgen_derive::analyze(&mut sys, &eqs).map_err(|d| d.render())?;
@@ -288,7 +299,17 @@ pub fn analyze_with_plots(spec: &Path, o: &AnalyzeOptions, plots: Option<&Path>)
     if let Some(dir) = plots {
         let mut out = output::OutDir::open(dir, false).map_err(|e| e.replacen("--out", "--plots", 1))?;
         let sw: Vec<Option<&rollgen_derive::control::Sweep>> = sweeps.iter().map(Some).collect();
-        linplot::write(&sys, &la, &mut out, "", &o.params, &sw)?;
+        let files = linplot::write(&sys, &la, &mut out, "", &o.params, &sw)?;
+        if html {
+            let linear = rollgen_derive::latex_doc::linear_sections(&sys, &la);
+            let root = out.root().to_path_buf();
+            let figures = simulate::section::figure_links(&files, &root);
+            let page = html::report::analyze_page(&sys.name, &linear, &text, &figures, &|s| {
+                out.caption_of(s).map(str::to_string)
+            });
+            html::write_assets(&mut out)?;
+            out.write("index.html", page.as_bytes())?;
+        }
     }
     Ok(if o.json {
         serde_json::to_string_pretty(&json).unwrap() + "\n"

@@ -189,3 +189,35 @@ fn contents(md: &str) -> String {
     }
     s + "<li><a href=\"#errata-typeset\">Errata, typeset</a></li><li><a href=\"#derived-equations\">Derived equations</a></li></ul></nav>"
 }
+
+/// A page of markdown (a run's or a study's section) with its figures' captions and scenes,
+/// its assets at `assets/` beside it.
+pub fn markdown_page(title: &str, md: &str, caption: &dyn Fn(&str) -> Option<String>) -> String {
+    let mut page = Page::new(title, 0);
+    for src in super::markdown::scene_scripts(md) {
+        page.scene_script(&src);
+    }
+    page.html(&super::markdown(md, caption));
+    page.finish()
+}
+
+/// The page of `rollgen analyze --html`: the linear models typeset, the analysis at the
+/// parameter values as text, and the linear-systems plots.
+pub fn analyze_page(
+    name: &str,
+    linear: &[Section],
+    text: &str,
+    figures_md: &str,
+    caption: &dyn Fn(&str) -> Option<String>,
+) -> String {
+    let mut page = Page::new(&format!("{name}: linear models"), 0);
+    page.heading(1, &format!("{name}: linear models"));
+    for s in linear {
+        section(&mut page, s, 2);
+    }
+    page.heading(2, "Analysis at the parameter values");
+    page.html(&format!("<pre><code>{}</code></pre>", escape(text)));
+    page.heading(2, "Linear-systems plots");
+    page.html(&super::markdown(figures_md, caption));
+    page.finish()
+}
