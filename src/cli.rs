@@ -580,32 +580,41 @@ fn run(cli: Cli, io: &mut Io) -> Result<(), String> {
             format,
             params,
         } => linearize(&spec, json, format, params, io),
-        Cmd::Analyze {
-            spec,
-            json,
-            params,
-            sweep,
-            points,
-            plots,
-            html,
-            allow_long,
-            poles,
-            lqr,
-            q_diag,
-            r_diag,
-        } => AnalyzeArgs {
-            json,
-            params,
-            sweep,
-            points,
-            poles,
-            lqr,
-            q_diag,
-            r_diag,
-        }
-        .run(&spec, allow_long, plots.as_deref(), html.as_deref(), io),
+        cmd @ Cmd::Analyze { .. } => analyze(cmd, io),
         Cmd::Check { specs, errata } => check(&specs, errata, io),
     }
+}
+
+/// `rollgen analyze`: its options gathered, then [`AnalyzeArgs::run`].
+fn analyze(cmd: Cmd, io: &mut Io) -> Result<(), String> {
+    let Cmd::Analyze {
+        spec,
+        json,
+        params,
+        sweep,
+        points,
+        plots,
+        html,
+        allow_long,
+        poles,
+        lqr,
+        q_diag,
+        r_diag,
+    } = cmd
+    else {
+        unreachable!("analyze is given the analyze command")
+    };
+    let args = AnalyzeArgs {
+        json,
+        params,
+        sweep,
+        points,
+        poles,
+        lqr,
+        q_diag,
+        r_diag,
+    };
+    args.run(&spec, allow_long, plots.as_deref(), html.as_deref(), io)
 }
 
 /// `rollgen derive`: the report of one spec, or a SymPy or MATLAB script.

@@ -11,6 +11,7 @@ mod edges;
 mod fail_corpus;
 mod fmu;
 mod hostile;
+mod html_report;
 mod linear_checks;
 mod mutation;
 mod nonholonomic;

@@ -3,13 +3,13 @@
 //! distribution's base), every formula an `align*` whose long sums are broken into lines.
 
 use super::typeset::{
-    break_lines, dot_tex, f, matrix_tex, name_tex, split_terms, width, Formula, Section, Typeset,
+    break_lines, dot_tex, f, matrix_formulas, name_tex, split_terms, width, Formula, Section, Typeset,
 };
 use crate::analysis::Analysis;
 use crate::linear::LinearModel;
 use crate::system::System;
 use expr::latex::LatexOptions;
-use expr::{ExprId, Matrix};
+use expr::ExprId;
 
 fn tex(sys: &System, e: ExprId) -> String {
     sys.pool.to_latex(e, &LatexOptions { short_trig: true })
@@ -47,49 +47,6 @@ fn poly_tex(sys: &System, coeffs: &[ExprId]) -> String {
         }
     }
     out
-}
-
-/// A matrix whole when it reads as one, else its nonzero entries `sym_{row, col}`.
-fn whole_or_entries(
-    sys: &System,
-    sym: &str,
-    m: &Matrix,
-    rows: &[String],
-    cols: &[String],
-    note: &str,
-) -> Vec<Formula> {
-    if let Some(whole) = matrix_tex(sys, m) {
-        return vec![f(note, sym, whole)];
-    }
-    let mut out = Vec::new();
-    for i in 0..m.rows {
-        for j in 0..m.cols {
-            if !sys.pool.is_zero(m.get(i, j)) {
-                out.push(f(
-                    note,
-                    format!("{sym}_{{{}, {}}}", rows[i], cols[j]),
-                    shown(sys, m.get(i, j)),
-                ));
-            }
-        }
-    }
-    if out.is_empty() {
-        out.push(f(note, sym, "0".into()));
-    }
-    out
-}
-
-/// An entry's LaTeX, or a note of its size when it is wider than [`MAX_SHOWN_ENTRY_CHARS`].
-fn shown(sys: &System, e: ExprId) -> String {
-    let t = tex(sys, e);
-    let w = width(&t);
-    if w <= MAX_SHOWN_ENTRY_CHARS {
-        return t;
-    }
-    format!(
-        "\\text{{(an expression {w} characters wide: in {}.linear.txt; its value below)}}",
-        text_tex(&sys.name)
-    )
 }
 
 /// A transfer function as one fraction when it fits a line, else `n(s)/d(s)` with the
@@ -131,13 +88,13 @@ pub fn linear_section(sys: &System, m: &LinearModel, an: &Analysis) -> Section {
     let u: Vec<String> = m.inputs.iter().map(|n| name_tex(n)).collect();
     let y: Vec<String> = m.outputs.iter().map(|n| name_tex(n)).collect();
     s.formulas
-        .extend(whole_or_entries(sys, "A", &an.a, &x, &x, "state matrix"));
+        .extend(matrix_formulas(sys, "A", &an.a, &x, &x, "state matrix"));
     s.formulas
-        .extend(whole_or_entries(sys, "B", &an.b, &x, &u, "input matrix"));
+        .extend(matrix_formulas(sys, "B", &an.b, &x, &u, "input matrix"));
     s.formulas
-        .extend(whole_or_entries(sys, "C", &an.c, &y, &x, "output matrix"));
+        .extend(matrix_formulas(sys, "C", &an.c, &y, &x, "output matrix"));
     s.formulas
-        .extend(whole_or_entries(sys, "D", &an.d, &y, &u, "feedthrough"));
+        .extend(matrix_formulas(sys, "D", &an.d, &y, &u, "feedthrough"));
     s.formulas.extend(at_values(sys, an));
     s.formulas.push(f(
         "characteristic polynomial",
@@ -168,10 +125,6 @@ fn state_tex(sys: &System, v: &crate::system::StateVar) -> String {
         crate::system::StateVar::Rate(c) => dot_tex(&sys.coord(*c).name),
     }
 }
-
-/// Widest symbolic entry of a linear model shown (in characters); a wider one is named with
-/// its size and the file that has it, its value given in the matrices at the parameter values.
-pub const MAX_SHOWN_ENTRY_CHARS: usize = 600;
 
 /// A number to six significant digits, for the matrices at the parameter values.
 fn value_tex(v: f64) -> String {

@@ -92,8 +92,26 @@ pub fn matrix_tex(sys: &System, m: &Matrix) -> Option<String> {
     ))
 }
 
+/// Widest symbolic matrix entry shown (in characters); a wider one is named with its size
+/// and the files that have it (a linear model's value is in its matrices at the parameter
+/// values).
+pub const MAX_SHOWN_ENTRY_CHARS: usize = 600;
+
+/// An entry's LaTeX, or a note of its size when it is wider than [`MAX_SHOWN_ENTRY_CHARS`].
+fn shown(sys: &System, e: ExprId) -> String {
+    let t = tex(sys, e);
+    let w = width(&t);
+    if w <= MAX_SHOWN_ENTRY_CHARS {
+        return t;
+    }
+    format!(
+        "\\text{{(an expression {w} characters wide: in the text reports {0}.txt and {0}.linear.txt)}}",
+        super::latex_doc::text_tex(&sys.name)
+    )
+}
+
 /// A matrix `sym` whole, or its nonzero entries `sym_{row, col}` one by one.
-fn matrix_formulas(
+pub(crate) fn matrix_formulas(
     sys: &System,
     sym: &str,
     m: &Matrix,
@@ -110,7 +128,7 @@ fn matrix_formulas(
             let e = m.get(i, j);
             if !sys.pool.is_zero(e) {
                 let lhs = format!("{sym}_{{{}, {}}}", rows[i], cols[j]);
-                out.push(f(note, lhs, tex(sys, e)));
+                out.push(f(note, lhs, shown(sys, e)));
             }
         }
     }
