@@ -26,10 +26,27 @@ async function checkPage(browser, file) {
   seen.formulas = f.formulas;
   seen.figures = await checkFigures(page, file);
   seen.sorted = await checkSort(page, file);
-  seen.scenes = await checkScenes(page, file);
+  const ids = await page.$$eval(".rollgen-scene", (d) => d.map((x) => x.dataset.scene));
+  assert.deepStrictEqual(o.errors, [], `${file}: console errors`);
+  if (ids.length <= SCENES_PER_LOAD) {
+    seen.scenes = await checkScenes(page, file, ids);
+  } else {
+    // Headless Chromium's software WebGL (SwiftShader) crashed the page after about a dozen
+    // scene starts in one page's life (2 runs in 6): a report's scenes are checked in
+    // batches, each on a fresh load of the page.
+    seen.scenes = 0;
+    for (let k = 0; k < ids.length; k += SCENES_PER_LOAD) {
+      const b = await open(browser, file);
+      seen.scenes += await checkScenes(b.page, file, ids.slice(k, k + SCENES_PER_LOAD));
+      assert.deepStrictEqual(b.errors, [], `${file}: console errors`);
+      await b.context.close();
+    }
+  }
   assert.deepStrictEqual(o.errors, [], `${file}: console errors`);
   return { o, seen };
 }
+
+const SCENES_PER_LOAD = 5;
 
 async function checkFigures(page, file) {
   await page.evaluate(async () => {
@@ -61,8 +78,7 @@ async function checkSort(page, file) {
 }
 
 // Every scene: drew (non-background pixels), moves when time advances, and its controls work.
-async function checkScenes(page, file) {
-  const ids = await page.$$eval(".rollgen-scene", (d) => d.map((x) => x.dataset.scene));
+async function checkScenes(page, file, ids) {
   for (const id of ids) {
     const sel = `.rollgen-scene[data-scene="${id}"]`;
     // A page with many scenes starts each with the button in its place.
