@@ -17,7 +17,7 @@ for spec in model-specs/*.toml; do
     grep -A4 '^!' "$dir/$name.out" | head -20
     exit 1
   fi
-  pages=$(grep -o 'Output written on [^ ]* ([0-9]* pages' "$dir/$name.log" | grep -o '[0-9]* pages')
+  pages=$(grep -o 'Output written on [^ ]* ([0-9]* pages\?' "$dir/$name.log" | grep -o '[0-9]* pages\?' || true)
   echo "ok   $name.tex: $pages, $(grep -c '^Overfull' "$dir/$name.log" || true) overfull lines"
   n=$((n + 1))
 done
