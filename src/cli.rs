@@ -756,7 +756,8 @@ fn print_and_write_study(
     dir: &mut crate::output::OutDir,
     io: &mut Io,
 ) -> Result<(), String> {
-    put!(io.out, "{}", crate::study::markdown(r));
+    let table = crate::study::markdown(r);
+    put!(io.out, "{table}");
     let files = crate::study::write_outputs(r, dir, "")?;
     for f in &files {
         putln!(io.out, "wrote {}", f.display());

@@ -95,6 +95,30 @@ macro_rules! write_both {
 pub(crate) use write_both;
 
 /// Any plotting error as text.
+/// The chart of a complex-plane figure (pole–zero map, root locus) over `x` × `y`.
+pub fn complex_plane<'a, DB: DrawingBackend>(
+    body: &'a DrawingArea<DB, Shift>,
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Result<
+    plotters::chart::ChartContext<
+        'a,
+        DB,
+        plotters::coord::cartesian::Cartesian2d<
+            plotters::coord::types::RangedCoordf64,
+            plotters::coord::types::RangedCoordf64,
+        >,
+    >,
+    String,
+> {
+    plotters::chart::ChartBuilder::on(body)
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)
+        .map_err(err)
+}
+
 pub fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("{e:?}")
 }

@@ -43,14 +43,7 @@ where
     use plotters::prelude::*;
     root.fill(&WHITE).map_err(draw::err)?;
     let body = crate::simulate::plot::title(&root, title)?;
-    let build = |x: (f64, f64), y: (f64, f64)| {
-        ChartBuilder::on(&body)
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d(x.0..x.1, y.0..y.1)
-            .map_err(draw::err)
-    };
+    let build = |x: (f64, f64), y: (f64, f64)| draw::complex_plane(&body, x, y);
     let (w, h) = build((0.0, 1.0), (0.0, 1.0))?.plotting_area().dim_in_pixel();
     let pts = locus_points(sw);
     let xy: Vec<(f64, f64)> = pts.iter().map(|p| (p.1, p.2)).collect();
